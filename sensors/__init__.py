@@ -1,0 +1,1 @@
+"""Emulated instruments: truth of the field run in, what the real instruments emit out."""
