@@ -1,0 +1,77 @@
+"""Shared set-up of the logger for ``run``, ``log`` and ``analyze``: scenario, calibration, sinks."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from daq import __version__
+from daq.calibration import Calibration, load_calibration
+from daq.comparison import ModelComparison, SiteSetup
+from model.scenario import Scenario, load_scenario
+from model.tyre import tyre_contact
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--scenario``, ``--seed``, ``--distance``, ``--calibration``."""
+    parser.add_argument(
+        "--scenario", default=None, help="scenario name or TOML file (default: 26kn-15pct-12kmh)"
+    )
+    parser.add_argument("--seed", type=int, default=None, help="seed of the run (default: the scenario's)")
+    parser.add_argument("--distance", type=float, default=None, metavar="M", help="path length [m]")
+    parser.add_argument(
+        "--calibration", default=None, metavar="FILE", help="calibration TOML (default: packaged)"
+    )
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    return load_scenario(args.scenario or "26kn-15pct-12kmh", seed=args.seed, distance_m=args.distance)
+
+
+def site_of(scenario: Scenario) -> SiteSetup:
+    """What the logger is told about a scenario (never the plant's truth)."""
+    return SiteSetup(
+        load_n=scenario.load_n,
+        inflation_reduction=scenario.inflation_reduction,
+        condition=scenario.terrain,
+        survey_seed=scenario.seed,
+        path_length_m=scenario.path_length_m,
+    )
+
+
+def calibration_for(site: SiteSetup, path: str | None) -> Calibration:
+    """The calibration file, with the rolling radius from the tyre setting when the file leaves it 0."""
+    radius = tyre_contact(site.inflation_reduction, site.load_n / 4.0).rolling_radius_m
+    return load_calibration(path, rolling_radius_m=float(radius))
+
+
+def comparison_for(site: SiteSetup) -> ModelComparison:
+    return ModelComparison(site)
+
+
+def recording_metadata(calibration: Calibration, site: SiteSetup, scenario: Scenario | None) -> dict:
+    """Metadata records of a recording: calibration, site, scenario and software."""
+    meta = {
+        "calibration": calibration.as_metadata(),
+        "site": site.as_metadata(),
+        "lgp30": {"version": __version__},
+    }
+    if scenario is not None:
+        meta["scenario"] = {"name": scenario.name, "seed": str(scenario.seed)}
+    return meta
+
+
+def print_summary(summary: dict, as_json: bool) -> None:
+    """The summary as one JSON object or as a table."""
+    from daq.summary import format_table
+
+    print(json.dumps(summary, sort_keys=True) if as_json else format_table(summary), flush=True)
+
+
+def default_record_path(scenario_name: str) -> Path:
+    """``runs/<scenario>-<UTC time>.mcap``."""
+    import time
+
+    stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    return Path("runs") / f"{scenario_name}-{stamp}.mcap"

@@ -1,0 +1,113 @@
+"""The logger's processing path, shared by the live logger and the offline analysis.
+
+frames (columnar batches) -> DBC decode with reject counts -> rolling-counter loss -> windows of
+engineering values -> model comparison -> sinks (MCAP, Rerun) and the summary. The result depends only
+on the frames, not on how they were batched, so ``lgp30 analyze`` reproduces a live run exactly.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Protocol
+
+import numpy as np
+
+from bridge.batch_decode import BatchDecoder, DecodedBatch
+from bridge.counters import CounterTracker
+from daq.calibration import Calibration
+from daq.comparison import ModelComparison
+from daq.records import FAULT_BITS, BusStatistics, FrameBatch, WindowBatch
+from daq.summary import SummaryAccumulator
+from daq.windows import WindowAccumulator
+
+
+class Sink(Protocol):
+    """Where the pipeline's output goes (an MCAP recorder, a dashboard ...)."""
+
+    def write_frames(self, frames: FrameBatch) -> None: ...
+    def write_decoded(self, decoded: DecodedBatch) -> None: ...
+    def write_windows(self, windows: WindowBatch) -> None: ...
+    def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None: ...
+    def close(self) -> None: ...
+
+
+def _fault_bits(rows: dict[str, np.ndarray], events: dict[str, np.ndarray], period_ns: int) -> np.ndarray:
+    faults = np.zeros(rows["t_ns"].size, np.uint32)
+    for name in ("bridge_overrange", "bridge_excitation", "bridge_shunt_cal", "pickup_unarmed"):
+        faults |= np.where(rows[name], FAULT_BITS[name], 0).astype(np.uint32)
+    faults |= np.where(~rows["radar_valid"], FAULT_BITS["radar_invalid"], 0).astype(np.uint32)
+    faults |= np.where(~rows["k3gn_ok"], FAULT_BITS["k3gn_comms"], 0).astype(np.uint32)
+    ends = rows["t_ns"]
+    for name, times in events.items():
+        hit = np.searchsorted(times, ends, side="left") > np.searchsorted(
+            times, ends - period_ns, side="left"
+        )
+        faults |= np.where(hit, FAULT_BITS[name], 0).astype(np.uint32)
+    return faults
+
+
+class Pipeline:
+    """Frames in, windows and a summary out; see the module docstring."""
+
+    def __init__(
+        self,
+        calibration: Calibration,
+        comparison: ModelComparison,
+        sinks: Sequence[Sink] = (),
+        decoder: BatchDecoder | None = None,
+    ) -> None:
+        self.calibration = calibration
+        self.comparison = comparison
+        self.sinks = list(sinks)
+        self.decoder = decoder or BatchDecoder()
+        self.stats = BusStatistics()
+        self.counters = CounterTracker.from_database()
+        self.windows = WindowAccumulator(calibration)
+        self.summary = SummaryAccumulator(calibration.period_s)
+        self._error_times = np.zeros(0, np.int64)
+        self._closed = False
+
+    def process(self, frames: FrameBatch) -> WindowBatch | None:
+        """Take one batch of frames; returns the windows it closed (if any)."""
+        if len(frames) == 0:
+            return None
+        decoded = self.decoder.decode(frames)
+        decoded.add_to(self.stats)
+        self.counters.update_decoded(decoded)
+        self.stats.lost = {k: v for k, v in self.counters.lost.items() if v}
+        if decoded.error_frames:
+            self._error_times = np.concatenate((self._error_times, frames.t_ns[frames.is_error]))
+        for name, message in decoded.messages.items():
+            if len(message):
+                self.windows.add(name, {"t_ns": message.t_ns, **message.signals})
+        for sink in self.sinks:
+            sink.write_frames(frames)
+            sink.write_decoded(decoded)
+        return self._finalise(self.windows.emit())
+
+    def _finalise(self, rows: dict[str, np.ndarray] | None) -> WindowBatch | None:
+        if rows is None or rows["t_ns"].size == 0:
+            return None
+        model = self.comparison.compare(rows)
+        faults = _fault_bits(rows, {"error_frames": self._error_times}, self.calibration.period_ns)
+        batch = WindowBatch(
+            **{k: rows[k] for k in WindowBatch.column_names() if k in rows},
+            **model,
+            faults=faults,
+        )
+        self.summary.add(batch)
+        t_last = int(batch.t_ns[-1])
+        for sink in self.sinks:
+            sink.write_windows(batch)
+            sink.write_bus_stats(t_last, self.stats)
+        self._error_times = self._error_times[self._error_times >= t_last - self.calibration.period_ns]
+        return batch
+
+    def finish(self, recording: str | None = None) -> dict:
+        """Close the remaining windows and the sinks; return the summary dict."""
+        if not self._closed:
+            self._finalise(self.windows.finish())
+            for sink in self.sinks:
+                sink.close()
+            self._closed = True
+        return self.summary.as_dict(self.stats, self.comparison.variability_pct, recording)

@@ -1,0 +1,133 @@
+"""The run summary: running totals over the logger's windows, as a table or one JSON object."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from daq.records import VERDICTS, BusStatistics, WindowBatch
+
+#: Below this true speed with the wheel still turning, a window counts as stuck [m/s].
+STUCK_SPEED_MPS = 0.1
+#: Windows are "mobile" (counted in the means) from this true speed on [m/s].
+MOBILE_SPEED_MPS = 0.3
+
+
+@dataclass
+class SummaryAccumulator:
+    """Running totals of the windows; identical for a live run and its offline analysis.
+
+    Means of tractive force and slip are over *mobile* windows (true speed >= 0.3 m/s, not stuck,
+    value valid), as the papers exclude starting, stopping and stuck time. A stuck event is a run of
+    windows where the true speed is below 0.1 m/s while the wheel turns (theoretical speed >= 0.3 m/s).
+    The verdict is the most frequent model verdict over the windows that have one.
+    """
+
+    period_s: float
+    first_t_ns: int | None = None
+    last_t_ns: int | None = None
+    distance_m: float = 0.0
+    force_sum_n: float = 0.0
+    slip_sum: float = 0.0
+    force_windows: list[int] = field(default_factory=list)
+    slip_windows: list[int] = field(default_factory=list)
+    stuck_events: int = 0
+    stuck_windows: int = 0
+    _was_stuck: bool = False
+    verdicts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(VERDICTS, 0))
+
+    def add(self, w: WindowBatch) -> None:
+        """Fold a batch of windows into the totals."""
+        if len(w) == 0:
+            return
+        t = w.t_ns.astype(np.int64)
+        self.first_t_ns = int(t[0]) if self.first_t_ns is None else self.first_t_ns
+        self.last_t_ns = int(t[-1])
+        finite = w.distance_m[np.isfinite(w.distance_m)]
+        if finite.size:
+            self.distance_m = max(self.distance_m, float(finite.max()))
+        with np.errstate(invalid="ignore"):
+            stuck = (w.v_true_mps < STUCK_SPEED_MPS) & (w.v_theoretical_mps >= MOBILE_SPEED_MPS)
+            mobile = (w.v_true_mps >= MOBILE_SPEED_MPS) & ~stuck
+        force_ok = mobile & w.force_valid
+        slip_ok = mobile & w.slip_valid
+        self.force_sum_n += float(w.tractive_force_n[force_ok].sum())
+        self.slip_sum += float(w.slip[slip_ok].sum())
+        self.force_windows.extend(int(x) for x in t[force_ok])
+        self.slip_windows.extend(int(x) for x in t[slip_ok])
+        for s in stuck:
+            if s and not self._was_stuck:
+                self.stuck_events += 1
+            self._was_stuck = bool(s)
+        self.stuck_windows += int(stuck.sum())
+        codes, counts = np.unique(w.verdict, return_counts=True)
+        for code, count in zip(codes, counts, strict=True):
+            self.verdicts[VERDICTS[int(code)]] += int(count)
+
+    @property
+    def verdict(self) -> str:
+        known = {k: v for k, v in self.verdicts.items() if k != "unknown" and v}
+        return max(known, key=lambda k: known[k]) if known else "unknown"
+
+    def as_dict(self, stats: BusStatistics, variability_pct: float, recording: str | None) -> dict:
+        """The summary as the JSON object of ``lgp30 run --json`` (without ``truth``)."""
+        duration = 0.0 if self.first_t_ns is None else (self.last_t_ns - self.first_t_ns) / 1e9
+        n_force, n_slip = len(self.force_windows), len(self.slip_windows)
+        return {
+            "frames_received": stats.received,
+            "frames_decoded": stats.decoded,
+            "frames_lost": stats.lost_total,
+            "frames_rejected": stats.rejected_total,
+            "rejected_by_reason": dict(stats.rejected),
+            "lost_by_message": dict(stats.lost),
+            "error_frames": stats.error_frames,
+            "queue_overflow": stats.queue_overflow,
+            "distance_m": round(self.distance_m, 3),
+            "duration_s": round(duration, 3),
+            "tractive_force_kn_mean": _round(self.force_sum_n / n_force / 1e3 if n_force else math.nan, 4),
+            "slip_mean": _round(self.slip_sum / n_slip if n_slip else math.nan, 5),
+            "model_variability_pct": _round(variability_pct, 3),
+            "stuck_events": self.stuck_events,
+            "stuck_time_s": round(self.stuck_windows * self.period_s, 3),
+            "windows_mobile": n_force,
+            "verdict": self.verdict,
+            "verdict_windows": dict(self.verdicts),
+            "recording": recording,
+        }
+
+
+def _round(x: float, digits: int) -> float | None:
+    return None if not math.isfinite(x) else round(x, digits)
+
+
+def format_table(summary: dict) -> str:
+    """A human-readable table of the summary."""
+
+    def fmt(v: object, unit: str = "") -> str:
+        return "n/a" if v is None else f"{v}{unit}"
+
+    rows = [
+        ("distance", fmt(summary["distance_m"], " m")),
+        ("duration", fmt(summary["duration_s"], " s")),
+        ("frames received", fmt(summary["frames_received"])),
+        ("frames lost", fmt(summary["frames_lost"])),
+        ("frames rejected", fmt(summary["frames_rejected"])),
+        ("mean tractive force", fmt(summary["tractive_force_kn_mean"], " kN")),
+        (
+            "mean slip",
+            fmt(None if summary["slip_mean"] is None else round(100 * summary["slip_mean"], 2), " %"),
+        ),
+        ("model variability", fmt(summary["model_variability_pct"], " %")),
+        ("stuck events", fmt(summary["stuck_events"])),
+        ("verdict", fmt(summary["verdict"])),
+        ("recording", fmt(summary["recording"])),
+    ]
+    truth = summary.get("truth")
+    if truth:
+        rows.append(("truth: mean tractive force", fmt(truth["tractive_force_kn_mean"], " kN")))
+        slip = truth["slip_mean"]
+        rows.append(("truth: mean slip", fmt(None if slip is None else round(100 * slip, 2), " %")))
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
