@@ -151,6 +151,8 @@ class WindowAccumulator:
         columns = dict(columns, t_ns=t)
         if message == "RadarSpeed":
             columns["count"] = self._radar_unwrap(np.asarray(columns["PulseCount"]))
+            if self._first_radar_count is None:
+                self._first_radar_count = float(columns["count"][np.argmin(t)])
         elif message == "WheelPickup":
             columns["count"] = self._pickup_unwrap(np.asarray(columns["PulseCount"]))
         pending.extend(columns)
@@ -301,10 +303,6 @@ class WindowAccumulator:
         with np.errstate(invalid="ignore", divide="ignore"):
             slip = np.where(slip_valid, 1.0 - v_true / v_theo, np.nan)
 
-        if self._first_radar_count is None:
-            finite = full["radar_count"][np.isfinite(full["radar_count"])]
-            if finite.size:
-                self._first_radar_count = float(finite[0])
         base = np.nan if self._first_radar_count is None else self._first_radar_count
         distance = (full["radar_count"][sel] - base) / cal.radar_pulses_per_m
 
