@@ -1,0 +1,149 @@
+"""Vectorised decoding of a :class:`daq.records.FrameBatch` with the DBC: no Python loop per frame.
+
+Each frame's 8 data bytes are read as one little-endian uint64 word; for a signal at bit ``start``
+of ``length`` bits, ``raw = (word >> start) & (2**length - 1)``, sign-extended for signed signals as
+``(raw ^ s) - s`` with ``s = 2**(length - 1)``, and ``x = raw * scale + offset`` [DBC units].
+
+Every frame ends in exactly one place, so ``received == decoded + sum(rejected)``:
+
+- ``malformed``: remote frames, error frames, extended (29-bit) identifiers, DLC > 8;
+- ``unknown_id``: an 11-bit data frame whose ID the DBC does not define;
+- ``wrong_dlc``: DLC differs from the DBC's message length;
+- ``out_of_range``: a signal's raw value lies outside the grid points of the DBC's ``[min, max]``;
+- decoded: everything else.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import can
+import numpy as np
+from cantools.database.can import Database
+
+from bridge.codec import MessageCodec
+from bridge.dbc import load_database
+from bridge.frames import BusStatistics, FrameBatch
+
+#: rejection reasons, in the order frames are classified
+REJECT_REASONS = ("malformed", "unknown_id", "wrong_dlc", "out_of_range")
+
+_MAX_CLASSIC_DLC = 8
+
+
+@dataclass(frozen=True)
+class DecodedMessage:
+    """The decoded frames of one message: ``rows`` index the batch, ``signals`` are physical, float64."""
+
+    name: str
+    rows: np.ndarray  # int64, ascending (arrival order)
+    t_ns: np.ndarray  # int64
+    signals: dict[str, np.ndarray]  # float64 per DBC signal name
+
+    def __len__(self) -> int:
+        return int(self.rows.shape[0])
+
+
+@dataclass(frozen=True)
+class DecodedBatch:
+    """Result of :meth:`BatchDecoder.decode`: every known message (possibly empty) and the counts."""
+
+    messages: dict[str, DecodedMessage]
+    received: int
+    rejected: dict[str, int]
+    error_frames: int
+
+    @property
+    def decoded(self) -> int:
+        """Frames decoded into :attr:`messages`."""
+        return sum(len(m) for m in self.messages.values())
+
+    def add_to(self, stats: BusStatistics) -> None:
+        """Accumulate this batch's counts into ``stats`` (received, decoded, rejected, error frames)."""
+        stats.received += self.received
+        stats.decoded += self.decoded
+        stats.error_frames += self.error_frames
+        for reason, count in self.rejected.items():
+            stats.rejected[reason] = stats.rejected.get(reason, 0) + count
+
+
+class BatchDecoder:
+    """Decode whole :class:`FrameBatch` columns with the messages of ``db`` (the package DBC by default)."""
+
+    def __init__(self, db: Database | None = None) -> None:
+        db = load_database() if db is None else db
+        self._codecs = tuple(sorted((MessageCodec(m) for m in db.messages), key=lambda c: c.frame_id))
+        self._ids = np.array([c.frame_id for c in self._codecs], dtype=np.uint32)
+
+    def decode(self, frames: FrameBatch) -> DecodedBatch:
+        """Classify and decode every frame of ``frames``."""
+        n = len(frames)
+        dlc = frames.dlc.astype(np.int64)
+        malformed = frames.is_remote | frames.is_error | frames.is_extended | (dlc > _MAX_CLASSIC_DLC)
+        slot = np.searchsorted(self._ids, frames.arbitration_id)
+        slot_clipped = np.minimum(slot, len(self._ids) - 1)
+        known = ~malformed & (self._ids[slot_clipped] == frames.arbitration_id)
+        words = np.ascontiguousarray(frames.data, dtype=np.uint8).view("<u8").reshape(n)
+
+        rejected = {reason: 0 for reason in REJECT_REASONS}
+        rejected["malformed"] = int(np.count_nonzero(malformed))
+        rejected["unknown_id"] = int(n - rejected["malformed"] - np.count_nonzero(known))
+        messages = {}
+        for index, codec in enumerate(self._codecs):
+            rows = np.flatnonzero(known & (slot_clipped == index))
+            right_length = dlc[rows] == codec.length
+            rejected["wrong_dlc"] += int(rows.shape[0] - np.count_nonzero(right_length))
+            rows = rows[right_length]
+            word = words[rows]
+            raws = {s.name: _extract(word, s.start, s.length, s.signed) for s in codec.signals}
+            in_range = np.ones(rows.shape[0], dtype=bool)
+            for s in codec.signals:
+                in_range &= (raws[s.name] >= s.raw_min) & (raws[s.name] <= s.raw_max)
+            rejected["out_of_range"] += int(rows.shape[0] - np.count_nonzero(in_range))
+            rows = rows[in_range]
+            messages[codec.name] = DecodedMessage(
+                name=codec.name,
+                rows=rows,
+                t_ns=frames.t_ns[rows],
+                signals={
+                    s.name: raws[s.name][in_range] * s.scale + s.offset  # float64
+                    for s in codec.signals
+                },
+            )
+        return DecodedBatch(
+            messages=messages,
+            received=n,
+            rejected=rejected,
+            error_frames=int(np.count_nonzero(frames.is_error)),
+        )
+
+
+def _extract(word: np.ndarray, start: int, length: int, signed: bool) -> np.ndarray:
+    """Raw integer field ``length`` bits at bit ``start`` of each uint64 word, as int64."""
+    raw = ((word >> np.uint64(start)) & np.uint64((1 << length) - 1)).astype(np.int64)
+    if signed:
+        sign = np.int64(1 << (length - 1))
+        raw = (raw ^ sign) - sign
+    return raw
+
+
+def frames_from_messages(messages: Iterable[can.Message]) -> FrameBatch:
+    """Received python-can messages as a :class:`FrameBatch`; ``t_ns = round(timestamp * 1e9)``.
+
+    Data past 8 bytes (CAN FD) is cut, the DLC kept, so such frames are classified ``malformed``.
+    """
+    rows = list(messages)
+    data = np.zeros((len(rows), _MAX_CLASSIC_DLC), dtype=np.uint8)
+    for i, m in enumerate(rows):
+        payload = bytes(m.data[:_MAX_CLASSIC_DLC])
+        data[i, : len(payload)] = np.frombuffer(payload, dtype=np.uint8)
+    return FrameBatch(
+        t_ns=np.array([round(m.timestamp * 1e9) for m in rows], dtype=np.int64),
+        arbitration_id=np.array([m.arbitration_id for m in rows], dtype=np.uint32),
+        is_extended=np.array([m.is_extended_id for m in rows], dtype=bool),
+        is_remote=np.array([m.is_remote_frame for m in rows], dtype=bool),
+        is_error=np.array([m.is_error_frame for m in rows], dtype=bool),
+        dlc=np.array([m.dlc for m in rows], dtype=np.uint8),
+        data=data,
+    )

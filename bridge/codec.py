@@ -1,0 +1,165 @@
+"""Fast encoding of DBC messages: one precompiled packer per message, bit-for-bit equal to cantools.
+
+Each signal of a little-endian (``@1``) message is an unsigned field of ``length`` bits at bit
+``start`` of the frame read as one little-endian integer. Encoding a physical value ``x`` is
+
+    raw = round((x - offset) / scale),    word |= (raw mod 2**length) << start
+
+(``round`` as Python rounds, like cantools), and the frame is ``word.to_bytes(dlc, "little")``.
+Ranges are checked on the raw grid: ``raw`` must lie in ``[raw_min, raw_max]``, the grid points
+inside the DBC's physical ``[min, max]``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from cantools.database.can import Database, Message, Signal
+
+from bridge.dbc import load_database, signal_range
+from bridge.errors import DbcError, EncodeError
+
+#: relative tolerance on the raw grid when turning a DBC range into raw limits (as cantools)
+_GRID_TOLERANCE = 1e-6
+#: longest field the vectorised decoder holds in an int64
+_MAX_SIGNAL_BITS = 63
+
+
+@dataclass(frozen=True)
+class SignalLayout:
+    """Where a signal sits in the frame and how raw maps to physical: ``x = raw * scale + offset``."""
+
+    name: str
+    start: int
+    length: int
+    signed: bool
+    scale: float
+    offset: float
+    minimum: float
+    maximum: float
+    raw_min: int
+    raw_max: int
+
+    @classmethod
+    def from_signal(cls, message: Message, signal: Signal) -> SignalLayout:
+        """Layout of a cantools signal; DbcError for what this codec does not handle."""
+        where = f"{message.name}.{signal.name}"
+        if signal.byte_order != "little_endian" or signal.is_float or signal.multiplexer_ids:
+            raise DbcError(f"signal {where}: only little-endian (@1) integer signals are supported")
+        if signal.length > _MAX_SIGNAL_BITS:
+            raise DbcError(f"signal {where}: length={signal.length} bits exceeds {_MAX_SIGNAL_BITS}")
+        minimum, maximum = signal_range(signal)
+        scale, offset = float(signal.conversion.scale), float(signal.conversion.offset)
+        if scale <= 0:
+            raise DbcError(f"signal {where}: scale={scale} must be > 0")
+        raw_min = math.ceil((minimum - offset) / scale - _GRID_TOLERANCE)
+        raw_max = math.floor((maximum - offset) / scale + _GRID_TOLERANCE)
+        half = 1 << (signal.length - 1)
+        lo, hi = (-half, half - 1) if signal.is_signed else (0, 2 * half - 1)
+        if raw_min > raw_max or raw_min < lo or raw_max > hi:
+            raise DbcError(
+                f"signal {where}: range [{minimum:g}, {maximum:g}] does not fit {signal.length} bits"
+                f" ({'signed' if signal.is_signed else 'unsigned'}, scale {scale:g}, offset {offset:g})"
+            )
+        if signal.start + signal.length > 8 * message.length:
+            raise DbcError(
+                f"signal {where}: bits {signal.start}..{signal.start + signal.length - 1} "
+                f"lie past DLC {message.length}"
+            )
+        return cls(
+            name=signal.name,
+            start=signal.start,
+            length=signal.length,
+            signed=signal.is_signed,
+            scale=scale,
+            offset=offset,
+            minimum=minimum,
+            maximum=maximum,
+            raw_min=raw_min,
+            raw_max=raw_max,
+        )
+
+    @property
+    def mask(self) -> int:
+        """``2**length - 1``."""
+        return (1 << self.length) - 1
+
+
+class MessageCodec:
+    """Packer of one DBC message: physical values -> ``dlc`` bytes."""
+
+    def __init__(self, message: Message) -> None:
+        if message.is_extended_frame or message.is_fd or message.is_container:
+            raise DbcError(f"message {message.name}: only classic 11-bit data frames are supported")
+        self.name: str = message.name
+        self.frame_id: int = message.frame_id
+        self.length: int = message.length
+        self.signals: tuple[SignalLayout, ...] = tuple(
+            SignalLayout.from_signal(message, s) for s in message.signals
+        )
+        self._names = frozenset(s.name for s in self.signals)
+        self._packers = tuple(
+            (s.name, s.start, s.mask, s.scale, s.offset, s.raw_min, s.raw_max) for s in self.signals
+        )
+
+    def encode(self, values: Mapping[str, float | int]) -> bytes:
+        """The frame's data bytes for ``values`` (every signal, physical units); EncodeError if not."""
+        word = 0
+        for name, start, mask, scale, offset, raw_min, raw_max in self._packers:
+            try:
+                raw = round((values[name] - offset) / scale)
+            except KeyError:
+                raise EncodeError(f"{self.name}: signal {name!r} is missing from the values") from None
+            except (TypeError, ValueError, OverflowError):
+                raise EncodeError(
+                    f"{self.name}.{name}: value {values[name]!r} is not a finite number"
+                ) from None
+            if raw < raw_min or raw > raw_max:
+                raise self._range_error(name, values[name])
+            word |= (raw & mask) << start
+        if len(values) != len(self._packers):
+            unknown = sorted(set(values) - self._names)
+            raise EncodeError(f"{self.name}: unknown signal(s) {unknown} (known: {sorted(self._names)})")
+        return word.to_bytes(self.length, "little")
+
+    def _range_error(self, name: str, value: float | int) -> EncodeError:
+        layout = next(s for s in self.signals if s.name == name)
+        return EncodeError(
+            f"{self.name}.{name}: value {value!r} is outside the DBC range "
+            f"[{layout.minimum:g}, {layout.maximum:g}]"
+        )
+
+
+class Codec:
+    """Packers for every message of a database (the package DBC by default), by name and by ID."""
+
+    def __init__(self, db: Database | None = None) -> None:
+        db = load_database() if db is None else db
+        self.messages: dict[str, MessageCodec] = {m.name: MessageCodec(m) for m in db.messages}
+        self.by_id: dict[int, MessageCodec] = {c.frame_id: c for c in self.messages.values()}
+
+    def __getitem__(self, message_name: str) -> MessageCodec:
+        try:
+            return self.messages[message_name]
+        except KeyError:
+            raise EncodeError(
+                f"message={message_name!r} is not in the DBC (known: {', '.join(self.messages)})"
+            ) from None
+
+    def encode(self, message_name: str, values: Mapping[str, float | int]) -> bytes:
+        """The data bytes of ``message_name`` for ``values`` (physical units)."""
+        return self[message_name].encode(values)
+
+
+@functools.cache
+def default_codec() -> Codec:
+    """The codec of the package DBC, built once per process."""
+    return Codec()
+
+
+def encode(message_name: str, values: Mapping[str, float | int]) -> bytes:
+    """Encode with the package DBC: ``values`` (every signal, physical units) -> data bytes."""
+    return default_codec().encode(message_name, values)

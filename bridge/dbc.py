@@ -1,0 +1,71 @@
+"""The LGP-30 bus contract, ``bridge/lgp30.dbc``, as a cantools database plus small look-ups.
+
+The DBC is the single source of truth for identifiers, signals, scaling, ranges and cycle times;
+every other module asks it instead of repeating its numbers.
+"""
+
+from __future__ import annotations
+
+import functools
+from importlib import resources
+
+import cantools
+from cantools.database.can import Database, Message, Signal
+
+from model.errors import ParameterError
+
+#: package resource holding the DBC
+DBC_RESOURCE = "lgp30.dbc"
+
+_NS_PER_MS = 1_000_000
+
+
+def dbc_text() -> str:
+    """The DBC file's text exactly as shipped."""
+    return resources.files(__package__).joinpath(DBC_RESOURCE).read_text(encoding="utf-8")
+
+
+@functools.cache
+def load_database() -> Database:
+    """The parsed DBC (strict: overlapping signals are an error), loaded once per process."""
+    return cantools.database.load_string(dbc_text(), database_format="dbc", strict=True)
+
+
+def message_by_id(frame_id: int, db: Database | None = None) -> Message:
+    """The message with 11-bit identifier ``frame_id``; ParameterError if the DBC has none."""
+    db = load_database() if db is None else db
+    try:
+        return db.get_message_by_frame_id(frame_id)
+    except KeyError:
+        known = ", ".join(f"0x{m.frame_id:03X}" for m in db.messages)
+        raise ParameterError(f"frame_id=0x{frame_id:X} is not in the DBC (known: {known})") from None
+
+
+def message_by_name(name: str, db: Database | None = None) -> Message:
+    """The message called ``name``; ParameterError if the DBC has none."""
+    db = load_database() if db is None else db
+    try:
+        return db.get_message_by_name(name)
+    except KeyError:
+        known = ", ".join(m.name for m in db.messages)
+        raise ParameterError(f"message={name!r} is not in the DBC (known: {known})") from None
+
+
+def cycle_time_ns(message: Message) -> int:
+    """The message's ``GenMsgCycleTime`` [ms] in integer nanoseconds; ParameterError if it has none."""
+    if not message.cycle_time:
+        raise ParameterError(f"message {message.name!r} has no GenMsgCycleTime in the DBC")
+    return int(message.cycle_time) * _NS_PER_MS
+
+
+def signal_range(signal: Signal) -> tuple[float, float]:
+    """The signal's physical ``[minimum, maximum]`` from the DBC; ParameterError if either is missing."""
+    if signal.minimum is None or signal.maximum is None:
+        raise ParameterError(f"signal {signal.name!r} has no [min|max] range in the DBC")
+    return float(signal.minimum), float(signal.maximum)
+
+
+def bitrate(db: Database | None = None) -> int:
+    """The bus bit rate [bit/s], the DBC's ``Baudrate`` attribute."""
+    db = load_database() if db is None else db
+    return int(db.dbc.attributes["Baudrate"].value)

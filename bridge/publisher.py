@@ -1,0 +1,142 @@
+"""Sending DBC messages onto a bus: encoding, rolling counters, simulated timestamps and pacing.
+
+In real-time mode a frame stamped ``t_ns`` (simulated time) leaves at the absolute deadline
+``start + t_ns`` of a monotonic clock: the publisher sleeps until about 1 ms before it and spins
+the rest, so errors never accumulate. In fast mode it never waits. Either way the frame's
+timestamp is ``(epoch_ns + t_ns) / 1e9`` [s], with ``epoch_ns`` fixed when the publisher starts.
+"""
+
+from __future__ import annotations
+
+import errno
+import time
+from collections.abc import Callable, Mapping
+
+import can
+from cantools.database.can import Database
+
+from bridge.bus import bus_error
+from bridge.codec import Codec, default_codec
+from bridge.counters import COUNTER_MODULUS, COUNTER_SIGNAL
+from bridge.dbc import cycle_time_ns, load_database
+from bridge.errors import EncodeError
+from model.errors import ParameterError
+
+#: sleep until this long before a deadline, then spin [ns]
+SPIN_WINDOW_NS = 1_000_000
+#: errnos after which the interface is gone (bus-off, unplugged, down), not merely busy
+_FATAL_ERRNOS = frozenset({errno.ENETDOWN, errno.ENODEV, errno.ENXIO, errno.EBADF})
+
+
+class Publisher:
+    """Encode and send DBC messages with a per-message 4-bit rolling counter.
+
+    Parameters
+    ----------
+    bus : an open python-can bus
+    realtime : wait for each frame's deadline (True) or send as fast as possible (False)
+    codec : the message packers (the package DBC by default)
+    epoch_ns : wall-clock time [ns since 1970] of simulated ``t_ns = 0``; now when None
+    send_timeout_s : how long ``bus.send`` may block on a full queue [s]
+    clock_ns : monotonic clock for the deadlines [ns]
+    """
+
+    def __init__(
+        self,
+        bus: can.BusABC,
+        realtime: bool,
+        codec: Codec | None = None,
+        epoch_ns: int | None = None,
+        send_timeout_s: float | None = 0.001,
+        clock_ns: Callable[[], int] = time.perf_counter_ns,
+    ) -> None:
+        self.bus = bus
+        self.realtime = realtime
+        self.codec = default_codec() if codec is None else codec
+        self.epoch_ns = time.time_ns() if epoch_ns is None else int(epoch_ns)
+        self.send_timeout_s = send_timeout_s
+        self._clock_ns = clock_ns
+        self.start_monotonic_ns = clock_ns()
+        #: frames handed to the bus without error
+        self.frames_sent = 0
+        #: frames the bus refused without failing (full queue, transmit buffer busy)
+        self.send_errors = 0
+        #: worst lateness of a real-time send after its deadline [ns]
+        self.max_late_ns = 0
+        self._counters = dict.fromkeys(self.codec.messages, 0)
+
+    def send(self, message_name: str, values: Mapping[str, float | int], t_ns: int) -> bool:
+        """Send ``message_name`` with ``values`` (physical, without ``Counter``) stamped at ``t_ns``.
+
+        Returns True when sent, False when the bus refused it (counted in :attr:`send_errors`).
+        Raises EncodeError for bad values and BusError when the interface has gone away.
+        """
+        codec = self.codec[message_name]
+        if COUNTER_SIGNAL in values:
+            raise EncodeError(f"{message_name}: {COUNTER_SIGNAL} is added by the publisher, not the caller")
+        counter = self._counters[message_name]
+        data = codec.encode({**values, COUNTER_SIGNAL: counter})
+        message = can.Message(
+            timestamp=(self.epoch_ns + t_ns) / 1e9,
+            arbitration_id=codec.frame_id,
+            is_extended_id=False,
+            dlc=codec.length,
+            data=data,
+            check=False,
+        )
+        if self.realtime:
+            self._wait_until(self.start_monotonic_ns + t_ns)
+        # the counter advances even when the bus refuses the frame, so the receiver sees the gap
+        self._counters[message_name] = (counter + 1) % COUNTER_MODULUS
+        try:
+            self.bus.send(message, timeout=self.send_timeout_s)
+        except can.CanOperationError as exc:
+            if exc.error_code in _FATAL_ERRNOS or getattr(self.bus, "_is_shutdown", False):
+                raise bus_error(exc, type(self.bus).__name__, self.bus.channel_info, "send on") from exc
+            self.send_errors += 1
+            return False
+        self.frames_sent += 1
+        return True
+
+    def _wait_until(self, deadline_ns: int) -> None:
+        """Sleep until :data:`SPIN_WINDOW_NS` before ``deadline_ns``, then spin to it."""
+        remaining = deadline_ns - self._clock_ns()
+        if remaining > SPIN_WINDOW_NS:
+            time.sleep((remaining - SPIN_WINDOW_NS) / 1e9)
+        now = self._clock_ns()
+        while now < deadline_ns:
+            now = self._clock_ns()
+        self.max_late_ns = max(self.max_late_ns, now - deadline_ns)
+
+
+class Schedule:
+    """Which messages are due at a physics tick: those whose cycle time divides ``t_ns``.
+
+    Parameters
+    ----------
+    cycle_ns : cycle time [ns] per message name, in sending order
+    step_ns : the physics step [ns]; every cycle must be a multiple of it so no message is skipped
+    """
+
+    def __init__(self, cycle_ns: Mapping[str, int], step_ns: int) -> None:
+        if step_ns <= 0:
+            raise ParameterError(f"step_ns={step_ns} must be > 0")
+        for name, cycle in cycle_ns.items():
+            if cycle <= 0 or cycle % step_ns:
+                raise ParameterError(
+                    f"cycle time of {name} ({cycle} ns) is not a positive multiple of step_ns={step_ns}"
+                )
+        self.cycle_ns = dict(cycle_ns)
+        self.step_ns = step_ns
+
+    @classmethod
+    def from_database(cls, step_ns: int, db: Database | None = None) -> Schedule:
+        """The schedule of every message of ``db`` (the package DBC by default), in DBC order."""
+        db = load_database() if db is None else db
+        return cls({m.name: cycle_time_ns(m) for m in db.messages}, step_ns)
+
+    def due(self, t_ns: int) -> tuple[str, ...]:
+        """Names of the messages due at tick ``t_ns`` (a multiple of ``step_ns``), in schedule order."""
+        if t_ns % self.step_ns:
+            raise ParameterError(f"t_ns={t_ns} is not a multiple of step_ns={self.step_ns}")
+        return tuple(name for name, cycle in self.cycle_ns.items() if t_ns % cycle == 0)

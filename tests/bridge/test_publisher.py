@@ -1,0 +1,202 @@
+"""The publisher (counters, timestamps, pacing, send errors) and the message schedule."""
+
+from __future__ import annotations
+
+import errno
+import time
+from collections import defaultdict
+
+import can
+import numpy as np
+import pytest
+
+from bridge.bus import open_bus
+from bridge.dbc import cycle_time_ns
+from bridge.errors import BusError, EncodeError
+from bridge.publisher import Publisher, Schedule
+from model.errors import ParameterError
+
+STEP_NS = 1_000_000  # 1 kHz physics
+
+
+class RecordingBus(can.BusABC):
+    """A bus that keeps what it is given and when (monotonic ns)."""
+
+    def __init__(self, fail_with: can.CanOperationError | None = None) -> None:
+        super().__init__(channel="recording")
+        self.channel_info = "recording"
+        self.sent: list[can.Message] = []
+        self.sent_at_ns: list[int] = []
+        self.fail_with = fail_with
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        if self.fail_with is not None:
+            raise self.fail_with
+        self.sent_at_ns.append(time.perf_counter_ns())
+        self.sent.append(msg)
+
+    def _recv_internal(self, timeout):
+        return None, False
+
+
+def _values(codec, name: str) -> dict[str, float]:
+    """Mid-range values of every signal but the Counter."""
+    return {
+        s.name: (s.raw_min + s.raw_max) // 2 * s.scale + s.offset
+        for s in codec[name].signals
+        if s.name != "Counter"
+    }
+
+
+def _publish_one_second(codec, bus) -> Publisher:
+    publisher = Publisher(bus, realtime=False, codec=codec, epoch_ns=0)
+    schedule = Schedule.from_database(STEP_NS)
+    for t_ns in range(0, 1_000_000_000, STEP_NS):
+        for name in schedule.due(t_ns):
+            publisher.send(name, _values(codec, name), t_ns)
+    return publisher
+
+
+def _drain(bus) -> list[can.Message]:
+    received = []
+    while (message := bus.recv(0)) is not None:
+        received.append(message)
+    return received
+
+
+def test_fast_mode_cycle_times_equal_the_dbc(db, codec):
+    sender, receiver = open_bus(channel="pub-fast"), open_bus(channel="pub-fast")
+    try:
+        start = time.perf_counter()
+        publisher = _publish_one_second(codec, sender)
+        elapsed = time.perf_counter() - start
+        received = _drain(receiver)
+    finally:
+        sender.shutdown()
+        receiver.shutdown()
+    assert elapsed < 1.0  # fast mode does not wait for simulated time
+    by_id = defaultdict(list)
+    for message in received:
+        by_id[message.arbitration_id].append(message)
+    assert publisher.frames_sent == len(received) == 1000 + 10 + 100 + 100 + 10 + 1
+    assert publisher.send_errors == 0
+    for message in db.messages:
+        frames = by_id[message.frame_id]
+        t_ns = np.array([round(m.timestamp * 1e9) for m in frames])
+        assert t_ns[0] == 0
+        assert set(np.diff(t_ns).tolist()) <= {cycle_time_ns(message)}
+        assert len(frames) == 1_000_000_000 // cycle_time_ns(message)
+        counters = [db.decode_message(message.frame_id, f.data)["Counter"] for f in frames]
+        assert counters == [k % 16 for k in range(len(frames))]
+
+
+def test_fast_mode_is_deterministic(codec):
+    runs = []
+    for _ in range(2):
+        bus = RecordingBus()
+        _publish_one_second(codec, bus)
+        runs.append([(m.arbitration_id, bytes(m.data), m.timestamp) for m in bus.sent])
+        bus.shutdown()
+    assert runs[0] == runs[1]
+
+
+def test_frame_carries_the_codec_bytes_and_the_epoch_stamp(codec):
+    bus = RecordingBus()
+    publisher = Publisher(bus, realtime=False, codec=codec, epoch_ns=1_700_000_000_000_000_000)
+    values = _values(codec, "RadarSpeed")
+    publisher.send("RadarSpeed", values, 0)
+    publisher.send("RadarSpeed", values, 10_000_000)
+    bus.shutdown()
+    assert bytes(bus.sent[1].data) == codec.encode("RadarSpeed", values | {"Counter": 1})
+    assert bus.sent[1].arbitration_id == 0x110 and not bus.sent[1].is_extended_id
+    # float seconds near 1.7e9 s resolve about 0.24 us, so the interval is exact only to that
+    assert bus.sent[1].timestamp - bus.sent[0].timestamp == pytest.approx(0.010, abs=1e-6)
+
+
+def test_counter_is_the_publishers_job(codec):
+    bus = RecordingBus()
+    publisher = Publisher(bus, realtime=False, codec=codec, epoch_ns=0)
+    with pytest.raises(EncodeError, match="Counter is added by the publisher"):
+        publisher.send("RadarSpeed", _values(codec, "RadarSpeed") | {"Counter": 3}, 0)
+    bus.shutdown()
+
+
+def test_full_queue_is_counted_and_the_counter_still_advances(db, codec):
+    sender = open_bus(channel="pub-full")
+    receiver = open_bus(channel="pub-full", rx_queue_size=1)
+    try:
+        publisher = Publisher(sender, realtime=False, codec=codec, epoch_ns=0, send_timeout_s=0)
+        results = [
+            publisher.send("WheelPickup", _values(codec, "WheelPickup"), k * 10_000_000) for k in range(3)
+        ]
+        assert results == [True, False, False]
+        assert (publisher.frames_sent, publisher.send_errors) == (1, 2)
+        receiver.recv(0)
+        assert publisher.send("WheelPickup", _values(codec, "WheelPickup"), 30_000_000)
+        assert db.decode_message(0x120, receiver.recv(0).data)["Counter"] == 3  # the gap shows as 2 lost
+    finally:
+        sender.shutdown()
+        receiver.shutdown()
+
+
+def test_closed_or_vanished_interface_raises_bus_error(codec):
+    bus = open_bus(channel="pub-closed")
+    publisher = Publisher(bus, realtime=False, codec=codec, epoch_ns=0)
+    bus.shutdown()
+    with pytest.raises(BusError, match="cannot send on VirtualBus"):
+        publisher.send("TorqueAmpConfig", _values(codec, "TorqueAmpConfig"), 0)
+
+    down = RecordingBus(
+        fail_with=can.CanOperationError("Failed to transmit: Network is down", errno.ENETDOWN)
+    )
+    with pytest.raises(BusError, match="interface is down"):
+        Publisher(down, realtime=False, codec=codec, epoch_ns=0).send(
+            "TorqueAmpConfig", _values(codec, "TorqueAmpConfig"), 0
+        )
+    down.shutdown()
+
+
+def test_realtime_pacing_over_one_second(codec):
+    bus = RecordingBus()
+    publisher = Publisher(bus, realtime=True, codec=codec, epoch_ns=0)
+    deadlines = [publisher.start_monotonic_ns + k * 10_000_000 for k in range(101)]
+    for k in range(101):
+        publisher.send("RadarSpeed", _values(codec, "RadarSpeed"), k * 10_000_000)
+    bus.shutdown()
+    late_ns = np.array(bus.sent_at_ns) - np.array(deadlines)
+    print(
+        f"\nreal-time pacing over 1 s: mean {late_ns.mean() / 1e3:.1f} us, "
+        f"max {late_ns.max() / 1e3:.1f} us, last {late_ns[-1] / 1e3:.1f} us late"
+    )
+    assert late_ns.min() >= 0  # never early
+    assert late_ns.max() < 20_000_000  # generous: a loaded 2-core machine
+    assert np.median(late_ns) < 2_000_000  # no accumulated drift
+    assert publisher.max_late_ns >= 0
+
+
+def test_schedule_due_messages(db):
+    schedule = Schedule.from_database(STEP_NS, db)
+    assert schedule.due(0) == tuple(m.name for m in db.messages)
+    assert schedule.due(1_000_000) == ("TorqueBridge",)
+    assert schedule.due(10_000_000) == ("TorqueBridge", "RadarSpeed", "WheelPickup")
+    assert schedule.due(100_000_000) == (
+        "TorqueBridge",
+        "TorqueAmpConfig",
+        "RadarSpeed",
+        "WheelPickup",
+        "K3GNDisplay",
+    )
+    counts = defaultdict(int)
+    for t_ns in range(0, 2_000_000_000, STEP_NS):
+        for name in schedule.due(t_ns):
+            counts[name] += 1
+    assert dict(counts) == {m.name: 2_000_000_000 // cycle_time_ns(m) for m in db.messages}
+
+
+def test_schedule_rejects_incompatible_steps():
+    with pytest.raises(ParameterError, match="not a positive multiple of step_ns=3000000"):
+        Schedule.from_database(3_000_000)
+    with pytest.raises(ParameterError, match="step_ns=0"):
+        Schedule({"A": 10}, 0)
+    with pytest.raises(ParameterError, match="t_ns=1500000"):
+        Schedule.from_database(STEP_NS).due(1_500_000)
