@@ -1,0 +1,61 @@
+"""The ``--rerun spawn|save PATH|serve|off`` option shared by the subcommands that log a run."""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+from daq.dashboard.dashboard import MODES, Dashboard
+from model.errors import ParameterError
+
+
+def add_rerun_arguments(parser: argparse.ArgumentParser, *, default: str = "off") -> None:
+    """Add ``--rerun MODE [PATH]`` and ``--rerun-bind ADDRESS`` to ``parser``.
+
+    The values are checked by :func:`dashboard_from_args` (a :class:`ParameterError` there ends as
+    one line on stderr, exit status 2).
+    """
+    group = parser.add_argument_group("Rerun dashboard")
+    group.add_argument(
+        "--rerun",
+        nargs="+",
+        default=[default],
+        metavar="MODE",
+        help=f"Rerun: spawn (a viewer), save PATH (.rrd), serve (web viewer) or off (default {default})",
+    )
+    group.add_argument(
+        "--rerun-bind",
+        default="127.0.0.1",
+        metavar="ADDRESS",
+        help="address 'serve' listens on (default 127.0.0.1, this machine only; 0.0.0.0 = every interface)",
+    )
+
+
+def parse_rerun_option(
+    values: list[str], default_save_path: str | os.PathLike[str] | None = None
+) -> tuple[str, str | None]:
+    """``(mode, path)`` from the words of ``--rerun``; ``save`` without PATH uses ``default_save_path``."""
+    mode, *rest = values
+    if mode not in MODES:
+        raise ParameterError(f"--rerun: unknown mode {mode!r} (expected one of {', '.join(MODES)})")
+    if mode == "save":
+        if len(rest) > 1:
+            raise ParameterError(f"--rerun save: takes one PATH, got {rest!r}")
+        path = rest[0] if rest else default_save_path
+        if path is None:
+            raise ParameterError("--rerun save: needs a PATH for the .rrd file")
+        return mode, os.fspath(path)
+    if rest:
+        raise ParameterError(f"--rerun {mode}: takes no PATH, got {rest!r}")
+    return mode, None
+
+
+def dashboard_from_args(
+    args: argparse.Namespace,
+    default_save_path: str | os.PathLike[str] | None = None,
+    *,
+    recording_name: str = "lgp30 run",
+) -> Dashboard:
+    """The :class:`Dashboard` the options of :func:`add_rerun_arguments` ask for."""
+    mode, path = parse_rerun_option(args.rerun, default_save_path)
+    return Dashboard(mode, path, recording_name=recording_name, bind=args.rerun_bind)

@@ -1,0 +1,251 @@
+"""The field engineer's figure of a run, in the papers' style (P2 Figs 12-16).
+
+Four panels along the 200 m path: (a) tractive force over distance with the model's prediction
+(Figs 12, 14), (b) tractive force against slip with the model's traction-slip curve (Figs 13, 15,
+16), (c) slip and predicted sinkage against their limits (Figs 6, 7), (d) true and theoretical speed
+with the K3GN display. Plotted in the papers' units (kN, %, km/h); invalid windows are left out
+(gaps), never drawn as zeros. Uses matplotlib's object API with the Agg canvas (no display, no
+pyplot state).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from daq.records import WindowBatch
+from model import parameters
+from model.errors import ParameterError
+
+MEASURED = "#1f77b4"
+MODEL = "#d62728"
+SLIP = "#1f77b4"
+SINKAGE = "#8c564b"
+LIMIT = "#d62728"
+CAUTION = "#e69f00"
+THEORETICAL = "#ff7f0e"
+K3GN = "#7f7f7f"
+
+KN_PER_N = 1e-3
+PCT = 100.0
+KMH_PER_MPS = 3.6
+
+
+def _masked(values: np.ndarray, valid: np.ndarray | None = None) -> np.ndarray:
+    """``values`` as floats with invalid or non-finite rows set to NaN (a gap in a line)."""
+    out = np.asarray(values, dtype=float).copy()
+    if valid is not None:
+        out[~np.asarray(valid, dtype=bool)] = np.nan
+    return out
+
+
+def _style(ax: Axes, title: str | None = None) -> None:
+    if title is not None:
+        ax.set_title(title, loc="left", fontsize=10, fontweight="bold")
+    ax.grid(True, color="0.88", linewidth=0.6)
+    ax.set_axisbelow(True)
+    for side in ("top", "right"):
+        ax.spines[side].set_visible(False)
+
+
+def _legend(ax: Axes, *, loc: str, ncols: int = 1) -> None:
+    """A frameless legend inside ``ax`` that the layout ignores (a wide one must not shrink the axes)."""
+    ax.legend(frameon=False, loc=loc, fontsize=8, ncols=ncols).set_in_layout(False)
+
+
+def _force_over_distance(ax: Axes, w: WindowBatch) -> None:
+    distance = np.asarray(w.distance_m, dtype=float)
+    measured = _masked(w.tractive_force_n, w.force_valid) * KN_PER_N
+    ax.plot(
+        distance, measured, color=MEASURED, linewidth=0.8, alpha=0.85, label="measured", gid="measured_force"
+    )
+    model = _masked(w.model_force_n) * KN_PER_N
+    ax.plot(distance, model, color=MODEL, linewidth=1.6, label="model at measured slip", gid="model_force")
+    ax.set_xlabel("travel distance [m]")
+    ax.set_ylabel("tractive force $F_t$ [kN]")
+    _style(ax, "(a) Tractive force along the path")
+    _legend(ax, loc="best")
+
+
+def _traction_slip(
+    ax: Axes, w: WindowBatch, model_curve: tuple[np.ndarray, np.ndarray] | None, critical_slip: float
+) -> None:
+    slip = np.asarray(w.slip, dtype=float)
+    force = np.asarray(w.tractive_force_n, dtype=float)
+    valid = np.asarray(w.force_valid, bool) & np.asarray(w.slip_valid, bool)
+    valid &= np.isfinite(slip) & np.isfinite(force)
+    ax.scatter(
+        slip[valid] * PCT,
+        force[valid] * KN_PER_N,
+        s=9,
+        color=MEASURED,
+        alpha=0.55,
+        linewidths=0,
+        label=f"measured ({int(valid.sum())} windows)",
+        gid="measured_points",
+    )
+    if model_curve is not None:
+        curve_slip, curve_force = model_curve
+        ax.plot(
+            curve_slip * PCT,
+            curve_force * KN_PER_N,
+            color=MODEL,
+            linewidth=1.6,
+            label="model",
+            gid="model_curve",
+        )
+    critical = critical_slip * PCT
+    ax.axvline(critical, color=LIMIT, linewidth=1.0, linestyle=":", label=f"critical slip {critical:g} %")
+    ax.set_xlabel("slip $i$ [%]")
+    ax.set_ylabel("tractive force $F_t$ [kN]")
+    _style(ax, "(b) Traction-slip relationship")
+    _legend(ax, loc="best")
+
+
+def _slip_and_sinkage(top: Axes, bottom: Axes, w: WindowBatch, limits: parameters.Limits) -> None:
+    distance = np.asarray(w.distance_m, dtype=float)
+    top.plot(
+        distance, _masked(w.slip, w.slip_valid) * PCT, color=SLIP, linewidth=1.0, label="slip", gid="slip"
+    )
+    critical = limits.critical_slip * PCT
+    top.axhline(critical, color=LIMIT, linewidth=1.0, linestyle=":", label=f"critical slip {critical:g} %")
+    top.set_ylabel("slip $i$ [%]")
+    top.tick_params(labelbottom=False)
+    _style(top, "(c) Slip and predicted sinkage against their limits")
+    _legend(top, loc="upper left", ncols=2)
+
+    bottom.plot(
+        distance,
+        _masked(w.predicted_sinkage_m),
+        color=SINKAGE,
+        linewidth=1.2,
+        label="predicted sinkage",
+        gid="sinkage",
+    )
+    critical = " / ".join(f"{z:.2f}" for z in limits.critical_sinkage_m)
+    for k, z in enumerate(limits.critical_sinkage_m):
+        label = f"critical sinkage {critical} m" if k == 0 else None
+        bottom.axhline(z, color=CAUTION, linewidth=0.9, linestyle="--", label=label)
+    clearance = limits.ground_clearance_m
+    bottom.axhline(
+        clearance, color=LIMIT, linewidth=0.9, linestyle="--", label=f"ground clearance {clearance:.2f} m"
+    )
+    bottom.set_ylim(0.0, clearance * 1.4)
+    bottom.set_xlabel("travel distance [m]")
+    bottom.set_ylabel("sinkage $z$ [m]")
+    _style(bottom)
+    _legend(bottom, loc="upper left", ncols=3)
+
+
+def _speeds(ax: Axes, w: WindowBatch) -> None:
+    distance = np.asarray(w.distance_m, dtype=float)
+    ax.plot(
+        distance,
+        _masked(w.v_true_mps) * KMH_PER_MPS,
+        color=MEASURED,
+        linewidth=1.0,
+        label="true (radar)",
+        gid="v_true",
+    )
+    ax.plot(
+        distance,
+        _masked(w.v_theoretical_mps) * KMH_PER_MPS,
+        color=THEORETICAL,
+        linewidth=1.0,
+        label="theoretical (wheel pickup)",
+        gid="v_theoretical",
+    )
+    ax.plot(
+        distance,
+        _masked(w.k3gn_display) * KMH_PER_MPS,
+        color=K3GN,
+        linewidth=0.8,
+        linestyle="--",
+        label="K3GN display",
+        gid="k3gn",
+    )
+    ax.set_xlabel("travel distance [m]")
+    ax.set_ylabel("speed [km/h]")
+    ax.set_ylim(bottom=0.0)
+    _style(ax, "(d) True and theoretical speed")
+    _legend(ax, loc="best")
+
+
+def run_figure(
+    windows: WindowBatch,
+    *,
+    model_curve: tuple[np.ndarray, np.ndarray] | None = None,
+    limits: parameters.Limits | None = None,
+    title: str = "LGP-30 traction run",
+    size_in: tuple[float, float] = (12.0, 8.0),
+) -> Figure:
+    """The 2x2 figure of a run (see the module docstring); not drawn until saved.
+
+    :model_curve: (slip [-], tractive force [N]) of the model's traction-slip curve, or None;
+    :limits: mobility limits, default the papers' (:func:`model.parameters.limits`);
+    :size_in: figure width and height [in].
+    """
+    if len(windows) == 0:
+        raise ParameterError("plot_run: windows is empty (no window to plot)")
+    if model_curve is not None:
+        curve = tuple(np.asarray(c, dtype=float) for c in model_curve)
+        if len(curve) != 2 or curve[0].ndim != 1 or curve[0].shape != curve[1].shape:
+            shapes = [c.shape for c in curve]
+            raise ParameterError(
+                f"plot_run: model_curve must be two 1-D arrays of equal length, got {shapes}"
+            )
+        model_curve = (curve[0], curve[1])
+    limits = limits or parameters.limits()
+    fig = Figure(figsize=size_in, layout="constrained")
+    FigureCanvasAgg(fig)
+    grid = fig.add_gridspec(2, 2)
+    force = fig.add_subplot(grid[0, 0])
+    _force_over_distance(force, windows)
+    _traction_slip(fig.add_subplot(grid[0, 1]), windows, model_curve, limits.critical_slip)
+    along = grid[1, 0].subgridspec(2, 1, hspace=0.05)
+    slip = fig.add_subplot(along[0], sharex=force)
+    _slip_and_sinkage(slip, fig.add_subplot(along[1], sharex=force), windows, limits)
+    _speeds(fig.add_subplot(grid[1, 1], sharex=force), windows)
+    fig.suptitle(title, fontsize=13, fontweight="bold")
+    fig.supxlabel(_summary(windows), fontsize=9, color="0.35")
+    return fig
+
+
+def _summary(w: WindowBatch) -> str:
+    """One line: distance, valid windows, mean slip, mean measured vs model force where both exist."""
+    valid = np.asarray(w.force_valid, bool) & np.isfinite(np.asarray(w.tractive_force_n, dtype=float))
+    slip = _masked(w.slip, w.slip_valid)
+    distance = np.nanmax(np.asarray(w.distance_m, dtype=float), initial=0.0)
+    parts = [f"{distance:.0f} m", f"{int(valid.sum())}/{len(w)} windows with a valid force"]
+    if np.isfinite(slip).any():
+        parts.append(f"mean slip {np.nanmean(slip) * PCT:.0f} %")
+    model = _masked(w.model_force_n)
+    both = valid & np.isfinite(model)
+    if both.any():
+        measured = np.mean(np.asarray(w.tractive_force_n, dtype=float)[both]) * KN_PER_N
+        parts.append(
+            f"mean $F_t$ {measured:.1f} kN measured vs {np.mean(model[both]) * KN_PER_N:.1f} kN model"
+        )
+    return ", ".join(parts)
+
+
+def plot_run(
+    windows: WindowBatch,
+    out_png: str | os.PathLike[str],
+    *,
+    model_curve: tuple[np.ndarray, np.ndarray] | None = None,
+    limits: parameters.Limits | None = None,
+    title: str = "LGP-30 traction run",
+    size_in: tuple[float, float] = (12.0, 8.0),
+    dpi: int = 150,
+) -> Path:
+    """Write the run's figure to ``out_png`` (``size_in * dpi`` pixels); returns its path."""
+    fig = run_figure(windows, model_curve=model_curve, limits=limits, title=title, size_in=size_in)
+    path = Path(out_png)
+    fig.savefig(path, dpi=dpi, format="png")
+    return path

@@ -1,0 +1,78 @@
+"""The field engineer's run figure: written at the asked size, invalid windows left out."""
+
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from daq.plots import plot_run, run_figure
+from model.errors import ParameterError
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def png_size(path: Path) -> tuple[int, int]:
+    """(width, height) in pixels from the PNG's IHDR chunk."""
+    head = path.read_bytes()[:24]
+    assert head[:8] == PNG_SIGNATURE and head[12:16] == b"IHDR"
+    return struct.unpack(">II", head[16:24])
+
+
+def model_curve() -> tuple[np.ndarray, np.ndarray]:
+    slip = np.linspace(0.0, 1.0, 50)
+    return slip, 12_000.0 * (1.0 - np.exp(-slip / 0.12))
+
+
+def line(fig, gid: str):
+    (found,) = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_gid() == gid]
+    return found
+
+
+def test_png_is_written_at_the_asked_size(tmp_path: Path, make_windows) -> None:
+    out = plot_run(make_windows(50, invalid=[10]), tmp_path / "run.png", model_curve=model_curve(), title="t")
+    assert out == tmp_path / "run.png"
+    assert png_size(out) == (1800, 1200)
+    small = plot_run(
+        make_windows(5), tmp_path / "small.png", model_curve=None, title="t", size_in=(8, 6), dpi=50
+    )
+    assert png_size(small) == (400, 300)
+
+
+def test_invalid_windows_are_gaps_not_zeros(make_windows) -> None:
+    windows = make_windows(20, invalid=[4, 5, 12])
+    fig = run_figure(windows, model_curve=model_curve(), title="t")
+    force_kn = line(fig, "measured_force").get_ydata()
+    assert np.isnan(force_kn[[4, 5, 12]]).all()
+    assert np.isfinite(np.delete(force_kn, [4, 5, 12])).all()
+    assert force_kn[6] == pytest.approx(11.0)  # 5 kN + 1 kN per window, plotted in kN
+    slip_pct = line(fig, "slip").get_ydata()
+    assert np.isnan(slip_pct[[4, 5, 12]]).all() and slip_pct[0] == pytest.approx(20.0)
+    (points,) = [c for ax in fig.axes for c in ax.collections if c.get_gid() == "measured_points"]
+    offsets = np.asarray(points.get_offsets())
+    assert offsets.shape == (17, 2)
+    assert np.all(offsets[:, 1] >= 5.0)  # no invalid window drawn at 0 kN
+
+
+def test_model_curve_is_drawn_in_paper_units(make_windows) -> None:
+    slip, force = model_curve()
+    fig = run_figure(make_windows(5), model_curve=(slip, force), title="t")
+    curve = line(fig, "model_curve")
+    np.testing.assert_allclose(curve.get_xdata(), slip * 100.0)
+    np.testing.assert_allclose(curve.get_ydata(), force / 1000.0)
+
+
+def test_axes_are_labelled_with_units(make_windows) -> None:
+    fig = run_figure(make_windows(5), title="t")
+    labels = [ax.get_ylabel() for ax in fig.axes] + [ax.get_xlabel() for ax in fig.axes]
+    for unit in ("[kN]", "[%]", "[m]", "[km/h]"):
+        assert any(unit in label for label in labels), unit
+
+
+def test_empty_run_and_bad_model_curve_are_refused(make_windows) -> None:
+    with pytest.raises(ParameterError, match="windows is empty"):
+        run_figure(make_windows(0), title="t")
+    with pytest.raises(ParameterError, match="model_curve"):
+        run_figure(make_windows(5), model_curve=(np.zeros(3), np.zeros(4)), title="t")
