@@ -1,0 +1,144 @@
+"""Electromagnetic (variable-reluctance) wheel pickup: tooth pulses behind a comparator (DBC WheelPickup).
+
+Model (docs/instruments.md section 3; instruments.md section 5): a toothed wheel of N teeth turning
+at i |omega| (gear ratio i from the toothed wheel to the road wheel) gives the tooth frequency
+f = N i |omega| / (2 pi) [Hz] and a p-p amplitude A = k f exp(-(g - g_ref) / g_0) [V] (air gap g).
+A comparator arms at A >= A_arm and disarms below A_disarm < A_arm (hysteresis): no pulses at very low
+speed. Each tooth edge sits at its nominal pitch plus a fixed pitch error (drawn once), with a timing
+jitter.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from model.errors import ParameterError
+from sensors.config import bounded, check_bounds, load_params
+from sensors.noise import NormalStream
+from sensors.pulses import PhaseEdges, PulseInput
+
+if TYPE_CHECKING:
+    from model.plant.truth import Truth
+
+SECTION = "pickup"
+#: faults of :meth:`WheelPickup.inject`: one tooth gives no pulse; the coil is open (no signal)
+FAULTS = ("missing_pulse", "open_coil")
+#: the DBC's largest Amplitude [V]
+MAX_AMPLITUDE_V = 51.0
+#: the largest tooth pitch error kept [pitch] (keeps the edges in order)
+_MAX_PITCH_ERROR = 0.45
+
+
+@dataclass(frozen=True, slots=True)
+class WheelPickupParams:
+    """Toothed wheel, pickup amplitude law, comparator thresholds and timing errors (units in the names)."""
+
+    teeth: int = bounded(ge=1, le=10000)
+    gear_ratio: float = bounded(gt=0.0)
+    amplitude_vpp_per_hz: float = bounded(gt=0.0)
+    air_gap_mm: float = bounded(gt=0.0)
+    reference_air_gap_mm: float = bounded(gt=0.0)
+    air_gap_decay_mm: float = bounded(gt=0.0)
+    arm_threshold_vpp: float = bounded(gt=0.0)
+    disarm_threshold_vpp: float = bounded(gt=0.0)
+    edge_jitter_s: float = bounded(ge=0.0, lt=1e-3)
+    tooth_pitch_error_rms: float = bounded(ge=0.0, lt=0.15)
+
+    def __post_init__(self) -> None:
+        check_bounds(self, SECTION)
+        if self.disarm_threshold_vpp > self.arm_threshold_vpp:
+            raise ParameterError(
+                f"{SECTION}.disarm_threshold_vpp = {self.disarm_threshold_vpp!r}: must not exceed "
+                f"arm_threshold_vpp = {self.arm_threshold_vpp!r}"
+            )
+
+    @classmethod
+    def from_config(cls, path: str | Path | None = None) -> WheelPickupParams:
+        """The ``[pickup]`` table of ``path`` (default: the packaged instruments.toml)."""
+        return load_params(cls, SECTION, path)
+
+    def tooth_frequency_hz(self, wheel_omega_radps: float) -> float:
+        """Tooth frequency f = N i |omega| / (2 pi) [Hz]."""
+        return self.teeth * self.gear_ratio * abs(wheel_omega_radps) / (2.0 * math.pi)
+
+    def amplitude_vpp(self, frequency_hz: float) -> float:
+        """Peak-to-peak pickup voltage A = k f exp(-(g - g_ref) / g_0) [V]."""
+        gap = (self.air_gap_mm - self.reference_air_gap_mm) / self.air_gap_decay_mm
+        return self.amplitude_vpp_per_hz * frequency_hz * math.exp(-gap)
+
+
+@dataclass(frozen=True, slots=True)
+class WheelPickupReading:
+    """DBC message WheelPickup without Counter: count (wraps 2^16), rate [Hz], edge age [s], A [V p-p]."""
+
+    pulse_count: int
+    pulse_rate: float
+    last_edge_age: float
+    amplitude: float
+    armed: bool
+
+
+class WheelPickup:
+    """The emulated wheel pickup, its comparator and counter/timer input.
+
+    Faults (:data:`FAULTS`): ``missing_pulse`` (tooth 0 gives no pulse: teeth - 1 pulses per
+    revolution), ``open_coil`` (amplitude 0, never armed, no pulses).
+    """
+
+    def __init__(self, params: WheelPickupParams, rng: np.random.Generator) -> None:
+        self.params = params
+        pitch_rng, jitter_rng = rng.spawn(2)
+        pitch = params.tooth_pitch_error_rms * pitch_rng.standard_normal(params.teeth)
+        self._pitch_error = np.clip(pitch - pitch.mean(), -_MAX_PITCH_ERROR, _MAX_PITCH_ERROR)
+        self._input = PulseInput(params.edge_jitter_s, NormalStream(jitter_rng))
+        self._edges: PhaseEdges | None = None
+        self._faults: set[str] = set()
+        self._last_ns: int | None = None
+        self._last_angle_rad = 0.0
+        self._amplitude = 0.0
+        self._armed = False
+
+    def inject(self, fault: str, active: bool) -> None:
+        """Switch ``fault`` (one of :data:`FAULTS`) on or off."""
+        if fault not in FAULTS:
+            raise ParameterError(f"pickup fault {fault!r}: unknown (expected one of {', '.join(FAULTS)})")
+        (self._faults.add if active else self._faults.discard)(fault)
+
+    def update(self, t_ns: int, truth: Truth) -> None:
+        """Advance to ``t_ns``: comparator state from the amplitude, then the tooth edges passed."""
+        p = self.params
+        teeth_per_rad = p.teeth * p.gear_ratio / (2.0 * math.pi)
+        if self._last_ns is not None and t_ns <= self._last_ns:
+            raise ParameterError(f"pickup update t_ns = {t_ns}: not after the previous step {self._last_ns}")
+        frequency = p.tooth_frequency_hz(truth.wheel_omega_radps)
+        self._amplitude = 0.0 if "open_coil" in self._faults else p.amplitude_vpp(frequency)
+        threshold = p.disarm_threshold_vpp if self._armed else p.arm_threshold_vpp
+        self._armed = self._amplitude >= threshold and "open_coil" not in self._faults
+        if self._edges is None or self._last_ns is None:  # the first step sets the phase
+            self._edges = PhaseEdges(self._pitch_error, truth.wheel_angle_rad * teeth_per_rad)
+        else:
+            step_start_ns = self._last_ns
+            dphase = abs(truth.wheel_angle_rad - self._last_angle_rad) * teeth_per_rad
+            for tooth, fraction in self._edges.advance(dphase):
+                missing = "missing_pulse" in self._faults and tooth % p.teeth == 0
+                if self._armed and not missing:
+                    t_edge = step_start_ns + round(fraction * (t_ns - step_start_ns))
+                    self._input.edge(t_edge, step_start_ns, t_ns)
+        self._last_ns = t_ns
+        self._last_angle_rad = truth.wheel_angle_rad
+
+    def read(self, t_ns: int) -> WheelPickupReading:
+        """The WheelPickup signals at ``t_ns`` (edges counted up to the latest physics step)."""
+        pulses = self._input.sample(t_ns)
+        return WheelPickupReading(
+            pulse_count=pulses.pulse_count,
+            pulse_rate=pulses.pulse_rate,
+            last_edge_age=pulses.last_edge_age,
+            amplitude=min(self._amplitude, MAX_AMPLITUDE_V),
+            armed=self._armed,
+        )

@@ -1,0 +1,99 @@
+"""Pulse-train instruments: edges from a growing phase, and the counter/timer input that times them.
+
+The radar and the wheel pickup both turn a kinematic phase (pulses travelled) into edges: edge ``n``
+happens where the phase crosses ``n + offsets[n % len(offsets)]`` (offsets model a tooth-pitch error;
+zeros for the radar). The counter/timer input counts the edges, wraps the count like the DBC's
+16-bit ``PulseCount``, and reports the rate of the last period and the age of the last edge.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from sensors.noise import NormalStream
+
+#: the DBC's PulseCount wraps at 2^16
+COUNT_MODULUS = 1 << 16
+#: the DBC's largest LastEdgeAge [s] (16 bits of 10 us)
+MAX_EDGE_AGE_S = 0.65535
+#: the DBC's largest PulseRate [Hz] (16 bits of 0.1 Hz)
+MAX_PULSE_RATE_HZ = 6553.5
+
+
+class PhaseEdges:
+    """Edges of a pulse train whose phase (in pulses) only grows.
+
+    :offsets: threshold offset of each pulse position, in pulses (|offset| < 0.5), cyclic.
+    :phase: the starting phase [pulses].
+    """
+
+    def __init__(self, offsets: np.ndarray, phase: float) -> None:
+        self._offsets = [float(x) for x in offsets]
+        self.phase = phase
+        n = int(np.floor(phase))
+        while n + self._offsets[n % len(self._offsets)] <= phase:
+            n += 1
+        self._next = n
+
+    def advance(self, dphase: float) -> Iterator[tuple[int, float]]:
+        """Grow the phase by ``dphase >= 0``; yield (pulse index, fraction of the step) per edge crossed."""
+        start = self.phase
+        self.phase = start + dphase
+        while (threshold := self._next + self._offsets[self._next % len(self._offsets)]) <= self.phase:
+            yield self._next, min((threshold - start) / dphase, 1.0)
+            self._next += 1
+
+
+@dataclass(frozen=True, slots=True)
+class PulseSample:
+    """What a counter/timer input reports at one instant (DBC units).
+
+    :pulse_count: cumulative edges modulo 2^16; :pulse_rate: 1 / last period [Hz], 0 without a
+    period; :last_edge_age: time since the last edge [s], clipped to 0.65535.
+    """
+
+    pulse_count: int
+    pulse_rate: float
+    last_edge_age: float
+
+
+class PulseInput:
+    """Counter/timer input fed with edges that carry a Gaussian timing jitter.
+
+    :jitter_s: rms timing jitter of an edge [s]; :normals: its random source. An edge time is
+    clamped to the physics step it fell in and after the previous edge, so time order is kept.
+    """
+
+    def __init__(self, jitter_s: float, normals: NormalStream) -> None:
+        self._jitter_ns = jitter_s * 1e9
+        self._normals = normals
+        self._count = 0
+        self._last_ns: int | None = None
+        self._period_ns: int | None = None
+
+    def edge(self, t_ns: int, step_start_ns: int, step_end_ns: int) -> None:
+        """Record an edge nominally at ``t_ns`` inside the step [step_start_ns, step_end_ns]."""
+        jittered = t_ns + round(self._jitter_ns * self._normals.draw())
+        earliest = step_start_ns if self._last_ns is None else max(step_start_ns, self._last_ns)
+        jittered = min(max(jittered, earliest), step_end_ns)
+        if self._last_ns is not None:
+            self._period_ns = jittered - self._last_ns
+        self._last_ns = jittered
+        self._count += 1
+
+    def sample(self, t_ns: int) -> PulseSample:
+        """The count, rate and last-edge age at ``t_ns`` (not before the last edge).
+
+        The rate is 1 / max(last period, age): it falls once the current period outlasts the last
+        one, and is 0 when no period is known or the age reaches 0.65535 s.
+        """
+        if self._last_ns is None:
+            return PulseSample(self._count % COUNT_MODULUS, 0.0, MAX_EDGE_AGE_S)
+        age_s = max(t_ns - self._last_ns, 0) * 1e-9
+        rate = 0.0
+        if self._period_ns is not None and age_s < MAX_EDGE_AGE_S:
+            rate = min(1e9 / max(self._period_ns, t_ns - self._last_ns, 1), MAX_PULSE_RATE_HZ)
+        return PulseSample(self._count % COUNT_MODULUS, rate, min(age_s, MAX_EDGE_AGE_S))

@@ -1,0 +1,178 @@
+"""Doppler ground-speed radar: square-wave pulses proportional to true ground speed (DBC RadarSpeed).
+
+Model (docs/instruments.md section 2; instruments.md section 4): the output frequency is
+f = n_m |v| s (1 + e(t)) [Hz], with n_m the pulses per metre (130, ISO 11786), the scale error
+s = (1 + c) cos(theta + delta) / cos(theta) (calibration error c, mounting angle theta, mounting error
+delta), and e(t) an Ornstein-Uhlenbeck relative speed noise (beam spread). Edges come from the
+travelled distance |dx| n_m s (1 + e) with a timing jitter. No output (SignalValid 0) below the lock
+speed or during a dropout (random, a Poisson process of exponential durations, or injected).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from model.errors import ParameterError
+from sensors.config import bounded, check_bounds, load_params
+from sensors.noise import NormalStream, OrnsteinUhlenbeck
+from sensors.pulses import PhaseEdges, PulseInput
+
+if TYPE_CHECKING:
+    from model.plant.truth import Truth
+
+SECTION = "radar"
+#: faults of :meth:`DopplerRadar.inject`: the radar loses its signal (no pulses, SignalValid 0)
+FAULTS = ("dropout",)
+_KMH = 1 / 3.6
+
+
+@dataclass(frozen=True, slots=True)
+class RadarParams:
+    """Radar constant, scale errors, noise, lock speed and dropouts (units in the names)."""
+
+    pulses_per_m: float = bounded(gt=0.0)
+    mount_angle_deg: float = bounded(gt=0.0, lt=90.0)
+    mount_angle_error_deg: float = bounded(gt=-30.0, lt=30.0)
+    calibration_error: float = bounded(gt=-0.5, lt=0.5)
+    speed_noise_rms: float = bounded(ge=0.0, lt=0.5)
+    speed_noise_correlation_time_s: float = bounded(gt=0.0)
+    edge_jitter_s: float = bounded(ge=0.0, lt=1e-3)
+    lock_speed_kmh: float = bounded(ge=0.0)
+    quality_at_lock_pct: float = bounded(ge=0.0, le=100.0)
+    full_quality_speed_kmh: float = bounded(gt=0.0)
+    dropout_rate_per_s: float = bounded(ge=0.0)
+    dropout_mean_duration_s: float = bounded(gt=0.0)
+
+    def __post_init__(self) -> None:
+        check_bounds(self, SECTION)
+        if not 0.0 < self.mount_angle_deg + self.mount_angle_error_deg < 90.0:
+            raise ParameterError(
+                f"{SECTION}.mount_angle_error_deg = {self.mount_angle_error_deg!r}: the true angle "
+                f"mount_angle_deg + mount_angle_error_deg must lie in (0, 90) deg"
+            )
+        if self.full_quality_speed_kmh <= self.lock_speed_kmh:
+            raise ParameterError(
+                f"{SECTION}.full_quality_speed_kmh = {self.full_quality_speed_kmh!r}: must exceed "
+                f"lock_speed_kmh = {self.lock_speed_kmh!r}"
+            )
+
+    @classmethod
+    def from_config(cls, path: str | Path | None = None) -> RadarParams:
+        """The ``[radar]`` table of ``path`` (default: the packaged instruments.toml)."""
+        return load_params(cls, SECTION, path)
+
+    @property
+    def scale(self) -> float:
+        """Systematic scale of the reading, (1 + c) cos(theta + delta) / cos(theta)."""
+        theta = math.radians(self.mount_angle_deg)
+        delta = math.radians(self.mount_angle_error_deg)
+        return (1.0 + self.calibration_error) * math.cos(theta + delta) / math.cos(theta)
+
+
+@dataclass(frozen=True, slots=True)
+class RadarSpeedReading:
+    """DBC message RadarSpeed without Counter: count (wraps 2^16), rate [Hz], edge age [s], quality [%]."""
+
+    pulse_count: int
+    pulse_rate: float
+    last_edge_age: float
+    quality: int
+    signal_valid: bool
+
+
+class DopplerRadar:
+    """The emulated Doppler radar and its counter/timer input.
+
+    Faults (:data:`FAULTS`): ``dropout`` (no pulses, Quality 0, SignalValid 0 while active).
+    """
+
+    def __init__(self, params: RadarParams, rng: np.random.Generator) -> None:
+        self.params = params
+        noise_rng, jitter_rng, self._dropout_rng = rng.spawn(3)
+        self._speed_error = OrnsteinUhlenbeck(
+            params.speed_noise_rms, params.speed_noise_correlation_time_s, NormalStream(noise_rng)
+        )
+        self._input = PulseInput(params.edge_jitter_s, NormalStream(jitter_rng))
+        self._edges = PhaseEdges(np.zeros(1), 0.0)
+        self._faults: set[str] = set()
+        self._last_ns: int | None = None
+        self._last_position_m = 0.0
+        self._dropout_start_ns = math.inf
+        self._dropout_end_ns = -math.inf
+        self._locked = False
+        self._quality = 0
+        #: the present output frequency [Hz] (0 without lock), fed to the K3GN's F/V conditioner
+        self.frequency_hz = 0.0
+
+    def inject(self, fault: str, active: bool) -> None:
+        """Switch ``fault`` (one of :data:`FAULTS`) on or off."""
+        if fault not in FAULTS:
+            raise ParameterError(f"radar fault {fault!r}: unknown (expected one of {', '.join(FAULTS)})")
+        (self._faults.add if active else self._faults.discard)(fault)
+
+    def update(self, t_ns: int, truth: Truth) -> None:
+        """Advance to ``t_ns``: count the edges of the distance travelled since the previous step."""
+        p = self.params
+        if self._last_ns is None:
+            self._dropout_end_ns = t_ns
+            step_start_ns = t_ns
+            dphase = 0.0
+            factor = p.scale * (1.0 + self._speed_error.value)
+        else:
+            if t_ns <= self._last_ns:
+                raise ParameterError(
+                    f"radar update t_ns = {t_ns}: not after the previous step {self._last_ns}"
+                )
+            step_start_ns = self._last_ns
+            factor = p.scale * (1.0 + self._speed_error.step((t_ns - self._last_ns) * 1e-9))
+            dphase = abs(truth.position_m - self._last_position_m) * p.pulses_per_m * factor
+        speed = abs(truth.speed_true_mps)
+        self._locked = (
+            speed >= p.lock_speed_kmh * _KMH and "dropout" not in self._faults and not self._in_dropout(t_ns)
+        )
+        for _, fraction in self._edges.advance(dphase):
+            if self._locked:
+                self._input.edge(
+                    step_start_ns + round(fraction * (t_ns - step_start_ns)), step_start_ns, t_ns
+                )
+        self._last_ns = t_ns
+        self._last_position_m = truth.position_m
+        self.frequency_hz = speed * p.pulses_per_m * factor if self._locked else 0.0
+        self._quality = self._quality_pct(speed) if self._locked else 0
+
+    def read(self, t_ns: int) -> RadarSpeedReading:
+        """The RadarSpeed signals at ``t_ns`` (edges counted up to the latest physics step)."""
+        pulses = self._input.sample(t_ns)
+        return RadarSpeedReading(
+            pulse_count=pulses.pulse_count,
+            pulse_rate=pulses.pulse_rate,
+            last_edge_age=pulses.last_edge_age,
+            quality=self._quality,
+            signal_valid=self._locked,
+        )
+
+    def _quality_pct(self, speed_mps: float) -> int:
+        """Quality rising linearly from quality_at_lock_pct at the lock speed to 100 % at full speed."""
+        p = self.params
+        lock, full = p.lock_speed_kmh * _KMH, p.full_quality_speed_kmh * _KMH
+        share = min(max((speed_mps - lock) / (full - lock), 0.0), 1.0)
+        return round(p.quality_at_lock_pct + (100.0 - p.quality_at_lock_pct) * share)
+
+    def _in_dropout(self, t_ns: int) -> bool:
+        """Whether a random dropout covers ``t_ns`` (next one drawn when the last has ended)."""
+        p = self.params
+        while t_ns >= self._dropout_end_ns:
+            if p.dropout_rate_per_s == 0.0:
+                self._dropout_start_ns = self._dropout_end_ns = math.inf
+                break
+            gap_s = self._dropout_rng.exponential(1.0 / p.dropout_rate_per_s)
+            self._dropout_start_ns = self._dropout_end_ns + gap_s * 1e9
+            self._dropout_end_ns = (
+                self._dropout_start_ns + self._dropout_rng.exponential(p.dropout_mean_duration_s) * 1e9
+            )
+        return self._dropout_start_ns <= t_ns

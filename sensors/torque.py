@@ -1,0 +1,333 @@
+"""Hub torque transducer: shaft shear -> 4-arm bridge -> amplifier and low-pass -> 24-bit ADC counts.
+
+The chain (docs/instruments.md section 1; instruments.md 3.1-3.2):
+
+- shear stress of the hub section, tau = 16 T D / (pi (D^4 - d^4)) [Pa] (d = 0: solid shaft);
+- strain at +-45 deg, eps45 = tau / (2 G);
+- the bridge of two +-45 deg rosettes (arms R(1 +- k eps45)), solved as a circuit, so that
+  Vout/Vex = k eps45, a shunt Rs across one arm adds R / (2R + 4Rs), and an open or shorted arm shows
+  in the excitation current Vex / R_bridge (x0.5 or x1.5);
+- zero offset, temperature zero drift and amplifier noise referred to the bridge [uV/V];
+- amplifier gain (with a gain drift per K), Butterworth low-pass discretised at the physics step,
+  output rails; ADC of 24 bits over +-AdcFullScale, clipping flagged as Overrange.
+
+The paper's "20.04 mV/V per N·m" is read as the end-to-end sensitivity of such a chain [mV of
+amplifier output per N·m]; see :func:`chain_sensitivity_v_per_nm` and docs/instruments.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy import signal
+
+from model.errors import ParameterError
+from sensors.config import bounded, check_bounds, load_params
+from sensors.noise import NormalStream, OrnsteinUhlenbeck
+
+if TYPE_CHECKING:
+    from model.plant.truth import Truth
+
+SECTION = "torque"
+#: faults of :meth:`TorqueTransducer.inject`: an open or a shorted bridge arm, a saturated amplifier
+FAULTS = ("open_arm", "short_arm", "saturation")
+#: ADC counts per full scale (signed 24 bits: -2^23 .. 2^23 - 1)
+ADC_HALF_RANGE = 1 << 23
+#: an open bridge arm, as a resistance [Ohm]
+_OPEN_OHM = 1e15
+
+
+@dataclass(frozen=True, slots=True)
+class TorqueTransducerParams:
+    """Hub section, bridge, amplifier, ADC and drift of the torque chain (units in the names)."""
+
+    shaft_outer_diameter_m: float = bounded(gt=0.0)
+    shaft_inner_diameter_m: float = bounded(ge=0.0)
+    shear_modulus_pa: float = bounded(gt=0.0)
+    gauge_factor: float = bounded(gt=0.0)
+    gauge_resistance_ohm: float = bounded(gt=0.0)
+    excitation_v: float = bounded(gt=0.0, le=13.107)
+    amplifier_gain: int = bounded(ge=1, le=65535)
+    filter_cutoff_hz: float = bounded(gt=0.0, le=65535.0)
+    filter_order: int = bounded(ge=1, le=2)
+    amplifier_rail_v: float = bounded(gt=0.0)
+    adc_full_scale_v: float = bounded(gt=0.0, le=25.5)
+    zero_offset_uv_per_v: float = bounded(gt=-1e5, lt=1e5)
+    noise_uv_per_v_rms: float = bounded(ge=0.0)
+    zero_drift_uv_per_v_per_k: float = bounded()
+    gain_drift_ppm_per_k: float = bounded(gt=-1e4, lt=1e4)
+    reference_temperature_c: float = bounded(gt=-273.15)
+    ambient_temperature_c: float = bounded(gt=-273.15)
+    warmup_rise_k: float = bounded()
+    warmup_time_constant_s: float = bounded(gt=0.0)
+    temperature_fluctuation_k_rms: float = bounded(ge=0.0)
+    temperature_correlation_time_s: float = bounded(gt=0.0)
+    shunt_resistance_ohm: float = bounded(gt=0.0)
+    excitation_current_min_ratio: float = bounded(gt=0.0, lt=1.0)
+    excitation_current_max_ratio: float = bounded(gt=1.0)
+
+    def __post_init__(self) -> None:
+        check_bounds(self, SECTION)
+        if self.shaft_inner_diameter_m >= self.shaft_outer_diameter_m:
+            raise ParameterError(
+                f"{SECTION}.shaft_inner_diameter_m = {self.shaft_inner_diameter_m!r}: must be below "
+                f"shaft_outer_diameter_m = {self.shaft_outer_diameter_m!r}"
+            )
+
+    @classmethod
+    def from_config(cls, path: str | Path | None = None) -> TorqueTransducerParams:
+        """The ``[torque]`` table of ``path`` (default: the packaged instruments.toml)."""
+        return load_params(cls, SECTION, path)
+
+
+@dataclass(frozen=True, slots=True)
+class TorqueBridgeReading:
+    """DBC message TorqueBridge without Counter: counts, flags, excitation sense [V] and current [mA]."""
+
+    bridge_counts: int
+    overrange: bool
+    shunt_cal_active: bool
+    excitation_fault: bool
+    excitation_sense: float
+    excitation_current: float
+
+
+@dataclass(frozen=True, slots=True)
+class TorqueAmpConfigReading:
+    """DBC message TorqueAmpConfig without Counter: gain, cut-off [Hz], hub temperature [degC], ADC FS [V]."""
+
+    amplifier_gain: int
+    filter_cutoff: float
+    amplifier_temp: float
+    adc_full_scale: float
+
+
+@dataclass(frozen=True, slots=True)
+class TorqueCalibration:
+    """Datasheet calibration of the chain, from counts to hub torque.
+
+    :sensitivity_mv_per_v_per_nm: bridge output per N·m [mV/V/(N·m)]; :zero_mv_per_v: bridge output
+    at zero torque and the reference temperature [mV/V]; :amplifier_gain, :excitation_v [V],
+    :adc_full_scale_v [V]: the nominal conditioning.
+    """
+
+    sensitivity_mv_per_v_per_nm: float
+    zero_mv_per_v: float
+    amplifier_gain: float
+    excitation_v: float
+    adc_full_scale_v: float
+
+    def mv_per_v(self, counts: np.ndarray | float) -> np.ndarray | float:
+        """Bridge output [mV/V]: 1000 (counts / 2^23 AdcFullScale) / gain / Vex (docs/architecture.md)."""
+        volts = np.asarray(counts, dtype=float) / ADC_HALF_RANGE * self.adc_full_scale_v
+        return 1e3 * volts / self.amplifier_gain / self.excitation_v
+
+    def torque_nm(self, counts: np.ndarray | float) -> np.ndarray | float:
+        """Hub torque [N·m] from ADC counts."""
+        return (self.mv_per_v(counts) - self.zero_mv_per_v) / self.sensitivity_mv_per_v_per_nm
+
+
+def shear_stress_pa(torque_nm: np.ndarray | float, params: TorqueTransducerParams) -> np.ndarray | float:
+    """Torsional shear stress at the hub surface, tau = 16 T D / (pi (D^4 - d^4)) [Pa]."""
+    d_out, d_in = params.shaft_outer_diameter_m, params.shaft_inner_diameter_m
+    return 16.0 * np.asarray(torque_nm, dtype=float) * d_out / (math.pi * (d_out**4 - d_in**4))
+
+
+def bridge_sensitivity_per_nm(params: TorqueTransducerParams) -> float:
+    """Bare-bridge output per N·m, k eps45 / T = 8 k D / (pi G (D^4 - d^4)) [V/V/(N·m)]."""
+    return float(params.gauge_factor * shear_stress_pa(1.0, params) / (2.0 * params.shear_modulus_pa))
+
+
+def chain_sensitivity_v_per_nm(params: TorqueTransducerParams) -> float:
+    """Amplifier output per N·m at the reference temperature, bridge V/V/(N·m) x Vex x gain [V/(N·m)]."""
+    return bridge_sensitivity_per_nm(params) * params.excitation_v * params.amplifier_gain
+
+
+def nominal_calibration(params: TorqueTransducerParams) -> TorqueCalibration:
+    """The datasheet calibration of ``params`` (the logger's default)."""
+    return TorqueCalibration(
+        sensitivity_mv_per_v_per_nm=1e3 * bridge_sensitivity_per_nm(params),
+        zero_mv_per_v=1e-3 * params.zero_offset_uv_per_v,
+        amplifier_gain=float(params.amplifier_gain),
+        excitation_v=params.excitation_v,
+        adc_full_scale_v=params.adc_full_scale_v,
+    )
+
+
+def _half_bridge(r_top: float, r_bottom: float) -> float:
+    """Voltage ratio at the midpoint of a half bridge (top arm to +Vex, bottom arm to 0)."""
+    return r_bottom / (r_top + r_bottom)
+
+
+def _parallel(r1: float, r2: float) -> float:
+    return r1 * r2 / (r1 + r2)
+
+
+@lru_cache(maxsize=8)
+def _butterworth(
+    order: int, cutoff_hz: float, dt_ns: int
+) -> tuple[tuple[float, ...], tuple[float, ...], float]:
+    """Digital Butterworth (bilinear, prewarped) at step ``dt_ns``: (b, a, sum h^2) padded to biquads.
+
+    sum h^2 is the white-noise power gain of the discrete filter (impulse response energy).
+    """
+    fs = 1e9 / dt_ns
+    if cutoff_hz >= fs / 2:
+        raise ParameterError(
+            f"{SECTION}.filter_cutoff_hz = {cutoff_hz!r}: must be below half the physics rate ({fs / 2:g} Hz)"
+        )
+    b, a = signal.butter(order, cutoff_hz, fs=fs)
+    impulse = np.zeros(max(1000, int(50 * fs / cutoff_hz)))
+    impulse[0] = 1.0
+    power_gain = float(np.sum(signal.lfilter(b, a, impulse) ** 2))
+    pad = 3 - len(b)
+    return tuple(b) + (0.0,) * pad, tuple(a) + (0.0,) * pad, power_gain
+
+
+class _LowPass:
+    """Biquad in transposed direct form II, started at the steady state of ``first_input``.
+
+    The step (hence the coefficients) is known from the second physics step on; the first input is
+    passed through and held as the initial steady state.
+    """
+
+    def __init__(self) -> None:
+        self.first_input: float | None = None
+        self._started = False
+        self._s1 = 0.0
+        self._s2 = 0.0
+
+    def step(self, x: float, b: tuple[float, ...], a: tuple[float, ...]) -> float:
+        if not self._started:
+            x0 = x if self.first_input is None else self.first_input
+            self._s2 = (b[2] - a[2]) * x0
+            self._s1 = (b[1] - a[1]) * x0 + self._s2
+            self._started = True
+        y = b[0] * x + self._s1
+        self._s1 = b[1] * x - a[1] * y + self._s2
+        self._s2 = b[2] * x - a[2] * y
+        return y
+
+
+class TorqueTransducer:
+    """The emulated hub torque transducer and its bridge amplifier (DBC TorqueBridge, TorqueAmpConfig).
+
+    Faults (:data:`FAULTS`): ``open_arm`` and ``short_arm`` (one arm open or shorted: the output
+    saturates, ExcitationFault from the current, x0.5 or x1.5), ``saturation`` (the amplifier output
+    stuck at its positive rail: Overrange). ``shunt_cal(True)`` switches Rs across one arm.
+    """
+
+    def __init__(self, params: TorqueTransducerParams, rng: np.random.Generator) -> None:
+        self.params = params
+        self._k_eps_per_nm = bridge_sensitivity_per_nm(params)
+        noise_rng, temperature_rng = rng.spawn(2)
+        self._noise = NormalStream(noise_rng)
+        self._temperature_fluctuation = OrnsteinUhlenbeck(
+            params.temperature_fluctuation_k_rms,
+            params.temperature_correlation_time_s,
+            NormalStream(temperature_rng),
+        )
+        self._filter = _LowPass()
+        self._faults: set[str] = set()
+        self._shunt = False
+        self._t0_ns: int | None = None
+        self._last_ns: int | None = None
+        self._reading: TorqueBridgeReading | None = None
+        self.temperature_c = params.ambient_temperature_c
+
+    def inject(self, fault: str, active: bool) -> None:
+        """Switch ``fault`` (one of :data:`FAULTS`) on or off."""
+        if fault not in FAULTS:
+            raise ParameterError(f"torque fault {fault!r}: unknown (expected one of {', '.join(FAULTS)})")
+        (self._faults.add if active else self._faults.discard)(fault)
+
+    def shunt_cal(self, active: bool) -> None:
+        """Switch the shunt-calibration resistor across one bridge arm (Vout/Vex += R / (2R + 4Rs))."""
+        self._shunt = active
+
+    def update(self, t_ns: int, truth: Truth) -> None:
+        """Advance the chain to ``t_ns`` with the plant's hub torque (called at every physics step)."""
+        p = self.params
+        if self._last_ns is not None and t_ns <= self._last_ns:
+            raise ParameterError(f"torque update t_ns = {t_ns}: not after the previous step {self._last_ns}")
+        dt_ns = None if self._last_ns is None else t_ns - self._last_ns
+        if self._t0_ns is None:
+            self._t0_ns = t_ns
+        self._last_ns = t_ns
+        self._update_temperature((t_ns - self._t0_ns) * 1e-9, dt_ns)
+        ratio, r_bridge = self._bridge(truth.hub_torque_nm)
+        delta_t = self.temperature_c - p.reference_temperature_c
+        ratio += 1e-6 * (p.zero_offset_uv_per_v + p.zero_drift_uv_per_v_per_k * delta_t)
+        gain = p.amplifier_gain * (1.0 + 1e-6 * p.gain_drift_ppm_per_k * delta_t)
+        if dt_ns is None:  # the stationary output: signal plus noise of the stated rms
+            y = (ratio + 1e-6 * p.noise_uv_per_v_rms * self._noise.draw()) * p.excitation_v * gain
+            self._filter.first_input = y
+        else:
+            b, a, power_gain = _butterworth(p.filter_order, p.filter_cutoff_hz, dt_ns)
+            noise = 1e-6 * p.noise_uv_per_v_rms / math.sqrt(power_gain) * self._noise.draw()
+            y = self._filter.step((ratio + noise) * p.excitation_v * gain, b, a)
+        if "saturation" in self._faults:
+            y = p.amplifier_rail_v
+        y = min(max(y, -p.amplifier_rail_v), p.amplifier_rail_v)
+        raw = round(y / p.adc_full_scale_v * ADC_HALF_RANGE)
+        counts = min(max(raw, -ADC_HALF_RANGE), ADC_HALF_RANGE - 1)
+        current_a = p.excitation_v / r_bridge
+        current_ratio = current_a * p.gauge_resistance_ohm / p.excitation_v
+        self._reading = TorqueBridgeReading(
+            bridge_counts=counts,
+            overrange=counts != raw,
+            shunt_cal_active=self._shunt,
+            excitation_fault=not (
+                p.excitation_current_min_ratio <= current_ratio <= p.excitation_current_max_ratio
+            ),
+            excitation_sense=p.excitation_v,
+            excitation_current=1e3 * current_a,
+        )
+
+    def read(self, t_ns: int) -> TorqueBridgeReading:
+        """The TorqueBridge signals as sampled by the ADC at the latest physics step."""
+        if self._reading is None:
+            raise RuntimeError("TorqueTransducer.read() before the first update()")
+        return self._reading
+
+    def read_config(self, t_ns: int) -> TorqueAmpConfigReading:
+        """The TorqueAmpConfig signals (configuration and the hub temperature at the latest step)."""
+        p = self.params
+        return TorqueAmpConfigReading(
+            amplifier_gain=p.amplifier_gain,
+            filter_cutoff=p.filter_cutoff_hz,
+            amplifier_temp=self.temperature_c,
+            adc_full_scale=p.adc_full_scale_v,
+        )
+
+    def _update_temperature(self, elapsed_s: float, dt_ns: int | None) -> None:
+        """Hub temperature: ambient + warm-up rise (1 - exp(-t / tau_w)) + an OU fluctuation [degC]."""
+        p = self.params
+        fluctuation = (
+            self._temperature_fluctuation.value
+            if dt_ns is None
+            else self._temperature_fluctuation.step(dt_ns * 1e-9)
+        )
+        warmup = p.warmup_rise_k * -math.expm1(-elapsed_s / p.warmup_time_constant_s)
+        self.temperature_c = p.ambient_temperature_c + warmup + fluctuation
+
+    def _bridge(self, torque_nm: float) -> tuple[float, float]:
+        """Solve the bridge: (Vout/Vex, bridge resistance [Ohm]) for hub torque ``torque_nm``."""
+        p = self.params
+        r = p.gauge_resistance_ohm
+        k_eps = self._k_eps_per_nm * torque_nm
+        a_top, a_bottom = r * (1.0 - k_eps), r * (1.0 + k_eps)
+        b_top, b_bottom = r * (1.0 + k_eps), r * (1.0 - k_eps)
+        if self._shunt:
+            a_top = _parallel(a_top, p.shunt_resistance_ohm)
+        if "open_arm" in self._faults:
+            a_top = _OPEN_OHM
+        if "short_arm" in self._faults:
+            a_top = 0.0
+        ratio = _half_bridge(a_top, a_bottom) - _half_bridge(b_top, b_bottom)
+        return ratio, _parallel(a_top + a_bottom, b_top + b_bottom)
