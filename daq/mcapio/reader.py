@@ -1,0 +1,476 @@
+"""Read recordings chunk by chunk with flat memory: frames, windows, any fixed-layout channel.
+
+The data section is walked record by record from the start (so a file without summary, cut by a
+crash, reads up to its last complete chunk); a valid summary only lets the walk jump over damage
+to the next indexed chunk. Every length read from the file is checked against the bytes left and
+against ``max_record_bytes`` before anything is allocated. Message records are decoded in runs
+(:mod:`daq.mcapio.scan`) through numpy structured views (:mod:`daq.mcapio.cdr`); any writer's
+``can_msgs/msg/Frame`` (other frame_id lengths, big-endian CDR, unchunked files) takes the same
+path. What could not be read is in :attr:`RecordingReader.report`.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+import zlib
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from typing import BinaryIO
+
+import numpy as np
+import zstandard
+
+from daq import msg
+from daq.mcapio import records as rec
+from daq.mcapio.cdr import BODY_START, decode_records
+from daq.mcapio.errors import RecordingError
+from daq.mcapio.msgdef import Leaf, MessageRegistry
+from daq.mcapio.scan import Run, Tail, runs
+from daq.mcapio.writer import DERIVED_TOPICS, FRAME_TYPE
+from daq.records import VERDICTS, FrameBatch, WindowBatch
+from model.errors import Lgp30Error
+
+#: largest record (and decompressed chunk) the reader accepts [bytes]
+MAX_RECORD_BYTES = 1 << 30
+#: top-level Message records are gathered into blocks of this size before decoding [bytes]
+UNCHUNKED_BLOCK_BYTES = 4 << 20
+_FRAME_FIELDS = ("id", "is_rtr", "is_extended", "is_error", "dlc", "data")
+
+
+@dataclass
+class ReadReport:
+    """What a pass over the file read, and what it could not (``damage``: offset, bytes, why)."""
+
+    complete: bool = True
+    chunks_read: int = 0
+    chunks_damaged: int = 0
+    bytes_unreadable: int = 0
+    messages_read: int = 0
+    last_good_t_ns: int | None = None
+    reason: str = ""
+    damage: list[tuple[int, int, str]] = field(default_factory=list)
+
+    def lose(self, offset: int, size: int, why: str) -> None:
+        """Note ``size`` unreadable bytes at ``offset``."""
+        self.complete = False
+        self.bytes_unreadable += size
+        self.damage.append((offset, size, why))
+        if not self.reason:
+            self.reason = f"{why} at byte {offset} ({size} bytes unreadable)"
+
+
+@dataclass
+class _Summary:
+    chunk_offsets: list[int]
+    metadata_offsets: list[int]
+    attachment_offsets: list[int]
+    data_end: int
+
+
+class RecordingReader:
+    """A recording opened for reading (a path or a seekable binary file object)."""
+
+    def __init__(self, source: str | os.PathLike[str] | BinaryIO, max_record_bytes: int = MAX_RECORD_BYTES):
+        if isinstance(source, (str, os.PathLike)):
+            self._file: BinaryIO = open(source, "rb")  # noqa: SIM115 - closed by close()
+            self._name = os.fspath(source)
+        else:
+            self._file, self._name = source, getattr(source, "name", "<stream>")
+        self._max_record = max_record_bytes
+        self._size = self._file.seek(0, os.SEEK_END)
+        if self._read(0, len(rec.MAGIC)) != rec.MAGIC:
+            raise RecordingError(f"{self._name} is not an MCAP file (no MCAP magic at its start)")
+        self._dctx = zstandard.ZstdDecompressor()
+        self._summary = self._read_summary()
+        self._schemas: dict[int, rec.SchemaRecord] = {}
+        self._channels: dict[int, rec.ChannelRecord] = {}
+        self._leaves: dict[int, tuple[Leaf, ...] | None] = {}
+        self._report: ReadReport | None = None
+
+    # -- public API -------------------------------------------------------------------------
+
+    @property
+    def report(self) -> ReadReport:
+        """The :class:`ReadReport` of the last full pass (a pass is made if none was)."""
+        if self._report is None:
+            for _ in self._chunks({}):
+                pass
+        assert self._report is not None
+        return self._report
+
+    @property
+    def channels(self) -> list[str]:
+        """The raw ``/can/*`` topics (``can_msgs/msg/Frame``)."""
+        if not self._channels:
+            self.report  # noqa: B018 - a pass registers the channels found in the file
+        return [c.topic for c in self._channels.values() if self._is_frame(c.id)]
+
+    @property
+    def metadata(self) -> dict[str, dict[str, str]]:
+        """Metadata records by name."""
+        return {name: values for name, values in self._records_of(rec.METADATA, rec.parse_metadata)}
+
+    @property
+    def attachments(self) -> dict[str, tuple[str, bytes]]:
+        """Attachments by name: (media type, data)."""
+        return {
+            name: (media, data)
+            for name, media, data in self._records_of(rec.ATTACHMENT, rec.parse_attachment)
+        }
+
+    def iter_frames(
+        self, batch_frames: int = 65536, topics: Iterable[str] | None = None
+    ) -> Iterator[FrameBatch]:
+        """Raw frames of ``topics`` (default: every ``/can/*`` channel, merged) in batches."""
+        wanted = None if topics is None else set(topics)
+        pending: list[dict[str, np.ndarray]] = []
+        pending_rows = 0
+        for columns in self._chunks({FRAME_TYPE: set(_FRAME_FIELDS)}, wanted):
+            for part in columns.get(FRAME_TYPE, []):
+                pending.append(part)
+                pending_rows += part["log_time"].size
+            while pending_rows >= batch_frames:
+                batch, pending = _frame_batch(pending, batch_frames)
+                pending_rows -= batch_frames
+                yield batch
+        if pending_rows:
+            yield _frame_batch(pending, pending_rows)[0]
+
+    def iter_windows(self) -> Iterator[WindowBatch]:
+        """The logger's windows, one batch per chunk that holds any."""
+        wanted_types = {type_name: None for type_name in DERIVED_TOPICS.values()}
+        for columns in self._chunks(wanted_types, set(DERIVED_TOPICS)):
+            batch = _window_batch(columns)
+            if batch is not None:
+                yield batch
+
+    def read_topic(self, topic: str) -> dict[str, np.ndarray]:
+        """Every message of ``topic`` as columns (leaf paths, strings as str) plus ``log_time``."""
+        parts: list[dict[str, np.ndarray]] = []
+        for columns in self._chunks(None, {topic}):
+            for type_parts in columns.values():
+                parts.extend(type_parts)
+        if not parts:
+            return {}
+        return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+
+    def close(self) -> None:
+        """Close the file."""
+        self._file.close()
+
+    def __enter__(self) -> RecordingReader:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- walking the file -------------------------------------------------------------------
+
+    def _read(self, offset: int, size: int) -> bytes:
+        self._file.seek(offset)
+        return self._file.read(size)
+
+    def _read_summary(self) -> _Summary | None:
+        """The chunk, metadata and attachment offsets of a valid summary, else None."""
+        tail = rec.FOOTER_SIZE + len(rec.MAGIC)
+        if self._size < len(rec.MAGIC) + tail:
+            return None
+        footer = self._read(self._size - tail, tail)
+        opcode, length, start, _, crc = struct.unpack("<BQQQI", footer[: rec.FOOTER_SIZE])
+        if footer[-8:] != rec.MAGIC or opcode != rec.FOOTER or length != 20:
+            return None
+        if start == 0 or not len(rec.MAGIC) < start <= self._size - tail:
+            return None
+        summary = self._read(start, self._size - tail - start)
+        if crc and crc != zlib.crc32(footer[: rec.FOOTER_SIZE - 4], zlib.crc32(summary)):
+            return None
+        found = _Summary([], [], [], start)
+        try:
+            cursor = rec.Cursor(summary)
+            while cursor.offset < len(summary):
+                opcode, length = cursor.unpack("BQ")
+                content = cursor.take(length)
+                if opcode == rec.CHUNK_INDEX:
+                    found.chunk_offsets.append(rec.parse_chunk_index(content).offset)
+                elif opcode in (rec.METADATA_INDEX, rec.ATTACHMENT_INDEX):
+                    offset = struct.unpack_from("<Q", content)[0]
+                    kind = (
+                        found.metadata_offsets if opcode == rec.METADATA_INDEX else found.attachment_offsets
+                    )
+                    kind.append(offset)
+        except (rec.DamagedRecordError, struct.error):
+            return None
+        return found
+
+    def _top_level(self, report: ReadReport, keep: set[int]) -> Iterator[tuple[int, int, memoryview | None]]:
+        """(opcode, offset, content or None if not in ``keep``) of each top-level record."""
+        end = self._summary.data_end if self._summary else self._size
+        position = len(rec.MAGIC)
+        resume = sorted(self._summary.chunk_offsets) if self._summary else []
+        while position < end:
+            problem = None
+            prefix = self._read(position, 9)
+            if len(prefix) < 9 or end - position < 9:
+                problem = "record header cut short"
+            else:
+                opcode, length = rec.RECORD_PREFIX.unpack(prefix)
+                if length > end - position - 9:
+                    problem = (
+                        f"record (opcode 0x{opcode:02X}) of {length} bytes runs past the end of the data"
+                    )
+                elif length > self._max_record:
+                    problem = f"record (opcode 0x{opcode:02X}) of {length} bytes exceeds the sane maximum"
+            if problem is not None:
+                later = [offset for offset in resume if offset > position]
+                stop = later[0] if later else end
+                report.lose(position, stop - position, problem)
+                position = stop
+                continue
+            if opcode == rec.DATA_END:
+                break
+            content = memoryview(self._read(position + 9, length)) if opcode in keep else None
+            yield opcode, position, content
+            position += 9 + length
+        if not self._summary:
+            report.complete = False
+            report.reason = report.reason or f"no valid summary: the file ends at byte {self._size}"
+
+    def _records_of(self, opcode: int, parse) -> Iterator[tuple]:
+        """Parsed records of one kind, located by the summary's index or by a walk."""
+        if self._summary is not None:
+            offsets = (
+                self._summary.metadata_offsets if opcode == rec.METADATA else self._summary.attachment_offsets
+            )
+            for offset in offsets:
+                prefix = self._read(offset, 9)
+                if len(prefix) == 9:
+                    kind, length = rec.RECORD_PREFIX.unpack(prefix)
+                    if kind == opcode and length <= min(self._max_record, self._size - offset - 9):
+                        try:
+                            yield parse(memoryview(self._read(offset + 9, length)))
+                        except rec.DamagedRecordError:
+                            continue
+            return
+        for _, _, content in self._top_level(ReadReport(), {opcode}):
+            if content is not None:
+                try:
+                    yield parse(content)
+                except rec.DamagedRecordError:
+                    continue
+
+    def _chunks(
+        self, types: dict[str, set[str] | None] | None, topics: set[str] | None = None
+    ) -> Iterator[dict[str, list[dict[str, np.ndarray]]]]:
+        """Decoded columns per chunk (or block of top-level messages): type -> column parts.
+
+        ``types`` maps a message type to the leaf paths wanted (None: all); None takes every type.
+        ``topics`` restricts the channels. Each pass replaces :attr:`report`.
+        """
+        report = ReadReport()
+        block = bytearray()
+        for opcode, offset, content in self._top_level(
+            report, {rec.CHUNK, rec.SCHEMA, rec.CHANNEL, rec.MESSAGE}
+        ):
+            if opcode == rec.MESSAGE:
+                block += rec.RECORD_PREFIX.pack(opcode, len(content)) + content
+                if len(block) < UNCHUNKED_BLOCK_BYTES:
+                    continue
+            if block:
+                yield self._decode_region(
+                    np.frombuffer(bytes(block), np.uint8), offset, types, topics, report
+                )
+                block = bytearray()
+            if opcode == rec.CHUNK:
+                records = self._decompress(content, offset, report)
+                if records is not None:
+                    report.chunks_read += 1
+                    yield self._decode_region(records, offset, types, topics, report)
+            elif opcode in (rec.SCHEMA, rec.CHANNEL):
+                self._register(opcode, content, offset, report)
+        if block:
+            yield self._decode_region(
+                np.frombuffer(bytes(block), np.uint8), self._size, types, topics, report
+            )
+        self._report = report
+
+    def _decompress(self, content: memoryview, offset: int, report: ReadReport) -> np.ndarray | None:
+        """The records region of a Chunk, or None (and the loss reported) if it is damaged."""
+        try:
+            chunk = rec.parse_chunk(content)
+            if chunk.uncompressed_size > self._max_record:
+                raise rec.DamagedRecordError(
+                    f"uncompressed size {chunk.uncompressed_size} exceeds the maximum"
+                )
+            if chunk.compression == "zstd":
+                declared = zstandard.frame_content_size(chunk.data)
+                if declared not in (-1, chunk.uncompressed_size):
+                    raise rec.DamagedRecordError(
+                        f"zstd frame of {declared} bytes, chunk says {chunk.uncompressed_size}"
+                    )
+                data = self._dctx.decompress(chunk.data, max_output_size=chunk.uncompressed_size)
+            elif chunk.compression == "":
+                data = bytes(chunk.data)
+            else:
+                raise rec.DamagedRecordError(f"compression {chunk.compression!r} is not supported")
+            if len(data) != chunk.uncompressed_size:
+                raise rec.DamagedRecordError(
+                    f"{len(data)} bytes decompressed, chunk says {chunk.uncompressed_size}"
+                )
+            if chunk.crc and zlib.crc32(data) != chunk.crc:
+                raise rec.DamagedRecordError("CRC of the decompressed records does not match")
+        except (rec.DamagedRecordError, zstandard.ZstdError) as exc:
+            report.chunks_damaged += 1
+            report.lose(offset, 9 + len(content), f"damaged chunk ({exc})")
+            return None
+        return np.frombuffer(data, np.uint8)
+
+    def _register(self, opcode: int, content: memoryview, offset: int, report: ReadReport) -> None:
+        try:
+            if opcode == rec.SCHEMA:
+                schema = rec.parse_schema(content)
+                self._schemas[schema.id] = schema
+            else:
+                channel = rec.parse_channel(content)
+                self._channels[channel.id] = channel
+                self._leaves.pop(channel.id, None)
+        except rec.DamagedRecordError as exc:
+            report.lose(
+                offset, 9 + len(content), f"damaged {'Schema' if opcode == rec.SCHEMA else 'Channel'} ({exc})"
+            )
+
+    def _channel_type(self, channel_id: int) -> str | None:
+        channel = self._channels.get(channel_id)
+        schema = self._schemas.get(channel.schema_id) if channel else None
+        if schema is None or channel.message_encoding != "cdr" or schema.encoding != "ros2msg":
+            return None
+        return schema.name
+
+    def _is_frame(self, channel_id: int) -> bool:
+        return self._channel_type(channel_id) == FRAME_TYPE
+
+    def _channel_leaves(self, channel_id: int) -> tuple[Leaf, ...] | None:
+        """Flattened layout of a channel's messages; None if it has no usable ros2msg schema."""
+        if channel_id not in self._leaves:
+            type_name = self._channel_type(channel_id)
+            leaves = None
+            if type_name is not None:
+                registry = MessageRegistry(msg.definition_text)
+                try:
+                    if type_name != FRAME_TYPE:  # the standard Frame layout, whatever text came with it
+                        registry.register_schema_text(type_name, self._schemas_by_name(type_name))
+                    leaves = registry.leaves(type_name)
+                except (Lgp30Error, UnicodeDecodeError):
+                    leaves = None
+            self._leaves[channel_id] = leaves
+        return self._leaves[channel_id]
+
+    def _schemas_by_name(self, type_name: str) -> str:
+        return next(s for s in self._schemas.values() if s.name == type_name).data.decode("utf-8")
+
+    def _decode_region(
+        self,
+        records: np.ndarray,
+        offset: int,
+        types: dict[str, set[str] | None] | None,
+        topics: set[str] | None,
+        report: ReadReport,
+    ) -> dict[str, list[dict[str, np.ndarray]]]:
+        out: dict[str, list[dict[str, np.ndarray]]] = {}
+        for run in runs(records, self._max_record):
+            if isinstance(run, Tail):
+                report.lose(offset, records.size - run.offset, f"records region damaged ({run.why})")
+                break
+            if run.opcode in (rec.SCHEMA, rec.CHANNEL):
+                for i in range(run.count):
+                    start = run.offset + i * run.stride + 9
+                    self._register(
+                        run.opcode,
+                        memoryview(records[start : run.offset + (i + 1) * run.stride]),
+                        offset,
+                        report,
+                    )
+                continue
+            if run.opcode != rec.MESSAGE:
+                continue
+            self._decode_run(records, run, types, topics, report, out)
+        return out
+
+    def _decode_run(
+        self,
+        records: np.ndarray,
+        run: Run,
+        types: dict[str, set[str] | None] | None,
+        topics: set[str] | None,
+        report: ReadReport,
+        out: dict[str, list[dict[str, np.ndarray]]],
+    ) -> None:
+        type_name = self._channel_type(run.channel_id)
+        channel = self._channels.get(run.channel_id)
+        if type_name is None or channel is None:
+            return
+        if (types is not None and type_name not in types) or (
+            topics is not None and channel.topic not in topics
+        ):
+            return
+        if types is None and topics is None:
+            return
+        leaves = self._channel_leaves(run.channel_id)
+        if leaves is None or run.stride < BODY_START:
+            return
+        wanted = (types or {}).get(type_name) or {leaf.path for leaf in leaves}
+        columns, valid = decode_records(records, run.offset, run.count, run.stride, leaves, wanted)
+        if not valid.all():
+            columns = {key: value[valid] for key, value in columns.items()}
+        if columns["log_time"].size:
+            report.messages_read += columns["log_time"].size
+            last = int(columns["log_time"].max())
+            report.last_good_t_ns = max(last, report.last_good_t_ns or 0)
+        out.setdefault(type_name, []).append(columns)
+
+
+def _frame_batch(
+    parts: list[dict[str, np.ndarray]], rows: int
+) -> tuple[FrameBatch, list[dict[str, np.ndarray]]]:
+    """The first ``rows`` frames of ``parts`` as a batch, and the parts left."""
+    merged = {key: np.concatenate([p[key] for p in parts]) for key in ("log_time", *_FRAME_FIELDS)}
+    batch = FrameBatch(
+        t_ns=merged["log_time"][:rows],
+        arbitration_id=merged["id"][:rows].astype(np.uint32),
+        is_extended=merged["is_extended"][:rows].astype(bool),
+        is_remote=merged["is_rtr"][:rows].astype(bool),
+        is_error=merged["is_error"][:rows].astype(bool),
+        dlc=merged["dlc"][:rows].astype(np.uint8),
+        data=merged["data"][:rows].astype(np.uint8),
+    )
+    rest = {key: value[rows:] for key, value in merged.items()}
+    return batch, ([rest] if rest["log_time"].size else [])
+
+
+def _window_batch(columns: dict[str, list[dict[str, np.ndarray]]]) -> WindowBatch | None:
+    """Join the three derived channels of one chunk on their time into a :class:`WindowBatch`."""
+    tables = []
+    for type_name in DERIVED_TOPICS.values():
+        parts = columns.get(type_name, [])
+        if not parts:
+            return None
+        table = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+        order = np.argsort(table["log_time"], kind="stable")
+        tables.append({key: value[order] for key, value in table.items()})
+    common = tables[0]["log_time"]
+    for table in tables[1:]:
+        common = np.intersect1d(common, table["log_time"])
+    values: dict[str, np.ndarray] = {"t_ns": common}
+    for table in tables:
+        rows = np.searchsorted(table["log_time"], common)
+        for key, value in table.items():
+            if key != "log_time" and not key.startswith("stamp."):
+                values[key] = value[rows]
+    values["verdict"] = np.array(
+        [VERDICTS.index(v) if v in VERDICTS else VERDICTS.index("unknown") for v in values["verdict"]],
+        np.uint8,
+    )
+    for name in WindowBatch.column_names():
+        if name.endswith(("_ok", "_valid")):
+            values[name] = values[name].astype(bool)
+    return WindowBatch(**{name: values[name] for name in WindowBatch.column_names()})

@@ -1,0 +1,100 @@
+"""Split a records region (a chunk's records, or a run of top-level records) into runs.
+
+A run is a sequence of consecutive records with the same opcode, the same length and, for Message
+records, the same channel: a writer that packs batches (this one) produces a few long runs per
+chunk, and a run is decoded as one numpy array. Runs are found with a galloping check over a
+strided view, so the cost is linear in the number of records whatever the interleaving.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from daq.mcapio import records as rec
+
+_FIRST_PROBE = 64
+
+
+@dataclass(frozen=True)
+class Run:
+    """``count`` records of ``opcode`` at ``offset``, each ``stride`` bytes (9-byte prefix included)."""
+
+    opcode: int
+    offset: int
+    stride: int
+    count: int
+    channel_id: int = 0
+
+
+@dataclass(frozen=True)
+class Tail:
+    """Bytes at ``offset`` that are no complete record (a damaged or cut region)."""
+
+    offset: int
+    why: str
+
+
+@functools.lru_cache(maxsize=256)
+def _probe_dtype(stride: int) -> np.dtype:
+    """Opcode, length and channel of records ``stride`` bytes apart."""
+    return np.dtype(
+        {
+            "names": ["op", "length", "channel"],
+            "formats": ["u1", "<u8", "<u2"],
+            "offsets": [0, 1, 9],
+            "itemsize": stride,
+        }
+    )
+
+
+def _run_length(buffer: np.ndarray, offset: int, stride: int, opcode: int, channel_id: int) -> int:
+    """How many records from ``offset`` repeat the first one's opcode, length and channel."""
+    rows_left = (buffer.size - offset) // stride
+    probe_dtype = np.dtype(
+        {
+            "names": ["op", "length", "channel"],
+            "formats": ["u1", "<u8", "<u2"],
+            "offsets": [0, 1, 9],
+            "itemsize": stride,
+        }
+    )
+    count, probe = 1, _FIRST_PROBE
+    while count < rows_left:
+        size = min(probe, rows_left - count)
+        rows = np.frombuffer(buffer, probe_dtype, size, offset + count * stride)
+        same = (rows["op"] == opcode) & (rows["length"] == stride - 9)
+        if opcode == rec.MESSAGE:
+            same &= rows["channel"] == channel_id
+        if not same.all():
+            return count + int(np.argmin(same))
+        count += size
+        probe *= 2
+    return count
+
+
+def runs(buffer: np.ndarray, max_record: int) -> Iterator[Run | Tail]:
+    """Runs of ``buffer`` (uint8) in order; a :class:`Tail` ends the iteration if bytes are left."""
+    position, size = 0, buffer.size
+    while position < size:
+        if size - position < 9:
+            yield Tail(position, f"{size - position} bytes, too short for a record header")
+            return
+        opcode = int(buffer[position])
+        length = int(buffer[position + 1 : position + 9].view("<u8")[0])
+        if length > size - position - 9 or length > max_record:
+            yield Tail(position, f"record length {length} runs past the end ({size - position - 9} left)")
+            return
+        stride = 9 + length
+        channel_id = 0
+        if opcode == rec.MESSAGE:
+            if length < 22:
+                yield Tail(position, f"Message record of {length} bytes, shorter than its header")
+                return
+            channel_id = int(buffer[position + 9 : position + 11].view("<u2")[0])
+        count = _run_length(buffer, position, stride, opcode, channel_id)
+        yield Run(opcode, position, stride, count, channel_id)
+        position += count * stride

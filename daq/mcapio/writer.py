@@ -1,0 +1,504 @@
+"""The MCAP recorder: raw frames, DBC-decoded and derived channels in ROS 2 CDR, zstd chunks.
+
+Records are packed with numpy, a whole batch per channel at once (:mod:`daq.mcapio.cdr`), and a
+chunk's records region is compressed with zstandard and written with its Message Index records and
+flushed to the OS as soon as the chunk closes: when its first message is ``flush_interval_s`` old
+(in message time, or by ``clock`` in live mode) or its records reach ``chunk_size``. A crash so
+loses at most about one interval. :meth:`Recorder.close` writes the summary (schemas, channels,
+statistics, chunk/attachment/metadata indexes, summary offsets) and the footer; the file layout is
+described in ``docs/recording-format.md``.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import zlib
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import BinaryIO
+
+import cantools
+import numpy as np
+import zstandard
+
+from daq import __version__, msg
+from daq.mcapio import records as rec
+from daq.mcapio.cdr import encode_records, record_dtype
+from daq.mcapio.dbc_channels import DecodedType, decoded_types
+from daq.mcapio.errors import RecordingError
+from daq.mcapio.msgdef import STRING, Leaf, MessageRegistry
+from daq.records import VERDICTS, BusStatistics, FrameBatch, WindowBatch
+from model.errors import ParameterError
+
+FRAME_TYPE = "can_msgs/msg/Frame"
+#: derived channels: topic -> message type, each built from a WindowBatch or BusStatistics
+DERIVED_TOPICS = {
+    "/derived/TractiveState": "lgp30_msgs/msg/TractiveState",
+    "/derived/Speeds": "lgp30_msgs/msg/Speeds",
+    "/derived/Verdict": "lgp30_msgs/msg/Verdict",
+}
+BUS_STATS_TOPIC = "/derived/BusStats"
+BUS_STATS_TYPE = "lgp30_msgs/msg/BusStats"
+#: upper bound of the bytes of the derived records of one window
+WINDOW_ROW_BYTES = 512
+PROFILE = "ros2"
+NS_PER_S = 1_000_000_000
+_INT32_MAX = 2**31 - 1
+
+
+@dataclass
+class _Stream:
+    channel_id: int
+    leaves: tuple[Leaf, ...]
+    strings: tuple[bytes, ...]
+    stride: int
+
+
+class Recorder:
+    """Write a recording to ``target`` (a path, or a binary file object open for writing).
+
+    Parameters
+    ----------
+    can_channel : name of the bus; raw frames go to ``/can/<can_channel>`` with that frame_id.
+    dbc_path : the DBC; attached to the file, and its messages give the ``/decoded/*`` channels.
+    scenario_toml : the scenario's TOML text, attached as ``scenario.toml``.
+    metadata : Metadata records, name -> {key: value} strings (``calibration``, ``scenario``,
+        ``lgp30``; ``lgp30`` gets ``version`` if not given).
+    flush_interval_s : a chunk is written once its first message is this old [s].
+    chunk_size : a chunk is written once its uncompressed records reach this size [bytes].
+    clock : wall clock [ns] (e.g. ``time.monotonic_ns``) for the interval in live mode; without it
+        the interval is measured in message time.
+    compression_level : zstd level.
+    """
+
+    def __init__(
+        self,
+        target: str | os.PathLike[str] | BinaryIO,
+        *,
+        can_channel: str = "can0",
+        dbc_path: str | os.PathLike[str] | None = None,
+        scenario_toml: str | None = None,
+        metadata: Mapping[str, Mapping[str, str]] | None = None,
+        flush_interval_s: float = 1.0,
+        chunk_size: int = 4 << 20,
+        clock: Callable[[], int] | None = None,
+        compression_level: int = 1,
+    ) -> None:
+        if not flush_interval_s > 0:
+            raise ParameterError(f"flush_interval_s must be > 0 s, got {flush_interval_s!r}")
+        if chunk_size < 1024:
+            raise ParameterError(f"chunk_size must be >= 1024 bytes, got {chunk_size!r}")
+        self._interval_ns = int(flush_interval_s * NS_PER_S)
+        self._chunk_size = chunk_size
+        self._clock = clock
+        self._compressor = zstandard.ZstdCompressor(level=compression_level)
+        self._registry = MessageRegistry(msg.definition_text)
+        self._can_channel = can_channel
+        self._schemas: dict[str, int] = {}
+        self._schema_records: list[bytes] = []
+        self._channel_records: list[bytes] = []
+        self._streams: dict[tuple[str, tuple[bytes, ...]], _Stream] = {}
+        self._channel_ids: dict[str, int] = {}
+        self._sequences: dict[int, int] = {}
+        self._stats = rec.Statistics()
+        self._chunk_indexes: list[rec.ChunkIndex] = []
+        self._attachment_indexes: list[bytes] = []
+        self._metadata_indexes: list[bytes] = []
+        self._reset_chunk()
+        self._closed = False
+        self._failure: str | None = None
+        self._decoded: tuple[DecodedType, ...] = ()
+        self._decoded_row_bytes = 0
+        if isinstance(target, (str, os.PathLike)):
+            self._name = os.fspath(target)
+            self._file: BinaryIO = open(self._name, "wb")  # noqa: SIM115 - closed by close()
+            self._owns_file = True
+        else:
+            self._name = getattr(target, "name", "<stream>")
+            self._file = target
+            self._owns_file = False
+        self._offset = 0
+        self._good_offset = 0
+        self._write(rec.MAGIC + rec.header(PROFILE, f"lgp30-daq/{__version__}"))
+        if dbc_path is not None:
+            dbc_bytes = Path(dbc_path).read_bytes()
+            self._decoded = decoded_types(cantools.database.load_file(os.fspath(dbc_path)))
+            for decoded in self._decoded:
+                self._registry.register(decoded.type_name, decoded.definition)
+            self._decoded_row_bytes = max(
+                record_dtype(self._registry.leaves(d.type_name), []).itemsize for d in self._decoded
+            )
+            self.add_attachment(Path(dbc_path).name, dbc_bytes, "text/plain")
+        if scenario_toml is not None:
+            self.add_attachment("scenario.toml", scenario_toml.encode("utf-8"), "application/toml")
+        all_metadata = {"lgp30": {"version": __version__}, **(metadata or {})}
+        for name, values in all_metadata.items():
+            self.add_metadata(name, values)
+        self._flush()
+
+    # -- public API -------------------------------------------------------------------------
+
+    def write_frames(self, batch: FrameBatch) -> None:
+        """Record raw frames on ``/can/<channel>`` and decode the DBC's messages to ``/decoded/*``."""
+        n = len(batch)
+        if n == 0:
+            return
+        t_ns = self._checked_times(batch.t_ns, "FrameBatch.t_ns")
+        for column in ("arbitration_id", "is_extended", "is_remote", "is_error", "dlc"):
+            if getattr(batch, column).shape != (n,):
+                raise ParameterError(
+                    f"FrameBatch.{column} has shape {getattr(batch, column).shape}, not ({n},)"
+                )
+        if batch.data.shape != (n, 8):
+            raise ParameterError(f"FrameBatch.data has shape {batch.data.shape}, not ({n}, 8)")
+        if n and int(batch.dlc.max()) > 8:
+            raise ParameterError(f"FrameBatch.dlc has {int(batch.dlc.max())}, more than 8")
+        frame = self._stream(f"/can/{self._can_channel}", FRAME_TYPE, (self._can_channel.encode(),))
+        per_row = frame.stride + self._decoded_row_bytes
+        for start, stop in self._pieces(t_ns, per_row):
+            part = slice(start, stop)
+            t = t_ns[part]
+            columns = {
+                **self._stamp_columns("header.stamp", t),
+                "id": batch.arbitration_id[part],
+                "is_rtr": batch.is_remote[part],
+                "is_extended": batch.is_extended[part],
+                "is_error": batch.is_error[part],
+                "dlc": batch.dlc[part],
+                "data": batch.data[part],
+            }
+            self._append(frame, columns, t)
+            self._append_decoded(batch, part, t)
+        self._close_if_due()
+
+    def write_windows(self, batch: WindowBatch) -> None:
+        """Record the derived channels (tractive state, speeds, verdict) of logger windows."""
+        n = len(batch)
+        if n == 0:
+            return
+        t_ns = self._checked_times(batch.t_ns, "WindowBatch.t_ns")
+        verdict = np.asarray(batch.verdict)
+        if int(verdict.max()) >= len(VERDICTS):
+            raise ParameterError(f"WindowBatch.verdict has code {int(verdict.max())}; known: {VERDICTS}")
+        for start, stop in self._pieces(t_ns, WINDOW_ROW_BYTES):
+            part = slice(start, stop)
+            t = t_ns[part]
+            for topic, type_name in DERIVED_TOPICS.items():
+                leaves = self._registry.leaves(type_name)
+                if any(leaf.type_name == STRING for leaf in leaves):
+                    codes = verdict[part]
+                    for code in np.unique(codes):
+                        rows = codes == code
+                        stream = self._stream(topic, type_name, (VERDICTS[code].encode(),))
+                        self._append(stream, self._window_columns(batch, part, leaves, rows, t), t[rows])
+                else:
+                    stream = self._stream(topic, type_name, ())
+                    self._append(stream, self._window_columns(batch, part, leaves, None, t), t)
+        self._close_if_due()
+
+    def write_bus_statistics(self, t_ns: int, stats: BusStatistics) -> None:
+        """Record the logger's bus counters at ``t_ns`` on ``/derived/BusStats``."""
+        t = self._checked_times(np.array([t_ns], np.int64), "t_ns")
+        columns = {
+            **self._stamp_columns("stamp", t),
+            "received": stats.received,
+            "decoded": stats.decoded,
+            **{f"rejected_{k}": v for k, v in stats.rejected.items()},
+            "lost": stats.lost_total,
+            "error_frames": stats.error_frames,
+            "queue_overflow": stats.queue_overflow,
+        }
+        stream = self._stream(BUS_STATS_TOPIC, BUS_STATS_TYPE, ())
+        unknown = set(columns) - {leaf.path for leaf in stream.leaves}
+        if unknown:
+            raise ParameterError(f"BusStatistics.rejected has unknown reasons {sorted(unknown)}")
+        self._append(stream, columns, t)
+        self._close_if_due()
+
+    def add_attachment(self, name: str, data: bytes, media_type: str, log_time_ns: int = 0) -> None:
+        """Attach a file (DBC, scenario...) to the recording."""
+        record = rec.attachment(log_time_ns, 0, name, media_type, data)
+        offset = self._offset
+        self._write(record)
+        self._attachment_indexes.append(
+            rec.record(
+                rec.ATTACHMENT_INDEX,
+                np.array([offset, len(record), log_time_ns, 0, len(data)], "<u8").tobytes()
+                + rec.string(name)
+                + rec.string(media_type),
+            )
+        )
+        self._stats.attachment_count += 1
+
+    def add_metadata(self, name: str, values: Mapping[str, str]) -> None:
+        """Add a Metadata record ``name`` of string keys and values."""
+        bad = {k: v for k, v in values.items() if not (isinstance(k, str) and isinstance(v, str))}
+        if bad:
+            raise ParameterError(f"metadata {name!r} must map str to str, got {bad!r}")
+        record = rec.metadata(name, values)
+        offset = self._offset
+        self._write(record)
+        self._metadata_indexes.append(
+            rec.record(
+                rec.METADATA_INDEX, np.array([offset, len(record)], "<u8").tobytes() + rec.string(name)
+            )
+        )
+        self._stats.metadata_count += 1
+
+    def poll(self) -> None:
+        """Write the current chunk if it is due (call regularly in live mode when frames pause)."""
+        self._close_if_due()
+
+    def close(self) -> None:
+        """Write the pending chunk, the summary and the footer, and close the file (idempotent)."""
+        if self._closed:
+            return
+        try:
+            if self._failure is None:
+                self._close_chunk()
+                self._write(rec.data_end())
+                self._write_summary()
+                self._flush()
+        finally:
+            self._closed = True
+            if self._owns_file:
+                self._file.close()
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(
+        self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.close()
+
+    # -- streams and chunks -----------------------------------------------------------------
+
+    def _stream(self, topic: str, type_name: str, strings: tuple[bytes, ...]) -> _Stream:
+        key = (topic, strings)
+        stream = self._streams.get(key)
+        if stream is not None:
+            return stream
+        if type_name not in self._schemas:
+            schema_id = len(self._schemas) + 1
+            text = self._registry.schema_text(type_name).encode("utf-8")
+            record = rec.schema(schema_id, type_name, "ros2msg", text)
+            self._schemas[type_name] = schema_id
+            self._schema_records.append(record)
+            self._stats.schema_count += 1
+            self._write(record)
+        if topic not in self._channel_ids:
+            channel_id = len(self._channel_ids) + 1
+            record = rec.channel(channel_id, self._schemas[type_name], topic, "cdr", {})
+            self._channel_ids[topic] = channel_id
+            self._channel_records.append(record)
+            self._stats.channel_count += 1
+            self._write(record)
+        leaves = self._registry.leaves(type_name)
+        stride = record_dtype(leaves, [len(s) + 1 for s in strings]).itemsize
+        stream = _Stream(self._channel_ids[topic], leaves, strings, stride)
+        self._streams[key] = stream
+        return stream
+
+    def _append(self, stream: _Stream, columns: dict[str, object], t_ns: np.ndarray) -> None:
+        n = len(t_ns)
+        if n == 0:
+            return
+        first = self._sequences.get(stream.channel_id, 0)
+        sequence = (first + np.arange(n, dtype=np.uint64)) & np.uint64(0xFFFFFFFF)
+        self._sequences[stream.channel_id] = first + n
+        block = encode_records(stream.leaves, columns, stream.strings, stream.channel_id, sequence, t_ns)
+        if not self._blocks:
+            self._first_t = int(t_ns[0])
+            self._opened_at = self._clock() if self._clock is not None else 0
+        offsets = self._size + np.arange(n, dtype=np.uint64) * np.uint64(stream.stride)
+        self._index.setdefault(stream.channel_id, []).append((t_ns, offsets))
+        self._blocks.append(block)
+        self._size += block.size
+        self._start = min(self._start, int(t_ns.min()))
+        self._end = max(self._end, int(t_ns.max()))
+        counts = self._stats.channel_message_counts
+        counts[stream.channel_id] = counts.get(stream.channel_id, 0) + n
+
+    def _append_decoded(self, batch: FrameBatch, part: slice, t_ns: np.ndarray) -> None:
+        if not self._decoded:
+            return
+        arbitration_id = batch.arbitration_id[part]
+        plain = ~(batch.is_extended[part] | batch.is_remote[part] | batch.is_error[part])
+        dlc = batch.dlc[part]
+        for decoded in self._decoded:
+            rows = plain & (arbitration_id == decoded.frame_id) & (dlc == decoded.length)
+            if not rows.any():
+                continue
+            t = t_ns[rows]
+            columns = {**self._stamp_columns("stamp", t), **decoded.decode(batch.data[part][rows])}
+            self._append(self._stream(decoded.topic, decoded.type_name, ()), columns, t)
+
+    def _window_columns(
+        self,
+        batch: WindowBatch,
+        part: slice,
+        leaves: tuple[Leaf, ...],
+        rows: np.ndarray | None,
+        t_ns: np.ndarray,
+    ) -> dict[str, object]:
+        select = slice(None) if rows is None else rows
+        columns: dict[str, object] = self._stamp_columns("stamp", t_ns[select])
+        for leaf in leaves:
+            if leaf.type_name != STRING and not leaf.path.startswith("stamp."):
+                columns[leaf.path] = np.asarray(getattr(batch, leaf.path))[part][select]
+        return columns
+
+    def _pieces(self, t_ns: np.ndarray, row_bytes: int) -> Iterator[tuple[int, int]]:
+        """Row ranges of a time-ordered batch that each fit the open chunk; closes full chunks."""
+        start, n = 0, len(t_ns)
+        while start < n:
+            first = self._first_t if self._blocks else int(t_ns[start])
+            room = (self._chunk_size - self._size) // row_bytes
+            if self._clock is None:
+                room = min(room, int(np.searchsorted(t_ns[start:], first + self._interval_ns)))
+            if room < 1 and self._blocks:
+                self._close_chunk()
+                continue
+            stop = min(n, start + max(room, 1))
+            yield start, stop
+            start = stop
+
+    def _close_if_due(self) -> None:
+        if not self._blocks:
+            return
+        if self._clock is not None:
+            due = self._clock() - self._opened_at >= self._interval_ns
+        else:
+            due = self._end - self._first_t >= self._interval_ns
+        if due or self._size >= self._chunk_size:
+            self._close_chunk()
+
+    def _reset_chunk(self) -> None:
+        self._blocks: list[np.ndarray] = []
+        self._index: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
+        self._size = 0
+        self._first_t = 0
+        self._opened_at = 0
+        self._start = 2**64 - 1
+        self._end = 0
+
+    def _close_chunk(self) -> None:
+        """Compress the open chunk, write it with its Message Index records, flush to the OS."""
+        if not self._blocks:
+            return
+        records = b"".join(memoryview(block) for block in self._blocks)
+        compressed = self._compressor.compress(records)
+        chunk = rec.chunk(self._start, self._end, len(records), zlib.crc32(records), "zstd", compressed)
+        chunk_offset = self._offset
+        index_offsets = {}
+        indexes = []
+        position = chunk_offset + len(chunk)
+        for channel_id, parts in self._index.items():
+            t_ns = np.concatenate([t for t, _ in parts])
+            offsets = np.concatenate([o for _, o in parts])
+            order = np.argsort(t_ns, kind="stable")
+            entries = np.empty((len(t_ns), 2), "<u8")
+            entries[:, 0] = t_ns[order]
+            entries[:, 1] = offsets[order]
+            index = rec.message_index(channel_id, entries.tobytes())
+            index_offsets[channel_id] = position
+            position += len(index)
+            indexes.append(index)
+        index_bytes = b"".join(indexes)
+        self._write(chunk + index_bytes)
+        self._flush()
+        self._chunk_indexes.append(
+            rec.ChunkIndex(
+                start=self._start,
+                end=self._end,
+                offset=chunk_offset,
+                length=len(chunk),
+                message_index_offsets=index_offsets,
+                message_index_length=len(index_bytes),
+                compression="zstd",
+                compressed_size=len(compressed),
+                uncompressed_size=len(records),
+            )
+        )
+        stats = self._stats
+        stats.start = self._start if not stats.chunk_count else min(stats.start, self._start)
+        stats.end = max(stats.end, self._end)
+        stats.chunk_count += 1
+        self._reset_chunk()
+
+    def _write_summary(self) -> None:
+        stats = self._stats
+        stats.message_count = sum(stats.channel_message_counts.values())
+        groups = [
+            (rec.SCHEMA, b"".join(self._schema_records)),
+            (rec.CHANNEL, b"".join(self._channel_records)),
+            (rec.STATISTICS, stats.to_record()),
+            (rec.CHUNK_INDEX, b"".join(index.to_record() for index in self._chunk_indexes)),
+            (rec.ATTACHMENT_INDEX, b"".join(self._attachment_indexes)),
+            (rec.METADATA_INDEX, b"".join(self._metadata_indexes)),
+        ]
+        summary_start = self._offset
+        position = summary_start
+        offsets = []
+        for opcode, group in groups:
+            if group:
+                offsets.append(rec.summary_offset(opcode, position, len(group)))
+                position += len(group)
+        summary = b"".join(group for _, group in groups) + b"".join(offsets)
+        self._write(summary + rec.footer(summary_start, position, summary) + rec.MAGIC)
+
+    # -- file -------------------------------------------------------------------------------
+
+    def _checked_times(self, t_ns: np.ndarray, name: str) -> np.ndarray:
+        self._check_open()
+        t = np.asarray(t_ns)
+        if t.dtype.kind not in "iu":
+            raise ParameterError(f"{name} must be integer nanoseconds, got dtype {t.dtype}")
+        if t.size and (int(t.min()) < 0 or int(t.max()) // NS_PER_S > _INT32_MAX):
+            raise ParameterError(f"{name} must lie in [0, 2**31) s, got {int(t.min())}..{int(t.max())} ns")
+        return t.astype(np.int64, copy=False)
+
+    @staticmethod
+    def _stamp_columns(prefix: str, t_ns: np.ndarray) -> dict[str, np.ndarray]:
+        sec, nanosec = np.divmod(t_ns, NS_PER_S)
+        return {f"{prefix}.sec": sec, f"{prefix}.nanosec": nanosec}
+
+    def _check_open(self) -> None:
+        if self._failure is not None:
+            raise RecordingError(self._failure)
+        if self._closed:
+            raise RecordingError(f"recording {self._name} is closed")
+
+    def _write(self, data: bytes) -> None:
+        self._check_open()
+        try:
+            self._file.write(data)
+        except OSError as exc:
+            self._fail(exc)
+        self._offset += len(data)
+
+    def _flush(self) -> None:
+        try:
+            self._file.flush()
+        except OSError as exc:
+            self._fail(exc)
+        self._good_offset = self._offset
+
+    def _fail(self, exc: OSError) -> None:
+        """Cut the file back to the last complete chunk and raise :class:`RecordingError`."""
+        reason = "disk full" if exc.errno == errno.ENOSPC else f"I/O error ({exc.strerror or exc})"
+        self._failure = (
+            f"recording {self._name} stopped: {reason}; the file is readable up to byte "
+            f"{self._good_offset} (the last complete chunk)"
+        )
+        try:
+            self._file.seek(self._good_offset)
+            self._file.truncate()
+            self._file.flush()
+        except (OSError, ValueError, AttributeError):
+            pass  # the reader reports whatever partial record is left
+        raise RecordingError(self._failure) from exc

@@ -1,0 +1,8 @@
+# One CAN frame (ros-industrial can_msgs/Frame); data is zero-padded past dlc.
+std_msgs/Header header
+uint32 id
+bool is_rtr
+bool is_extended
+bool is_error
+uint8 dlc
+uint8[8] data
