@@ -1,0 +1,61 @@
+"""CompoWay/F end codes and response codes (instruments.md 1.6 and 1.9, [V]).
+
+End codes (2 characters, frame level), detection priority on the K3HB:
+``FRAMING > PARITY > OVERRUN > FRAME_TOO_LONG > BCC > SUB_ADDRESS > FORMAT > COMMAND``.
+Response codes (4 characters, service level), priority in :data:`RESPONSE_PRIORITY`.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+
+class EndCode(StrEnum):
+    """End code of a CompoWay/F response."""
+
+    NORMAL = "00"
+    COMMAND = "0F"  # FINS command error: see the response code
+    PARITY = "10"
+    FRAMING = "11"
+    OVERRUN = "12"
+    BCC = "13"
+    FORMAT = "14"
+    SUB_ADDRESS = "16"
+    FRAME_TOO_LONG = "18"
+
+
+#: line errors a UART reports, in detection priority
+LINE_ERRORS = (EndCode.FRAMING, EndCode.PARITY, EndCode.OVERRUN)
+
+
+class ResponseCode(StrEnum):
+    """Response code of a CompoWay/F service (also mapped to Modbus exceptions)."""
+
+    NORMAL = "0000"
+    UNSUPPORTED = "0401"
+    TOO_LONG = "1001"
+    TOO_SHORT = "1002"
+    COUNT_MISMATCH = "1003"
+    AREA_TYPE = "1101"
+    START_ADDRESS = "1103"
+    END_ADDRESS = "1104"
+    RESPONSE_TOO_LONG = "110B"
+    PARAMETER = "1100"
+    READ_ONLY = "3003"
+    OPERATION = "2203"
+
+
+#: response codes in error-detection priority (first detected wins)
+RESPONSE_PRIORITY = (
+    ResponseCode.UNSUPPORTED,
+    ResponseCode.TOO_LONG,
+    ResponseCode.TOO_SHORT,
+    ResponseCode.AREA_TYPE,
+    ResponseCode.START_ADDRESS,
+    ResponseCode.END_ADDRESS,
+    ResponseCode.COUNT_MISMATCH,
+    ResponseCode.RESPONSE_TOO_LONG,
+    ResponseCode.PARAMETER,
+    ResponseCode.READ_ONLY,
+    ResponseCode.OPERATION,
+)

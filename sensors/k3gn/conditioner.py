@@ -1,0 +1,63 @@
+"""F/V signal conditioner ahead of the K3GN: pulse frequency [Hz] -> 4-20 mA (or 0-10 V).
+
+Static characteristic (linear, saturating) followed by a first-order lag:
+
+.. math::
+
+    u = y_0 + (y_1 - y_0)\\,\\min(f / f_{fs},\\; s), \\qquad \\tau\\,\\dot y = u - y
+
+with :math:`f` the input frequency [Hz], :math:`f_{fs}` the full-scale frequency [Hz],
+:math:`y_0, y_1` the outputs at 0 Hz and at full scale [A or V], :math:`s` the saturation
+(fraction of the span) and :math:`\\tau` the time constant [s]. The lag is integrated exactly for a
+frequency held constant over each step (zero-order hold). Parameters: ``[conditioner]`` in
+``k3gn.toml`` [M].
+"""
+
+from __future__ import annotations
+
+import math
+
+from model.errors import ParameterError
+from sensors.k3gn.config import ConditionerConfig
+
+
+class FrequencyConditioner:
+    """Frequency-to-analog converter with span, saturation and first-order lag."""
+
+    def __init__(self, config: ConditionerConfig) -> None:
+        self.config = config
+        self._output = config.output_low
+        self._last_t_ns: int | None = None
+        self._target = config.output_low
+
+    def static_output(self, frequency_hz: float) -> float:
+        """The settled output for a constant ``frequency_hz`` [A or V]."""
+        if not frequency_hz >= 0.0:
+            raise ParameterError(f"conditioner: frequency_hz = {frequency_hz!r} (expected >= 0)")
+        cfg = self.config
+        fraction = min(frequency_hz / cfg.full_scale_hz, cfg.saturation)
+        return cfg.output_low + (cfg.output_high - cfg.output_low) * fraction
+
+    def update(self, t_ns: int, frequency_hz: float) -> None:
+        """Advance to ``t_ns`` with the frequency held since the previous call, then hold ``frequency_hz``.
+
+        The first call starts the output settled at ``frequency_hz``.
+        """
+        if self._last_t_ns is not None:
+            dt_s = (t_ns - self._last_t_ns) * 1e-9
+            if dt_s < 0:
+                raise ParameterError(f"conditioner: t_ns = {t_ns} is before the previous {self._last_t_ns}")
+            tau = self.config.time_constant_s
+            weight = 1.0 if tau == 0.0 else -math.expm1(-dt_s / tau)
+            self._output += (self._target - self._output) * weight
+        else:
+            self._output = self.static_output(frequency_hz)
+        self._last_t_ns = t_ns
+        self._target = self.static_output(frequency_hz)
+        if self.config.time_constant_s == 0.0:
+            self._output = self._target
+
+    @property
+    def output(self) -> float:
+        """The present output [A or V]."""
+        return self._output
