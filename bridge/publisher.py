@@ -61,6 +61,8 @@ class Publisher:
         self.frames_sent = 0
         #: frames the bus refused without failing (full queue, transmit buffer busy)
         self.send_errors = 0
+        #: error frames sent on request (fault injection)
+        self.error_frames_sent = 0
         #: worst lateness of a real-time send after its deadline [ns]
         self.max_late_ns = 0
         self._counters = dict.fromkeys(self.codec.messages, 0)
@@ -96,6 +98,23 @@ class Publisher:
             self.send_errors += 1
             return False
         self.frames_sent += 1
+        return True
+
+    def send_error_frame(self, t_ns: int) -> bool:
+        """Send a CAN error frame stamped at ``t_ns`` (fault injection), counted in ``error_frames_sent``."""
+        message = can.Message(
+            timestamp=(self.epoch_ns + t_ns) / 1e9,
+            is_error_frame=True,
+            arbitration_id=0,
+            dlc=8,
+            data=bytes(8),
+        )
+        try:
+            self.bus.send(message, timeout=self.send_timeout_s)
+        except can.CanOperationError:
+            self.send_errors += 1
+            return False
+        self.error_frames_sent += 1
         return True
 
     def _wait_until(self, deadline_ns: int) -> None:

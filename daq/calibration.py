@@ -30,6 +30,7 @@ class Calibration:
     radar_pulses_per_m: float
     pickup_teeth: int
     pickup_gear_ratio: float
+    k3gn_display_to_mps: float
     period_s: float
     gate_s: float
     min_speed_mps: float
@@ -46,6 +47,7 @@ class Calibration:
             "radar_pulses_per_m",
             "pickup_teeth",
             "pickup_gear_ratio",
+            "k3gn_display_to_mps",
             "period_s",
             "gate_s",
         )
@@ -106,6 +108,7 @@ _KEYS = {
     ("radar", "pulses_per_m"): "radar_pulses_per_m",
     ("pickup", "teeth"): "pickup_teeth",
     ("pickup", "gear_ratio"): "pickup_gear_ratio",
+    ("k3gn", "display_to_mps"): "k3gn_display_to_mps",
     ("windows", "period_s"): "period_s",
     ("windows", "gate_s"): "gate_s",
     ("windows", "min_speed_mps"): "min_speed_mps",

@@ -60,6 +60,8 @@ def log_bus(
             batch = receiver.drain(batch_frames)
             if batch:
                 pipeline.process(frames_to_batch(batch))
+            else:
+                pipeline.poll()
             if deadline is not None and time.monotonic() >= deadline:
                 break
             if stop.is_set() and not batch:

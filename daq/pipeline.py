@@ -28,6 +28,7 @@ class Sink(Protocol):
     def write_decoded(self, decoded: DecodedBatch) -> None: ...
     def write_windows(self, windows: WindowBatch) -> None: ...
     def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None: ...
+    def poll(self) -> None: ...
     def close(self) -> None: ...
 
 
@@ -102,6 +103,11 @@ class Pipeline:
             sink.write_bus_stats(t_last, self.stats)
         self._error_times = self._error_times[self._error_times >= t_last - self.calibration.period_ns]
         return batch
+
+    def poll(self) -> None:
+        """Give time-based sinks a chance to flush while no frames arrive."""
+        for sink in self.sinks:
+            sink.poll()
 
     def finish(self, recording: str | None = None) -> dict:
         """Close the remaining windows and the sinks; return the summary dict."""

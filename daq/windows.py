@@ -240,7 +240,10 @@ class WindowAccumulator:
         has = idx >= 0
         safe = np.clip(idx, 0, max(t.size - 1, 0))
         if t.size:
-            display = np.asarray(c["PresentValue"], float) / 10.0 ** np.asarray(c["DecimalPoint"], float)
+            scale = self.cal.k3gn_display_to_mps
+            display = (
+                scale * np.asarray(c["PresentValue"], float) / 10.0 ** np.asarray(c["DecimalPoint"], float)
+            )
             ok = np.asarray(c["CommsStatus"]) == 0
             out["k3gn_display"] = np.where(has, display[safe], np.nan)
             out["k3gn_ok"] = has & ok[safe] & (t[safe] >= starts - 5 * self.cal.period_ns)

@@ -36,7 +36,7 @@ def site_of(scenario: Scenario) -> SiteSetup:
         inflation_reduction=scenario.inflation_reduction,
         condition=scenario.terrain,
         survey_seed=scenario.seed,
-        path_length_m=scenario.path_length_m,
+        path_length_m=scenario.distance_m,
     )
 
 
@@ -75,3 +75,10 @@ def default_record_path(scenario_name: str) -> Path:
 
     stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
     return Path("runs") / f"{scenario_name}-{stamp}.mcap"
+
+
+def scenario_toml(scenario: Scenario) -> str:
+    """The scenario as a scenario file (the recording's attachment; ``--scenario FILE`` reads it back)."""
+    import tomli_w
+
+    return tomli_w.dumps(scenario.as_dict())

@@ -23,6 +23,7 @@ CAL = Calibration(
     radar_pulses_per_m=130.0,
     pickup_teeth=60,
     pickup_gear_ratio=1.0,
+    k3gn_display_to_mps=1 / 3.6,
     period_s=0.1,
     gate_s=0.5,
     min_speed_mps=0.3,

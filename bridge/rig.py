@@ -1,0 +1,194 @@
+"""The emulated rig: the field run (plant), its instruments, the K3GN and its gateway, onto a bus.
+
+At every physics step the driver reads the K3GN display and sets the throttle, the plant advances,
+every instrument sees the new truth, and the messages whose DBC cycle time has come are read from
+their instruments and published. The K3GN is served through the real CompoWay/F (or Modbus) bytes:
+in-process over a loopback port by default, or over a real serial port. Faults listed by the
+scenario are switched on and off at their times. Same scenario and seed: the same frames, bit for bit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from bridge.errors import BusError
+from bridge.k3gn_gateway import K3GNGateway
+from bridge.publisher import Publisher, Schedule
+from model.errors import ParameterError
+from model.plant import FieldRun
+from model.plant.truth import Truth
+from model.scenario import Scenario
+from sensors.k3gn import FrequencyConditioner, K3GNMeter, K3GNServices, LoopbackPort, load_config, make_server
+from sensors.k3gn.loopback import FAULTS as PORT_FAULTS
+from sensors.k3gn.meter import FAULTS as METER_FAULTS
+from sensors.pickup import WheelPickup, WheelPickupParams
+from sensors.radar import DopplerRadar, RadarParams
+from sensors.torque import TorqueTransducer, TorqueTransducerParams
+
+#: seed streams, one per instrument (numpy SeedSequence spawn order; never reorder)
+_STREAMS = ("torque", "radar", "pickup", "k3gn", "can")
+_CAN_FAULTS = ("error_frames", "bus_off")
+
+
+def _signals(reading: object) -> dict[str, float | int]:
+    """A reading dataclass as DBC signal values (snake_case field -> CamelCase signal)."""
+    out = {}
+    for f in fields(reading):  # type: ignore[arg-type]
+        name = "".join(part.capitalize() for part in f.name.split("_"))
+        value = getattr(reading, f.name)
+        out[name] = int(value) if isinstance(value, bool) else value
+    return out
+
+
+@dataclass
+class TruthWindows:
+    """Truth averaged per logger window (for the run summary's ``truth``; never sent on the bus)."""
+
+    period_ns: int
+    epoch_ns: int
+    sums: dict[int, list[float]]
+
+    def add(self, truth: Truth) -> None:
+        end = ((self.epoch_ns + truth.t_ns) // self.period_ns + 1) * self.period_ns
+        row = self.sums.setdefault(end, [0.0, 0.0, 0.0, 0])
+        row[0] += truth.tractive_force_n
+        row[1] += truth.speed_true_mps
+        row[2] += truth.slip if np.isfinite(truth.slip) else 0.0
+        row[3] += 1
+
+    def means(self, window_ends: list[int], gate: int) -> tuple[float, float]:
+        """Mean truth tractive force [N] and slip over the gates ending at ``window_ends``."""
+        if not window_ends:
+            return float("nan"), float("nan")
+        forces, slips = [], []
+        for end in window_ends:
+            rows = [self.sums.get(end - j * self.period_ns) for j in range(gate)]
+            rows = [r for r in rows if r]
+            n = sum(r[3] for r in rows)
+            forces.append(sum(r[0] for r in rows) / n)
+            slips.append(sum(r[2] for r in rows) / n)
+        return float(np.mean(forces)), float(np.mean(slips))
+
+
+class Rig:
+    """Plant + instruments + K3GN + gateway, publishing with ``publisher``.
+
+    ``k3gn_port`` is a pyserial-like port to a K3GN served elsewhere; by default the meter is served
+    in-process through a :class:`LoopbackPort` with the real protocol bytes.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        publisher: Publisher,
+        *,
+        protocol: str = "compoway",
+        truth_windows: TruthWindows | None = None,
+        on_truth: Callable[[Truth], None] | None = None,
+    ) -> None:
+        self.scenario = scenario
+        self.publisher = publisher
+        self.run = FieldRun(scenario)
+        seeds = np.random.SeedSequence(scenario.seed).spawn(len(_STREAMS))
+        rngs = {name: np.random.default_rng(s) for name, s in zip(_STREAMS, seeds, strict=True)}
+        self.torque = TorqueTransducer(TorqueTransducerParams.from_config(), rngs["torque"])
+        self.radar = DopplerRadar(RadarParams.from_config(), rngs["radar"])
+        self.pickup = WheelPickup(WheelPickupParams.from_config(), rngs["pickup"])
+        config = load_config()
+        self.meter = K3GNMeter(config)
+        self.conditioner = FrequencyConditioner(config.conditioner)
+        self.k3gn_server = make_server(K3GNServices(self.meter), protocol, config.comms.unit)
+        self.k3gn_port = LoopbackPort(self.k3gn_server, rng=rngs["k3gn"])
+        self.gateway = K3GNGateway(self.k3gn_port, protocol=protocol, unit=config.comms.unit, config=config)
+        self.schedule = Schedule.from_database(self.run.dt_ns)
+        self.truth_windows = truth_windows
+        self.on_truth = on_truth
+        self._instruments = {"torque": self.torque, "radar": self.radar, "pickup": self.pickup}
+        self._faults = self._fault_timeline()
+        self._can_faults: set[str] = set()
+        self.t_ns = 0
+
+    def _fault_timeline(self) -> list[tuple[int, str, str, bool]]:
+        events = []
+        for spec in self.scenario.faults:
+            if spec.target == "can":
+                if spec.fault not in _CAN_FAULTS:
+                    raise ParameterError(
+                        f"fault: unknown CAN fault {spec.fault!r} (known: {', '.join(_CAN_FAULTS)})"
+                    )
+            elif spec.target == "k3gn":
+                if spec.fault not in PORT_FAULTS + METER_FAULTS:
+                    known = ", ".join(PORT_FAULTS + METER_FAULTS)
+                    raise ParameterError(f"fault: unknown K3GN fault {spec.fault!r} (known: {known})")
+            elif spec.target in self._instruments:
+                self._instruments[spec.target].inject(spec.fault, False)  # validates the name
+            else:
+                raise ParameterError(f"fault: unknown target {spec.target!r}")
+            events.append((round(spec.start_s * 1e9), spec.target, spec.fault, True))
+            events.append((round(spec.end_s * 1e9), spec.target, spec.fault, False))
+        return sorted(events)
+
+    def _apply_faults(self, t_ns: int) -> None:
+        while self._faults and self._faults[0][0] <= t_ns:
+            _, target, fault, active = self._faults.pop(0)
+            if target == "can":
+                (self._can_faults.add if active else self._can_faults.discard)(fault)
+            elif target == "k3gn":
+                (self.meter if fault in METER_FAULTS else self.k3gn_port).inject(fault, active)
+            else:
+                self._instruments[target].inject(fault, active)
+
+    @property
+    def done(self) -> bool:
+        return self.run.done
+
+    def step(self) -> Truth:
+        """One physics step: driver, plant, instruments, and the frames that are due."""
+        display = self.meter.display if self.meter.online and np.isfinite(self.meter.display) else None
+        throttle = self.run.driver.command(self.t_ns, display)
+        truth = self.run.step(throttle)
+        t = self.t_ns = truth.t_ns
+        self._apply_faults(t)
+        for instrument in self._instruments.values():
+            instrument.update(t, truth)
+        self.conditioner.update(t, self.radar.frequency_hz)
+        self.meter.update(t, self.conditioner.output)
+        if self.truth_windows is not None:
+            self.truth_windows.add(truth)
+        if self.on_truth is not None:
+            self.on_truth(truth)
+        for name in self.schedule.due(t):
+            self._publish(name, t)
+        return truth
+
+    def _publish(self, name: str, t_ns: int) -> None:
+        if "bus_off" in self._can_faults:
+            return
+        if name == "TorqueBridge":
+            values = _signals(self.torque.read(t_ns))
+        elif name == "TorqueAmpConfig":
+            values = _signals(self.torque.read_config(t_ns))
+        elif name == "RadarSpeed":
+            values = _signals(self.radar.read(t_ns))
+        elif name == "WheelPickup":
+            values = _signals(self.pickup.read(t_ns))
+        elif name == "K3GNDisplay":
+            values = _signals(self.gateway.poll())
+        elif name == "K3GNGatewayStats":
+            values = _signals(self.gateway.stats)
+        else:  # pragma: no cover - the DBC and this table are kept in step by tests
+            raise BusError(f"rig: no instrument sends {name}")
+        self.publisher.send(name, values, t_ns)
+        if "error_frames" in self._can_faults and name == "RadarSpeed":
+            self.publisher.send_error_frame(t_ns)
+
+    def run_to_end(self, max_steps: int | None = None) -> int:
+        """Step until the plant is done; returns the number of steps."""
+        steps = 0
+        while not self.run.done and (max_steps is None or steps < max_steps):
+            self.step()
+            steps += 1
+        return steps

@@ -1,0 +1,63 @@
+"""``lgp30 log``: the logger alone, for a rig (or an ECU) in another process."""
+
+from __future__ import annotations
+
+import argparse
+import threading
+
+from daq.cli._bus import add_bus_arguments, bus_from_args
+from daq.cli._setup import (
+    add_scenario_arguments,
+    calibration_for,
+    comparison_for,
+    default_record_path,
+    print_summary,
+    recording_metadata,
+    scenario_from_args,
+    scenario_toml,
+    site_of,
+)
+from daq.cli._sinks import add_record_arguments, open_sinks
+from daq.dashboard import add_rerun_arguments
+from daq.live import log_bus, stop_on_signals
+from daq.pipeline import Pipeline
+from model.errors import ParameterError
+
+NAME = "log"
+HELP = "log a bus: decode, convert, compare with the model, record MCAP, drive Rerun"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_bus_arguments(parser)
+    add_scenario_arguments(parser)
+    add_record_arguments(parser)
+    add_rerun_arguments(parser)
+    parser.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S seconds")
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.duration is not None and not args.duration > 0:
+        raise ParameterError(f"--duration must be > 0 s, got {args.duration}")
+    scenario = scenario_from_args(args)
+    site = site_of(scenario)
+    calibration = calibration_for(site, args.calibration)
+    record_path = None if args.no_record else (args.record or default_record_path(f"log-{scenario.name}"))
+    bus = bus_from_args(args)
+    channel = str(args.channel or args.interface)
+    metadata = recording_metadata(calibration, site, scenario)
+    try:
+        sinks = open_sinks(args, record_path, metadata, scenario_toml(scenario), channel=channel, live=True)
+        pipeline = Pipeline(calibration, comparison_for(site), sinks)
+        stop = threading.Event()
+        try:
+            with stop_on_signals(stop):
+                receiver = log_bus(bus, pipeline, stop=stop, duration_s=args.duration)
+        finally:
+            summary = pipeline.finish(None if record_path is None else str(record_path))
+    finally:
+        bus.shutdown()
+    if receiver.error is not None:
+        summary["bus_error"] = str(receiver.error)
+    print_summary(summary, args.json)
+    return 1 if receiver.error is not None else 0

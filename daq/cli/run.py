@@ -1,0 +1,97 @@
+"""``lgp30 run``: the emulated rig and the logger together on the embedded virtual bus."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import threading
+import time
+
+from bridge.bus import open_bus
+from bridge.publisher import Publisher
+from bridge.rig import Rig, TruthWindows
+from daq.cli._setup import (
+    add_scenario_arguments,
+    calibration_for,
+    comparison_for,
+    default_record_path,
+    print_summary,
+    recording_metadata,
+    scenario_from_args,
+    scenario_toml,
+    site_of,
+)
+from daq.cli._sinks import add_record_arguments, open_sinks
+from daq.dashboard import add_rerun_arguments
+from daq.live import log_bus, stop_on_signals
+from daq.pipeline import Pipeline
+
+NAME = "run"
+HELP = "run the emulated rig and the logger together on the embedded virtual bus (the main job)"
+
+#: simulated time zero of fast runs: 2009-01-01T00:00:00Z, fixed so that runs are reproducible
+FAST_EPOCH_NS = 1_230_768_000 * 10**9
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_scenario_arguments(parser)
+    pace = parser.add_mutually_exclusive_group()
+    pace.add_argument("--fast", dest="realtime", action="store_false", help="as fast as possible (default)")
+    pace.add_argument("--realtime", dest="realtime", action="store_true", help="paced in real time")
+    parser.set_defaults(realtime=False)
+    parser.add_argument(
+        "--protocol", choices=("compoway", "modbus"), default="compoway", help="K3GN protocol"
+    )
+    add_record_arguments(parser)
+    add_rerun_arguments(parser)
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = scenario_from_args(args)
+    site = site_of(scenario)
+    calibration = calibration_for(site, args.calibration)
+    record_path = None if args.no_record else (args.record or default_record_path(scenario.name))
+    channel = f"lgp30-run-{os.getpid()}-{time.monotonic_ns()}"
+    epoch_ns = time.time_ns() // 10**9 * 10**9 if args.realtime else FAST_EPOCH_NS
+    sender, receiver_bus = open_bus("virtual", channel), open_bus("virtual", channel)
+    truth = TruthWindows(calibration.period_ns, epoch_ns, {})
+    metadata = recording_metadata(calibration, site, scenario)
+    sinks = open_sinks(args, record_path, metadata, scenario_toml(scenario), channel="virtual", live=False)
+    pipeline = Pipeline(calibration, comparison_for(site), sinks)
+    publisher = Publisher(sender, realtime=args.realtime, epoch_ns=epoch_ns)
+    rig = Rig(scenario, publisher, protocol=args.protocol, truth_windows=truth)
+    stop, sent = threading.Event(), {}
+    failure: list[BaseException] = []
+
+    def emulate() -> None:
+        try:
+            while not rig.done and not stop.is_set():
+                rig.step()
+        except BaseException as exc:  # reported by the main thread
+            failure.append(exc)
+        finally:
+            sent["frames"] = publisher.frames_sent
+
+    thread = threading.Thread(target=emulate, name="lgp30-rig", daemon=True)
+    try:
+        with stop_on_signals(stop):
+            thread.start()
+            log_bus(receiver_bus, pipeline, stop=stop, expected_frames=lambda: sent.get("frames"))
+        stop.set()
+        thread.join()
+    finally:
+        summary = pipeline.finish(None if record_path is None else str(record_path))
+        sender.shutdown()
+        receiver_bus.shutdown()
+    if failure:
+        raise failure[0]
+    force_n, _ = truth.means(pipeline.summary.force_windows, calibration.gate_windows)
+    _, slip = truth.means(pipeline.summary.slip_windows, calibration.gate_windows)
+    summary["truth"] = {
+        "tractive_force_kn_mean": round(force_n / 1e3, 4),
+        "slip_mean": round(slip, 5),
+        "frames_sent": publisher.frames_sent,
+    }
+    print_summary(summary, args.json)
+    return 0
