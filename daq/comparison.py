@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from daq.records import VERDICTS
+from model.errors import ParameterError
 from model.parameters import limits
 from model.predict import Contact, contact_geometry, mobility, predict
 from model.reading import Reading
@@ -35,7 +36,24 @@ class SiteSetup:
     path_length_m: float
 
     def as_metadata(self) -> dict[str, str]:
+        """The set-up as MCAP metadata (string to string)."""
         return {k: repr(v) if not isinstance(v, str) else v for k, v in self.__dict__.items()}
+
+    @classmethod
+    def from_metadata(cls, meta: dict[str, str]) -> SiteSetup:
+        """Inverse of :meth:`as_metadata`; a missing or malformed key is a ParameterError."""
+        try:
+            return cls(
+                load_n=float(meta["load_n"]),
+                inflation_reduction=float(meta["inflation_reduction"]),
+                condition=meta["condition"],
+                survey_seed=int(meta["survey_seed"]),
+                path_length_m=float(meta["path_length_m"]),
+            )
+        except KeyError as exc:
+            raise ParameterError(f"site metadata: missing key {exc.args[0]!r}") from None
+        except ValueError as exc:
+            raise ParameterError(f"site metadata: {exc}") from None
 
 
 class ModelComparison:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import numpy as np
 import pytest
@@ -33,7 +34,7 @@ EPOCH = 1_000_000_000_000_000_000  # a whole number of windows
 
 def pulse_frames(rate_hz: float, duration_s: float, cycle_s: float, phase_s: float = 0.0) -> dict:
     """Frames of a counter/timer input fed a constant pulse rate: cumulative count and last-edge age."""
-    t = np.arange(1, int(round(duration_s / cycle_s)) + 1) * cycle_s
+    t = np.arange(1, round(duration_s / cycle_s) + 1) * cycle_s
     edges = np.floor((t - phase_s) * rate_hz)
     last_edge = edges / rate_hz + phase_s
     return {
@@ -44,7 +45,9 @@ def pulse_frames(rate_hz: float, duration_s: float, cycle_s: float, phase_s: flo
     }
 
 
-def feed(acc: WindowAccumulator, v_true: float, v_theo: float, duration_s: float = 3.0, torque_counts: int = 0):
+def feed(
+    acc: WindowAccumulator, v_true: float, v_theo: float, duration_s: float = 3.0, torque_counts: int = 0
+):
     radar = pulse_frames(v_true * CAL.radar_pulses_per_m, duration_s, 0.01)
     radar.update(Quality=np.full(radar["t_ns"].size, 90.0), SignalValid=np.ones(radar["t_ns"].size))
     omega = v_theo / CAL.rolling_radius_m
@@ -67,7 +70,7 @@ def run(messages: dict, cuts: list[float] | None = None) -> dict:
     acc = WindowAccumulator(CAL)
     outputs = []
     edges = [0.0, *(cuts or []), 1.0]
-    for lo, hi in zip(edges, edges[1:], strict=False):
+    for lo, hi in itertools.pairwise(edges):
         for name, cols in messages.items():
             n = cols["t_ns"].size
             a, b = int(lo * n), int(hi * n)

@@ -1,0 +1,119 @@
+"""``lgp30 analyze FILE``: a recording through the logger pipeline offline, as fast as the machine allows."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from daq.analyze import NothingReadableError, analyze, frames_of, recorded_setup
+from daq.calibration import Calibration
+from daq.cli._setup import calibration_for, print_summary, recording_metadata, scenario_from_args, site_of
+from daq.cli._sinks import open_sinks
+from daq.comparison import ModelComparison, SiteSetup
+from daq.dashboard import add_rerun_arguments
+from daq.mcapio import RecordingReader
+from daq.records import WindowBatch
+from model.errors import ParameterError
+from model.parameters import limits, terrain_statistics
+from model.predict import traction_curve
+
+NAME = "analyze"
+HELP = "analyse a recording (MCAP, ASC, BLF, candump .log) offline through the logger pipeline"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "file", type=Path, help="recording: our MCAP, any MCAP with can_msgs/msg/Frame, or a python-can log"
+    )
+    parser.add_argument("--scenario", default=None, help="site set-up when the file has none (name or TOML)")
+    parser.add_argument("--seed", type=int, default=None, help="survey seed with --scenario")
+    parser.add_argument(
+        "--distance", type=float, default=None, metavar="M", help="path length with --scenario"
+    )
+    parser.add_argument(
+        "--calibration", default=None, metavar="FILE", help="calibration TOML instead of the recorded one"
+    )
+    parser.add_argument(
+        "--topic", action="append", default=None, help="raw /can/* topic to read (repeatable)"
+    )
+    parser.add_argument("--record", type=Path, default=None, metavar="OUT.mcap", help="write a derived MCAP")
+    parser.add_argument("--plot", type=Path, default=None, metavar="OUT.png", help="write the run's figure")
+    add_rerun_arguments(parser)
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+
+
+def _setup(args: argparse.Namespace, reader: RecordingReader | None) -> tuple[Calibration, SiteSetup]:
+    calibration, site = recorded_setup(reader) if reader is not None else (None, None)
+    if args.scenario is not None or site is None:
+        if args.scenario is None:
+            print(
+                f"lgp30 analyze: {args.file} has no site set-up; using scenario 26kn-15pct-12kmh",
+                file=sys.stderr,
+            )
+        site = site_of(scenario_from_args(args))
+    if args.calibration is not None or calibration is None:
+        calibration = calibration_for(site, args.calibration)
+    return calibration, site
+
+
+def _model_curve(site: SiteSetup) -> tuple[np.ndarray, np.ndarray]:
+    """The model's F(i) on the mean terrain of the site's condition."""
+    slips = np.linspace(0.02, 0.8, 80)
+    contact = ModelComparison(site).contact
+    return slips, traction_curve(slips, terrain_statistics(site.condition).mean, contact)
+
+
+def _concat(windows: list[WindowBatch]) -> WindowBatch:
+    names = WindowBatch.column_names()
+    return WindowBatch(**{k: np.concatenate([getattr(w, k) for w in windows]) for k in names})
+
+
+def run(args: argparse.Namespace) -> int:
+    path: Path = args.file
+    if not path.exists():
+        raise ParameterError(f"{path}: no such file")
+    if path.is_dir():
+        raise ParameterError(f"{path}: is a directory, not a recording")
+    frames, reader = frames_of(path, topics=args.topic)
+    calibration, site = _setup(args, reader)
+    sinks = open_sinks(
+        args, args.record, recording_metadata(calibration, site, None), None, channel="analyze", live=False
+    )
+    if sys.stderr.isatty():
+        frames = tqdm(frames, desc=path.name, unit=" batches", file=sys.stderr)
+    result = analyze(frames, calibration, site, sinks=sinks, recording=str(path))
+    if reader is not None:
+        report = reader.report
+        if not report.complete:
+            last = "none" if report.last_good_t_ns is None else f"{report.last_good_t_ns / 1e9:.3f} s"
+            print(
+                f"lgp30 analyze: {path} is damaged: {report.reason}; read {report.chunks_read} chunks, "
+                f"{report.chunks_damaged} damaged, {report.bytes_unreadable} bytes unreadable, "
+                f"last good frame at {last}",
+                file=sys.stderr,
+            )
+        result.summary["damage"] = {
+            "complete": report.complete,
+            "chunks_read": report.chunks_read,
+            "chunks_damaged": report.chunks_damaged,
+            "bytes_unreadable": report.bytes_unreadable,
+        }
+        reader.close()
+    if result.frames == 0:
+        raise NothingReadableError(f"{path}: no frame could be read")
+    if args.plot is not None and result.windows:
+        from daq.plots import plot_run
+
+        plot_run(
+            _concat(result.windows),
+            args.plot,
+            model_curve=_model_curve(site),
+            limits=limits(),
+            title=path.stem,
+        )
+    print_summary(result.summary, args.json)
+    return 0
