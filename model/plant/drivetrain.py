@@ -1,0 +1,98 @@
+"""Engine, manual gearbox and the four driven wheels of the plant (own model, ``plant.toml`` [drivetrain]).
+
+Engine: full-load torque from Table 2's rated power at rated speed (40 kW at 3300 rpm, 115.7 N m) with a
+parabolic rise to ``engine_torque_backup`` times that at ``engine_peak_torque_rpm``, a linear governor
+droop to zero at high idle; below idle the clutch slips and passes the idle torque (launch). Table 2's
+"maximum net torque 775.74 N m" cannot be an engine torque of a 40 kW, 3300 rpm engine and is not used.
+Gearbox: ``gear_ratios`` times ``final_drive`` (Table 2's main drive ratio 1:1 between them). The
+driver cruises in the highest gear that turns the engine at least ``cruise_engine_fraction`` of rated
+speed at the target speed (with ``planning_slip``), and on the way shifts up once the next gear turns
+it at ``upshift_engine_fraction`` (near peak torque), down below ``downshift_engine_fraction``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from model.errors import ParameterError
+from model.parameters import Vehicle
+from model.plant.config import DrivetrainSpec
+
+RPM = 2.0 * math.pi / 60.0
+REVERSE = -1
+
+
+class Drivetrain:
+    """Torque at the driven wheels for a throttle, a gear and a wheel speed."""
+
+    def __init__(self, spec: DrivetrainSpec, vehicle: Vehicle) -> None:
+        self.spec = spec
+        self.rated_radps = vehicle.engine_rpm * RPM
+        self.rated_torque_nm = vehicle.engine_power_w / self.rated_radps
+        self.peak_torque_nm = spec.engine_torque_backup * self.rated_torque_nm
+        self.peak_radps = spec.engine_peak_torque_rpm * RPM
+        self.idle_radps = spec.engine_idle_rpm * RPM
+        self.high_idle_radps = spec.engine_high_idle_rpm * RPM
+        self.wheel_inertia_kgm2 = spec.n_driven_wheels * spec.wheel_inertia_kgm2
+
+    def full_load_torque(self, engine_radps: float) -> float:
+        """Engine full-load torque [N m] at engine speed [rad/s] (clutch slip below idle)."""
+        w = max(abs(engine_radps), self.idle_radps)
+        if w >= self.high_idle_radps:
+            return 0.0
+        if w >= self.rated_radps:
+            return (
+                self.rated_torque_nm * (self.high_idle_radps - w) / (self.high_idle_radps - self.rated_radps)
+            )
+        u = (w - self.peak_radps) / (self.rated_radps - self.peak_radps)
+        return self.peak_torque_nm - (self.peak_torque_nm - self.rated_torque_nm) * u * u
+
+    def ratio(self, gear: int) -> float:
+        """Overall ratio engine/wheel [-], signed: negative in reverse."""
+        if gear == REVERSE:
+            return -self.spec.reverse_ratio * self.spec.final_drive
+        if not 1 <= gear <= len(self.spec.gear_ratios):
+            raise ParameterError(
+                f"drivetrain: gear must be -1 or 1..{len(self.spec.gear_ratios)}, got {gear}"
+            )
+        return self.spec.gear_ratios[gear - 1] * self.spec.final_drive
+
+    def inertia(self, gear: int) -> float:
+        """Rotating inertia reduced to the wheels, all driven wheels and the engine [kg m^2]."""
+        return self.wheel_inertia_kgm2 + self.spec.engine_inertia_kgm2 * self.ratio(gear) ** 2
+
+    def wheel_torque(self, throttle: float, gear: int, wheel_radps: float) -> float:
+        """Total torque at the driven wheels [N m] for throttle in [0, 1] (drag when it is off)."""
+        ratio = self.ratio(gear)
+        engine = wheel_radps * ratio
+        drive = throttle * self.full_load_torque(engine)
+        drag = (1.0 - throttle) * self.spec.engine_drag_nm * max(-1.0, min(1.0, engine / self.idle_radps))
+        return (drive - drag) * ratio * self.spec.efficiency
+
+    def speed_at(self, gear: int, engine_fraction: float, rolling_radius_m: float) -> float:
+        """Ground speed [m/s] at which ``gear`` turns the engine at ``engine_fraction`` of rated speed
+        with the planning slip."""
+        wheel = engine_fraction * self.rated_radps / self.ratio(gear)
+        return wheel * rolling_radius_m * (1.0 - self.spec.planning_slip)
+
+    def gear_for(self, speed_mps: float, rolling_radius_m: float) -> int:
+        """The driver's gear for a target speed: the highest that turns the engine at least
+        ``cruise_engine_fraction`` of rated speed there."""
+        fraction = self.spec.cruise_engine_fraction
+        for gear in range(len(self.spec.gear_ratios), 0, -1):
+            if self.speed_at(gear, fraction, rolling_radius_m) <= speed_mps:
+                return gear
+        return 1
+
+    def shift_speeds_mps(self, rolling_radius_m: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Up-shift speeds (gear g to g+1 once g+1 turns the engine at ``upshift_engine_fraction``) and
+        down-shift speeds (gear g to g-1 once g turns it below ``downshift_engine_fraction``) [m/s],
+        indexed by g - 1."""
+        n = len(self.spec.gear_ratios)
+        up = tuple(
+            self.speed_at(g + 1, self.spec.upshift_engine_fraction, rolling_radius_m) for g in range(1, n)
+        )
+        down = tuple(
+            self.speed_at(g, self.spec.downshift_engine_fraction, rolling_radius_m) for g in range(1, n + 1)
+        )
+        return up, down

@@ -1,0 +1,221 @@
+"""The field run: longitudinal dynamics and wheel spin of the LGP-30 at the physics rate, integer-ns time.
+
+One equivalent driven axle carries the vehicle (the four driven wheels lumped, ``n_driven_wheels``);
+obstacles act on the front axle at ``x`` and on the rear axle a wheel base behind. Each step
+(explicit Euler, ``dt`` = 1/physics rate):
+
+- engine torque through the driver's gear to the wheels; rotating inertia reduced to the wheels;
+- regularised slip ``s = (omega r - v) / max(|omega r|, |v|, v_eps)`` and the soil's traction;
+- sinkage relaxes to its target (static x creep x slip-sinkage) at ``1/tau = 1/T + |v|/L``;
+- resistance ``W (rho_tyre + sqrt(dz/(D - dz)) + obstacles)`` with dz the sinkage beyond the rut
+  already in the cell; Karnopp stiction: a vehicle at rest stays at rest while the traction does not
+  exceed the resistance (the reported resistance is then the reaction that holds it);
+- a wheel spinning at rest digs the rut ahead of it (each retry meets a longer rut);
+- stuck: below ``[stuck] speed_mps`` with throttle for ``time_s``; free again above
+  ``release_speed_mps`` ahead of where it stuck.
+"""
+
+from __future__ import annotations
+
+import math
+
+from model.parameters import G_N_PER_KG, Vehicle, tyre, vehicle
+from model.plant import soil
+from model.plant.config import PlantSpec, plant_spec
+from model.plant.driver import Driver
+from model.plant.drivetrain import REVERSE, Drivetrain
+from model.plant.terrain_field import TerrainField
+from model.plant.truth import Truth
+from model.scenario import NS_PER_S, Scenario
+from model.terrain import TerrainProfile
+from model.tyre import TyreContact, tyre_contact
+
+SLIP_SPEED_FLOOR_MPS = 0.2  # v_eps of the regularised slip (keeps the explicit step stable)
+REST_SPEED_MPS = 2e-3  # below this a vehicle whose traction cannot beat the resistance is at rest
+ROLLING_SPEED_MPS = 1e-3  # Truth.slip is NaN when omega r is below this
+DIGGING_SLIP = 0.5  # a wheel at rest with more slip than this digs its rut (see _dig)
+
+
+class FieldRun:
+    """One field run of ``scenario``: ``step(throttle)`` advances one physics step and returns Truth."""
+
+    def __init__(
+        self, scenario: Scenario, spec: PlantSpec | None = None, vehicle_params: Vehicle | None = None
+    ):
+        self.scenario = scenario
+        self.spec = spec = plant_spec() if spec is None else spec
+        self.vehicle = vehicle() if vehicle_params is None else vehicle_params
+        self.tyre = tyre()
+        n = spec.drivetrain.n_driven_wheels
+        self.load_per_tyre_n = scenario.load_n / n
+        self.contact: TyreContact = tyre_contact(
+            scenario.inflation_reduction, self.load_per_tyre_n, self.tyre
+        )
+        self.pressure_pa = self.load_per_tyre_n / (self.contact.width_m * self.contact.contact_length_m)
+        self.mass_kg = scenario.load_n / G_N_PER_KG
+        self.dt_ns = scenario.dt_ns
+        self.drivetrain = Drivetrain(spec.drivetrain, self.vehicle)
+        radius = float(self.contact.rolling_radius_m)
+        up, down = self.drivetrain.shift_speeds_mps(radius)
+        self.driver = Driver(
+            spec.driver,
+            scenario.target_speed_kmh,
+            self.drivetrain.gear_for(scenario.target_speed_mps, radius),
+            tuple(3.6 * u for u in up),
+            tuple(3.6 * d for d in down),
+        )
+        profile = TerrainProfile.draw(scenario.terrain, scenario.seed, length_m=scenario.distance_m)
+        self.terrain = TerrainField(
+            profile, scenario.distance_m, self.pressure_pa, self.tyre.diameter_m, spec, scenario.seed
+        )
+        self.t_ns = 0
+        self.position_m = 0.0
+        self.speed_mps = 0.0
+        self.omega_radps = 0.0
+        self.angle_rad = 0.0
+        self.sinkage_m = self.terrain.z_static[self.terrain.index(0.0)]
+        self.stuck = False
+        self.stuck_time_ns = 0
+        self._slip = 0.0
+        self._slow_ns = 0
+        self._stuck_at = (0, 0.0)
+        self._cell = self.terrain.index(0.0)
+        self._obstacle = -1
+        self._events: list[tuple[int, str, str]] = []
+
+    @property
+    def done(self) -> bool:
+        """The path end is reached or the safety limit on simulated time is hit."""
+        return self.position_m >= self.scenario.distance_m or self.t_ns >= self.scenario.max_duration_ns
+
+    @property
+    def events(self) -> list[tuple[int, str, str]]:
+        """``(t_ns, kind, detail)``: 'stuck', 'unstuck', 'obstacle' and the driver's states, in time order."""
+        return sorted(self._events + self.driver.events, key=lambda e: e[0])
+
+    def _resistance_coefficient(self, cell: int, direction: float) -> tuple[float, int]:
+        """Resistance per unit weight [-] moving in ``direction`` (sign), and the obstacle under the
+        front wheel (-1: none). The rut resistance counts the sinkage beyond the rut already left in
+        the cell ahead of the wheel in that direction."""
+        terrain = self.terrain
+        half = 0.5 * float(self.contact.contact_length_m)
+        ahead = terrain.index(self.position_m + math.copysign(half, direction))
+        new_sinkage = max(0.0, self.sinkage_m - terrain.rut[ahead])
+        rho = self.spec.soil.tyre_hysteresis * float(self.contact.deflection_m) / self.tyre.section_height_m
+        rho += soil.rut_resistance_coefficient(new_sinkage, self.tyre.diameter_m)
+        front = terrain.obstacle_id[cell]
+        rear = terrain.obstacle_id[terrain.index(self.position_m - self.vehicle.wheel_base_m)]
+        for ob in (front, rear):
+            if ob >= 0:
+                rho += 0.5 * terrain.obstacles[ob].resistance
+        return rho, front
+
+    def step(self, throttle: float) -> Truth:
+        """Advance one physics step with the driver's throttle [0, 1] (gear from ``self.driver``)."""
+        spec, terrain = self.spec, self.terrain
+        dt = self.dt_ns / NS_PER_S
+        throttle = min(1.0, max(0.0, float(throttle)))
+        gear = self.driver.gear
+        radius = float(self.contact.rolling_radius_m)
+        weight = self.scenario.load_n
+        v, omega = self.speed_mps, self.omega_radps
+        cell = terrain.index(self.position_m)
+
+        target = soil.sinkage_target(terrain.z_static[cell], v, self._slip, spec.soil)
+        rate = 1.0 / spec.soil.sinkage_time_s + abs(v) / spec.soil.sinkage_relax_length_m
+        self.sinkage_m += (target - self.sinkage_m) * min(1.0, rate * dt)
+        depth = max(self.sinkage_m, terrain.rut[cell])
+
+        contact_length = float(self.contact.contact_length_m) + math.sqrt(self.tyre.diameter_m * depth)
+        capacity = weight * terrain.mu[cell] + (
+            spec.drivetrain.n_driven_wheels
+            * terrain.cohesion[cell]
+            * float(self.contact.width_m)
+            * contact_length
+        )
+        slip_constant = spec.soil.slip_modulus_factor * terrain.k_w[cell] / contact_length
+        rim = omega * radius
+        self._slip = (rim - v) / max(abs(rim), abs(v), SLIP_SPEED_FLOOR_MPS)
+        traction = soil.traction(self._slip, capacity, slip_constant)
+        direction = v if abs(v) >= REST_SPEED_MPS else traction
+        rho, obstacle = self._resistance_coefficient(cell, direction)
+        resistance_max = rho * weight
+
+        if abs(v) < REST_SPEED_MPS and abs(traction) <= resistance_max:
+            resistance, v_new = traction, 0.0
+        else:
+            resistance = math.copysign(resistance_max, direction)
+            v_new = v + (traction - resistance) / self.mass_kg * dt
+            if v != 0.0 and v_new * v < 0.0:  # resistance stops the vehicle, it cannot reverse it
+                v_new = 0.0
+                resistance = traction + self.mass_kg * v / dt
+
+        inertia = self.drivetrain.inertia(gear)
+        alpha = (self.drivetrain.wheel_torque(throttle, gear, omega) - radius * traction) / inertia
+        n = spec.drivetrain.n_driven_wheels
+        hub_torque = (radius * traction + self.drivetrain.wheel_inertia_kgm2 * alpha) / n
+
+        self.t_ns += self.dt_ns
+        self.omega_radps = omega + alpha * dt
+        self.speed_mps = v_new
+        self.position_m += v_new * dt
+        self.angle_rad += self.omega_radps * dt
+        self._leave_cell(cell)
+        if v_new == 0.0 and abs(self._slip) > DIGGING_SLIP:
+            self._dig(cell, contact_length, depth, dt)
+        self._update_stuck(throttle, gear)
+        self._note_obstacle(obstacle)
+        rim = self.omega_radps * radius
+        return Truth(
+            t_ns=self.t_ns,
+            position_m=self.position_m,
+            speed_true_mps=v_new,
+            wheel_omega_radps=self.omega_radps,
+            wheel_angle_rad=self.angle_rad,
+            hub_torque_nm=hub_torque,
+            tractive_force_n=traction,
+            motion_resistance_n=resistance,
+            slip=1.0 - v_new / rim if abs(rim) >= ROLLING_SPEED_MPS else math.nan,
+            sinkage_m=depth,
+            stuck=self.stuck,
+            obstacle=obstacle >= 0,
+        )
+
+    def _leave_cell(self, cell: int) -> None:
+        new_cell = self.terrain.index(self.position_m)
+        if new_cell != cell:
+            rut = self.terrain.rut
+            rut[cell] = max(rut[cell], self.sinkage_m)
+
+    def _dig(self, cell: int, contact_length: float, depth: float, dt: float) -> None:
+        """A wheel spinning at rest digs: the rut under and ahead of it deepens towards its sinkage
+        with time constant ``dig_time_s`` (the next attempt meets a partly formed rut)."""
+        rut = self.terrain.rut
+        gain = min(1.0, dt / self.spec.soil.dig_time_s)
+        for i in range(cell, self.terrain.index(self.position_m + contact_length) + 1):
+            rut[i] += (depth - rut[i]) * gain if depth > rut[i] else 0.0
+
+    def _update_stuck(self, throttle: float, gear: int) -> None:
+        s = self.spec.stuck
+        if self.stuck:
+            self.stuck_time_ns += self.dt_ns
+            if self.speed_mps > s.release_speed_mps and self.position_m > self._stuck_at[1]:
+                self.stuck = False
+                self._events.append(
+                    (self.t_ns, "unstuck", f"after {(self.t_ns - self._stuck_at[0]) / NS_PER_S:.1f} s")
+                )
+            return
+        slow = abs(self.speed_mps) < s.speed_mps and throttle >= s.throttle and gear != REVERSE
+        self._slow_ns = self._slow_ns + self.dt_ns if slow else 0
+        if self._slow_ns >= s.time_s * NS_PER_S:
+            self.stuck = True
+            self._stuck_at = (self.t_ns, self.position_m)
+            self._events.append((self.t_ns, "stuck", f"at {self.position_m:.1f} m"))
+
+    def _note_obstacle(self, obstacle: int) -> None:
+        if obstacle >= 0 and obstacle != self._obstacle:
+            ob = self.terrain.obstacles[obstacle]
+            self._events.append(
+                (self.t_ns, "obstacle", f"{ob.kind} {ob.height_m * 100:.0f} cm at {ob.start_m:.1f} m")
+            )
+        self._obstacle = obstacle

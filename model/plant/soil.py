@@ -1,0 +1,85 @@
+"""The plant's own soil laws: mat rupture, sinkage with creep and slip-sinkage, traction and resistance.
+
+These are deliberately *not* the papers' Eqs 1-35 (the logger compares against those): the plant has a
+linear pressure-sinkage law with a surface-mat stiffness bonus, a logistic rupture of the root mat, a
+visco-plastic creep of the sinkage with loading time, a Mohr-Coulomb traction capacity with an
+exponential mobilisation in slip (Brixius 1987 form), and a geometric rut resistance. All constants are
+in ``plant.toml`` [soil]; the laws and their calibration are documented in ``docs/plant.md``.
+Vectorised functions prepare the ground once per run; scalar functions run at every physics step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from model.plant.config import SoilSpec
+
+
+def mat_rupture_weight(
+    pressure_pa: float, cohesion_pa: np.ndarray, cohesion_ref_pa: float, spec: SoilSpec
+) -> np.ndarray:
+    """Share w in [0, 1] of the contact on a ruptured surface mat.
+
+    ``w = 1 / (1 + exp(-(p/q - 1)/width))``, mat strength ``q = q_ref (c/c_ref)^a`` [Pa], p the
+    flat-contact pressure W_t/(b H) [Pa].
+    """
+    q = spec.rupture_pressure_kpa * 1e3 * (cohesion_pa / cohesion_ref_pa) ** spec.rupture_cohesion_exponent
+    return 1.0 / (1.0 + np.exp(-(pressure_pa / q - 1.0) / spec.rupture_width))
+
+
+def static_sinkage(
+    pressure_pa: float,
+    k_p: np.ndarray,
+    m_m: np.ndarray,
+    rupture: np.ndarray,
+    strength: np.ndarray,
+    spec: SoilSpec,
+) -> np.ndarray:
+    """Sinkage at the reference speed without slip [m]: ``z = p / ((k_p + f m_m) strength)``, times
+    ``1 + w (rupture_sinkage_factor - 1)`` on a ruptured mat."""
+    z = pressure_pa / ((k_p + spec.mat_stiffness_factor * m_m) * strength)
+    return z * (1.0 + rupture * (spec.rupture_sinkage_factor - 1.0))
+
+
+def traction_coefficient(
+    phi_rad: np.ndarray, rupture: np.ndarray, strength: np.ndarray, spec: SoilSpec
+) -> np.ndarray:
+    """Friction part of the traction capacity per unit load [-]:
+    ``mu = mu_ref (tan(phi)/mu_ref)^a strength (1 - w (1 - rupture_traction_factor))``."""
+    mu = spec.friction_reference * (np.tan(phi_rad) / spec.friction_reference) ** spec.friction_exponent
+    return mu * strength * (1.0 - rupture * (1.0 - spec.rupture_traction_factor))
+
+
+def creep_factor(speed_mps: float, spec: SoilSpec) -> float:
+    """Sinkage multiplier of the visco-plastic peat: ``(v_ref / max(|v|, v_min))^n`` [-]."""
+    return (spec.reference_speed_mps / max(abs(speed_mps), spec.creep_min_speed_mps)) ** spec.creep_exponent
+
+
+def sinkage_target(z_static_m: float, speed_mps: float, slip: float, spec: SoilSpec) -> float:
+    """Sinkage the wheel tends to [m]: static x creep x (1 + k_s |slip|), capped at ``sinkage_max_m``."""
+    z = z_static_m * creep_factor(speed_mps, spec) * (1.0 + spec.slip_sinkage * abs(slip))
+    return min(z, spec.sinkage_max_m)
+
+
+def rut_resistance_coefficient(new_sinkage_m: float, diameter_m: float) -> float:
+    """Resistance per unit load of a wheel climbing out of the rut it makes [-].
+
+    A radial contact stress over the entry arc of a rut of depth z has its resultant inclined by half
+    the entry angle theta, cos(theta) = 1 - 2 z / D, so R/W = tan(theta/2) = sqrt(z / (D - z)).
+    """
+    return math.sqrt(new_sinkage_m / (diameter_m - new_sinkage_m))
+
+
+def step_resistance_coefficient(height_m: np.ndarray, diameter_m: float) -> np.ndarray:
+    """Resistance per unit axle load of a rigid step of height h (stump, log) [-]:
+    ``tan(theta)``, ``cos(theta) = 1 - 2 h / D``."""
+    cos_theta = 1.0 - 2.0 * height_m / diameter_m
+    return np.sqrt(1.0 - cos_theta**2) / cos_theta
+
+
+def traction(slip: float, capacity_n: float, slip_constant: float) -> float:
+    """Gross traction [N] at regularised slip s: ``T_max sign(s) (1 - exp(-|s| / s_j))``."""
+    force = capacity_n * (1.0 - math.exp(-abs(slip) / slip_constant))
+    return force if slip >= 0.0 else -force
