@@ -8,7 +8,6 @@ timestamp is ``(epoch_ns + t_ns) / 1e9`` [s], with ``epoch_ns`` fixed when the p
 
 from __future__ import annotations
 
-import errno
 import time
 from collections.abc import Callable, Mapping
 
@@ -20,12 +19,8 @@ from bridge.codec import Codec, default_codec
 from bridge.counters import COUNTER_MODULUS, COUNTER_SIGNAL
 from bridge.dbc import cycle_time_ns, load_database
 from bridge.errors import EncodeError
+from bridge.pacing import FATAL_ERRNOS, wait_until
 from model.errors import ParameterError
-
-#: sleep until this long before a deadline, then spin [ns]
-SPIN_WINDOW_NS = 1_000_000
-#: errnos after which the interface is gone (bus-off, unplugged, down), not merely busy
-_FATAL_ERRNOS = frozenset({errno.ENETDOWN, errno.ENODEV, errno.ENXIO, errno.EBADF})
 
 
 class Publisher:
@@ -93,7 +88,7 @@ class Publisher:
         try:
             self.bus.send(message, timeout=self.send_timeout_s)
         except can.CanOperationError as exc:
-            if exc.error_code in _FATAL_ERRNOS or getattr(self.bus, "_is_shutdown", False):
+            if exc.error_code in FATAL_ERRNOS or getattr(self.bus, "_is_shutdown", False):
                 raise bus_error(exc, type(self.bus).__name__, self.bus.channel_info, "send on") from exc
             self.send_errors += 1
             return False
@@ -118,14 +113,8 @@ class Publisher:
         return True
 
     def _wait_until(self, deadline_ns: int) -> None:
-        """Sleep until :data:`SPIN_WINDOW_NS` before ``deadline_ns``, then spin to it."""
-        remaining = deadline_ns - self._clock_ns()
-        if remaining > SPIN_WINDOW_NS:
-            time.sleep((remaining - SPIN_WINDOW_NS) / 1e9)
-        now = self._clock_ns()
-        while now < deadline_ns:
-            now = self._clock_ns()
-        self.max_late_ns = max(self.max_late_ns, now - deadline_ns)
+        late = wait_until(deadline_ns, self._clock_ns)
+        self.max_late_ns = max(self.max_late_ns, late or 0)
 
 
 class Schedule:

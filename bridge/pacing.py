@@ -1,0 +1,33 @@
+"""Absolute-deadline pacing shared by the publisher and the replayer: errors never accumulate."""
+
+from __future__ import annotations
+
+import errno
+import threading
+import time
+from collections.abc import Callable
+
+#: sleep until this long before a deadline, then spin [ns]
+SPIN_WINDOW_NS = 1_000_000
+#: errnos after which the interface is gone (bus-off, unplugged, down), not merely busy
+FATAL_ERRNOS = frozenset({errno.ENETDOWN, errno.ENODEV, errno.ENXIO, errno.EBADF})
+
+
+def wait_until(
+    deadline_ns: int, clock_ns: Callable[[], int], stop: threading.Event | None = None
+) -> int | None:
+    """Sleep until :data:`SPIN_WINDOW_NS` before ``deadline_ns`` on ``clock_ns``, then spin to it.
+
+    Returns how late the wait ended [ns], or None if ``stop`` was set meanwhile.
+    """
+    remaining = deadline_ns - clock_ns()
+    if remaining > SPIN_WINDOW_NS:
+        pause_s = (remaining - SPIN_WINDOW_NS) / 1e9
+        if stop is None:
+            time.sleep(pause_s)
+        elif stop.wait(pause_s):
+            return None
+    now = clock_ns()
+    while now < deadline_ns:
+        now = clock_ns()
+    return None if stop is not None and stop.is_set() else now - deadline_ns
