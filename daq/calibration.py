@@ -126,7 +126,13 @@ def load_calibration(path: str | Path | None = None, *, rolling_radius_m: float 
         text = resources.files("daq").joinpath("calibration.toml").read_text(encoding="utf-8")
         origin = "daq/calibration.toml"
     else:
-        text, origin = Path(path).read_text(encoding="utf-8"), str(path)
+        origin = str(path)
+        try:
+            text = Path(path).read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise ParameterError(
+                f"calibration {origin}: not UTF-8 text ({exc.reason} at byte {exc.start})"
+            ) from None
     try:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -112,8 +112,10 @@ class Pipeline:
     def finish(self, recording: str | None = None) -> dict:
         """Close the remaining windows and the sinks; return the summary dict."""
         if not self._closed:
-            self._finalise(self.windows.finish())
-            for sink in self.sinks:
-                sink.close()
             self._closed = True
+            try:
+                self._finalise(self.windows.finish())
+            finally:  # a failed sink (disk full) must not leave the others open
+                for sink in self.sinks:
+                    sink.close()
         return self.summary.as_dict(self.stats, self.comparison.variability_pct, recording)

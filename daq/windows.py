@@ -21,6 +21,10 @@ import numpy as np
 from daq.calibration import Calibration
 
 COUNTER_MODULO = 65536
+#: a run of more idle windows than this (no frame near them: every value undefined) is not emitted
+MAX_IDLE_WINDOWS = 600
+#: the K3GN reading counts as current for this many windows after its frame
+_K3GN_FRESH_WINDOWS = 5
 
 #: Fields of a per-window row before the model comparison.
 MEASURED_FIELDS = (
@@ -157,7 +161,8 @@ class WindowAccumulator:
             columns["count"] = self._pickup_unwrap(np.asarray(columns["PulseCount"]))
         pending.extend(columns)
         first = int(t.min()) // self.cal.period_ns
-        self._next_window = first if self._next_window is None else min(self._next_window, first)
+        if self._history is None:  # frames late for a window already emitted do not reopen it
+            self._next_window = first if self._next_window is None else min(self._next_window, first)
         self._latest_t = int(t.max()) if self._latest_t is None else max(self._latest_t, int(t.max()))
 
     def _hub_torque(self, c: Columns) -> np.ndarray:
@@ -195,7 +200,7 @@ class WindowAccumulator:
         if stop_window <= start_window:
             return None
         period = self.cal.period_ns
-        windows = np.arange(start_window, stop_window, dtype=np.int64)
+        windows = self._windows_between(start_window, stop_window)
         starts, ends = windows * period, (windows + 1) * period
         current = self._readings(starts, ends)
         rows = self._gate(current)
@@ -203,6 +208,27 @@ class WindowAccumulator:
         for pending in self._pending.values():
             pending.keep_from(int(stop_window * period))
         return rows
+
+    def _windows_between(self, start: int, stop: int) -> np.ndarray:
+        """Windows ``start..stop-1`` less runs of over :data:`MAX_IDLE_WINDOWS` idle ones.
+
+        A window is idle when no frame lies within the windows its values or its gate's successors
+        depend on (``gate_windows`` after it, ``max(gate_windows, K3GN freshness)`` before it); so a
+        clock jump in the frames' times costs a bounded number of windows, not memory without bound.
+        """
+        if stop - start <= MAX_IDLE_WINDOWS:
+            return np.arange(start, stop, dtype=np.int64)
+        g = self.cal.gate_windows
+        reach = max(g, _K3GN_FRESH_WINDOWS + 1)
+        times = np.concatenate([p.t() for p in self._pending.values()])
+        busy = np.unique(times // self.cal.period_ns)
+        lo = np.clip(busy - g, start, stop)
+        hi = np.maximum.accumulate(np.clip(busy + reach + 1, start, stop))
+        lo, hi = np.concatenate(([start], lo, [stop])), np.concatenate(([start], hi, [stop]))
+        new_run = np.concatenate(([True], lo[1:] - hi[:-1] > MAX_IDLE_WINDOWS))
+        firsts = lo[new_run]
+        lasts = np.maximum.reduceat(hi, np.flatnonzero(new_run))
+        return np.concatenate([np.arange(a, b, dtype=np.int64) for a, b in zip(firsts, lasts, strict=True)])
 
     def _readings(self, starts: np.ndarray, ends: np.ndarray) -> Columns:
         """Per-window end readings (cumulative counters, edge instants) and in-window sums/flags."""

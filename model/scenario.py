@@ -279,6 +279,10 @@ def _file_table(path: Path) -> tuple[str, dict[str, Any]]:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ParameterError(f"scenario file {str(path)!r}: cannot read it ({exc.strerror})") from exc
+    except UnicodeDecodeError as exc:
+        raise ParameterError(
+            f"scenario file {str(path)!r}: not UTF-8 text ({exc.reason} at byte {exc.start})"
+        ) from exc
     try:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -56,11 +56,18 @@ def run(args: argparse.Namespace) -> int:
     epoch_ns = time.time_ns() // 10**9 * 10**9 if args.realtime else FAST_EPOCH_NS
     sender, receiver_bus = open_bus("virtual", channel), open_bus("virtual", channel)
     truth = TruthWindows(calibration.period_ns, epoch_ns, {})
-    metadata = recording_metadata(calibration, site, scenario)
-    sinks = open_sinks(args, record_path, metadata, scenario_toml(scenario), channel="virtual", live=False)
+    try:  # the rig checks the scenario's faults before a recording is opened
+        publisher = Publisher(sender, realtime=args.realtime, epoch_ns=epoch_ns)
+        rig = Rig(scenario, publisher, protocol=args.protocol, truth_windows=truth)
+        metadata = recording_metadata(calibration, site, scenario)
+        sinks = open_sinks(
+            args, record_path, metadata, scenario_toml(scenario), channel="virtual", live=False
+        )
+    except BaseException:
+        sender.shutdown()
+        receiver_bus.shutdown()
+        raise
     pipeline = Pipeline(calibration, comparison_for(site), sinks)
-    publisher = Publisher(sender, realtime=args.realtime, epoch_ns=epoch_ns)
-    rig = Rig(scenario, publisher, protocol=args.protocol, truth_windows=truth)
     stop, sent = threading.Event(), {}
     failure: list[BaseException] = []
 
@@ -78,12 +85,15 @@ def run(args: argparse.Namespace) -> int:
         with stop_on_signals(stop):
             thread.start()
             log_bus(receiver_bus, pipeline, stop=stop, expected_frames=lambda: sent.get("frames"))
-        stop.set()
-        thread.join()
     finally:
-        summary = pipeline.finish(None if record_path is None else str(record_path))
-        sender.shutdown()
-        receiver_bus.shutdown()
+        stop.set()
+        if thread.is_alive():
+            thread.join()
+        try:
+            summary = pipeline.finish(None if record_path is None else str(record_path))
+        finally:
+            sender.shutdown()
+            receiver_bus.shutdown()
     if failure:
         raise failure[0]
     force_n, _ = truth.means(pipeline.summary.force_windows, calibration.gate_windows)

@@ -1,0 +1,91 @@
+"""R3: a killed, interrupted or disk-full logger leaves a readable recording and says what happened."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+from conftest import LGP30, ROOT
+
+from daq.mcapio import RecordingReader
+
+#: the recorder writes a chunk once its first message is this old [s] (lgp30 run's default)
+FLUSH_INTERVAL_S = 1.0
+#: allowance for scheduling on a loaded 2-core machine [s]
+SLACK_S = 0.4
+
+
+def _start(path, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [str(LGP30), "run", "--realtime", "--record", str(path), "--json", *extra],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _frames(path) -> tuple[np.ndarray, object]:
+    with RecordingReader(path) as reader:
+        t_ns = np.concatenate([b.t_ns for b in reader.iter_frames()])
+        return t_ns, reader.report
+
+
+@pytest.mark.slow
+def test_sigkill_mid_run_loses_at_most_one_flush_interval(tmp_path):
+    path = tmp_path / "killed.mcap"
+    child = _start(path)
+    flushes, size, deadline = [], 0, time.monotonic() + 20
+    while len(flushes) < 4 and time.monotonic() < deadline:  # a few chunks on disk, then kill
+        new = path.stat().st_size if path.exists() else 0
+        if new != size:
+            flushes.append(time.time_ns())
+            size = new
+        time.sleep(0.01)
+    time.sleep(0.5)
+    killed_at = time.time_ns()
+    child.send_signal(signal.SIGKILL)
+    child.communicate(timeout=10)
+    assert child.returncode == -signal.SIGKILL
+    t_ns, report = _frames(path)
+    assert t_ns.size > 1000 and np.all(np.diff(t_ns) >= 0)
+    assert not report.complete and "no valid summary" in report.reason
+    last_flush = max(t for t in flushes if t <= killed_at)
+    assert (killed_at - last_flush) / 1e9 < FLUSH_INTERVAL_S + SLACK_S
+    assert report.last_good_t_ns == int(t_ns.max())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_sigint_and_sigterm_finish_with_a_summary_and_a_complete_file(tmp_path, signum):
+    path = tmp_path / "stopped.mcap"
+    child = _start(path)
+    time.sleep(4.0)
+    child.send_signal(signum)
+    out, err = child.communicate(timeout=30)
+    assert child.returncode == 0, err
+    summary = json.loads(out)
+    t_ns, report = _frames(path)
+    assert report.complete and report.chunks_damaged == 0
+    assert summary["frames_received"] == t_ns.size > 100
+    assert summary["recording"] == str(path)
+    assert "Traceback" not in err
+
+
+def test_full_disk_is_one_clear_error_and_a_readable_file(tmp_path):
+    path = tmp_path / "full.mcap"
+    limit_blocks = 300  # ulimit -f: 300 KiB, reached after a few chunks; Python ignores SIGXFSZ -> EFBIG
+    command = f"ulimit -f {limit_blocks}; exec {LGP30} run --record {path} --json --distance 100"
+    done = subprocess.run(["bash", "-c", command], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(path) in lines[0] and "File too large" in lines[0], done.stderr
+    good = int(lines[0].split("readable up to byte ")[1].split()[0])
+    assert os.path.getsize(path) == good <= limit_blocks * 1024
+    t_ns, report = _frames(path)
+    assert t_ns.size > 0 and report.chunks_damaged == 0 and not report.complete
