@@ -69,19 +69,24 @@ class CounterTracker:
 
     def update(self, message: str, t_ns: np.ndarray, counter: np.ndarray) -> int:
         """Count the frames lost in this batch of ``message`` (including the gap to the last batch)."""
+        return int(self.gaps(message, t_ns, counter)[1].sum())
+
+    def gaps(self, message: str, t_ns: np.ndarray, counter: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Like :meth:`update`, but per gap: (time of the frame after each lossy gap [ns], frames lost)."""
         if message not in self.cycle_ns:
             raise ParameterError(f"message={message!r} has no cycle time (known: {', '.join(self.cycle_ns)})")
         t = np.asarray(t_ns, dtype=np.int64)
         c = np.asarray(counter, dtype=np.int64)
         if t.shape[0] == 0:
-            return 0
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
         if message in self._last:
             t0, c0 = self._last[message]
             t, c = np.concatenate(([t0], t)), np.concatenate(([c0], c))
-        lost = int(lost_per_gap(t, c, self.cycle_ns[message], self.modulus).sum())
+        lost = lost_per_gap(t, c, self.cycle_ns[message], self.modulus)
         self._last[message] = (int(t[-1]), int(c[-1]))
-        self.lost[message] += lost
-        return lost
+        self.lost[message] += int(lost.sum())
+        lossy = lost > 0
+        return t[1:][lossy], lost[lossy]
 
     def update_decoded(self, batch: DecodedBatch) -> int:
         """Update from every message of a decoded batch that carries a ``Counter``; total lost."""

@@ -13,7 +13,7 @@ from typing import Protocol
 import numpy as np
 
 from bridge.batch_decode import BatchDecoder, DecodedBatch
-from bridge.counters import CounterTracker
+from bridge.counters import COUNTER_SIGNAL, CounterTracker
 from daq.calibration import Calibration
 from daq.comparison import ModelComparison
 from daq.records import FAULT_BITS, BusStatistics, FrameBatch, WindowBatch
@@ -34,7 +34,13 @@ class Sink(Protocol):
 
 def _fault_bits(rows: dict[str, np.ndarray], events: dict[str, np.ndarray], period_ns: int) -> np.ndarray:
     faults = np.zeros(rows["t_ns"].size, np.uint32)
-    for name in ("bridge_overrange", "bridge_excitation", "bridge_shunt_cal", "pickup_unarmed"):
+    for name in (
+        "bridge_overrange",
+        "bridge_excitation",
+        "bridge_shunt_cal",
+        "pickup_unarmed",
+        "stale_input",
+    ):
         faults |= np.where(rows[name], FAULT_BITS[name], 0).astype(np.uint32)
     faults |= np.where(~rows["radar_valid"], FAULT_BITS["radar_invalid"], 0).astype(np.uint32)
     faults |= np.where(~rows["k3gn_ok"], FAULT_BITS["k3gn_comms"], 0).astype(np.uint32)
@@ -65,7 +71,7 @@ class Pipeline:
         self.counters = CounterTracker.from_database()
         self.windows = WindowAccumulator(calibration)
         self.summary = SummaryAccumulator(calibration.period_s)
-        self._error_times = np.zeros(0, np.int64)
+        self._events: dict[str, list[np.ndarray]] = {"error_frames": [], "frames_lost": []}
         self._closed = False
 
     def process(self, frames: FrameBatch) -> WindowBatch | None:
@@ -74,13 +80,14 @@ class Pipeline:
             return None
         decoded = self.decoder.decode(frames)
         decoded.add_to(self.stats)
-        self.counters.update_decoded(decoded)
-        self.stats.lost = {k: v for k, v in self.counters.lost.items() if v}
         if decoded.error_frames:
-            self._error_times = np.concatenate((self._error_times, frames.t_ns[frames.is_error]))
+            self._events["error_frames"].append(frames.t_ns[frames.is_error])
         for name, message in decoded.messages.items():
             if len(message):
+                gap_times, _ = self.counters.gaps(name, message.t_ns, message.signals[COUNTER_SIGNAL])
+                self._events["frames_lost"].append(gap_times)
                 self.windows.add(name, {"t_ns": message.t_ns, **message.signals})
+        self.stats.lost = {k: v for k, v in self.counters.lost.items() if v}
         for sink in self.sinks:
             sink.write_frames(frames)
             sink.write_decoded(decoded)
@@ -90,7 +97,8 @@ class Pipeline:
         if rows is None or rows["t_ns"].size == 0:
             return None
         model = self.comparison.compare(rows)
-        faults = _fault_bits(rows, {"error_frames": self._error_times}, self.calibration.period_ns)
+        events = {k: np.sort(np.concatenate([np.zeros(0, np.int64), *v])) for k, v in self._events.items()}
+        faults = _fault_bits(rows, events, self.calibration.period_ns)
         batch = WindowBatch(
             **{k: rows[k] for k in WindowBatch.column_names() if k in rows},
             **model,
@@ -101,7 +109,7 @@ class Pipeline:
         for sink in self.sinks:
             sink.write_windows(batch)
             sink.write_bus_stats(t_last, self.stats)
-        self._error_times = self._error_times[self._error_times >= t_last - self.calibration.period_ns]
+        self._events = {k: [v[v >= t_last]] for k, v in events.items()}
         return batch
 
     def poll(self) -> None:

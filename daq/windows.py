@@ -45,6 +45,7 @@ MEASURED_FIELDS = (
     "bridge_excitation",
     "bridge_shunt_cal",
     "pickup_unarmed",
+    "stale_input",
 )
 
 Columns = dict[str, np.ndarray]
@@ -355,4 +356,5 @@ class WindowAccumulator:
             "bridge_excitation": flags["bridge_excitation"],
             "bridge_shunt_cal": flags["bridge_shunt_cal"],
             "pickup_unarmed": current["pickup_bad"],
+            "stale_input": ~(current["radar_fresh"] & current["pickup_fresh"]) | (current["torque_n"] == 0),
         }
