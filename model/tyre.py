@@ -74,6 +74,14 @@ def contact_length(deflection_m: np.ndarray | float, diameter_m: float) -> np.nd
     return _out(2.0 * np.sqrt(delta * (diameter_m - delta)))
 
 
+def tyre_pressure(inflation_reduction: np.ndarray | float, law: TyreLaw | None = None) -> np.ndarray | float:
+    """Inflation plus carcass pressure p_i0 (1 - reduction) + p_c [Pa] (Bekker's p_i + p_c): the
+    pressure the tyre exerts on a hard surface."""
+    law = tyre_law() if law is None else law
+    reduction = np.asarray(inflation_reduction, dtype=float)
+    return _out(law.nominal_inflation_pa * (1.0 - reduction) + law.carcass_pressure_pa)
+
+
 def tyre_contact(
     inflation_reduction: np.ndarray | float,
     load_per_tyre_n: np.ndarray | float,
@@ -110,7 +118,7 @@ def tyre_contact(
     if not np.all(load > 0.0):
         raise ParameterError(f"tyre: load_per_tyre_n must be > 0 N, got {load_per_tyre_n}")
     diameter, width = tyre.diameter_m, tyre.width_m
-    pressure = law.nominal_inflation_pa * (1.0 - reduction) + law.carcass_pressure_pa
+    pressure = tyre_pressure(reduction, law)
     deflection = load / (math.pi * math.sqrt(diameter * width) * pressure)
     if not np.all(deflection < tyre.section_height_m):
         raise ParameterError(

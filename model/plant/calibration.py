@@ -13,6 +13,7 @@ import argparse
 import math
 from dataclasses import dataclass, replace
 
+from model.plant.config import PlantSpec
 from model.plant.field_run import FieldRun
 from model.scenario import NS_PER_S, Scenario, list_scenarios, load_scenario
 
@@ -33,9 +34,10 @@ class RunSummary:
     duration_s: float
 
 
-def simulate(scenario: Scenario) -> RunSummary:
-    """Drive one run to its end with an ideal 100 ms display and summarise it."""
-    run = FieldRun(scenario)
+def simulate(scenario: Scenario, spec: PlantSpec | None = None) -> RunSummary:
+    """Drive one run to its end with an ideal 100 ms display and summarise it (``spec``: the plant's
+    constants, default ``plant.toml``)."""
+    run = FieldRun(scenario, spec)
     display: float | None = None
     force_sum = slip_sum = 0.0
     mobile = 0

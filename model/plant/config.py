@@ -37,12 +37,13 @@ class SoilSpec:
     mat_stiffness_factor: float
     reference_speed_mps: float
     creep_exponent: float
-    creep_min_speed_mps: float
+    creep_saturation_speed_mps: float
     slip_sinkage: float
     sinkage_max_m: float
     sinkage_time_s: float
     sinkage_relax_length_m: float
     dig_time_s: float
+    peak_pressure_share: float
     rupture_pressure_kpa: float
     rupture_cohesion_exponent: float
     rupture_width: float

@@ -2,7 +2,8 @@
 
 Engine: full-load torque from Table 2's rated power at rated speed (40 kW at 3300 rpm, 115.7 N m) with a
 parabolic rise to ``engine_torque_backup`` times that at ``engine_peak_torque_rpm``, a linear governor
-droop to zero at high idle; below idle the clutch slips and passes the idle torque (launch). Table 2's
+droop to zero at high idle; below the peak-torque speed the driver slips the clutch with the engine held
+there, so the wheels get the peak torque and the engine's inertia is decoupled (launch, restarts). Table 2's
 "maximum net torque 775.74 N m" cannot be an engine torque of a 40 kW, 3300 rpm engine and is not used.
 Gearbox: ``gear_ratios`` times ``final_drive`` (Table 2's main drive ratio 1:1 between them). The
 driver cruises in the highest gear that turns the engine at least ``cruise_engine_fraction`` of rated
@@ -36,8 +37,9 @@ class Drivetrain:
         self.wheel_inertia_kgm2 = spec.n_driven_wheels * spec.wheel_inertia_kgm2
 
     def full_load_torque(self, engine_radps: float) -> float:
-        """Engine full-load torque [N m] at engine speed [rad/s] (clutch slip below idle)."""
-        w = max(abs(engine_radps), self.idle_radps)
+        """Engine full-load torque [N m] at engine speed [rad/s]; below the peak-torque speed the
+        driver slips the clutch with the engine held there, passing the peak torque (launch)."""
+        w = max(abs(engine_radps), self.peak_radps)
         if w >= self.high_idle_radps:
             return 0.0
         if w >= self.rated_radps:
@@ -57,9 +59,13 @@ class Drivetrain:
             )
         return self.spec.gear_ratios[gear - 1] * self.spec.final_drive
 
-    def inertia(self, gear: int) -> float:
-        """Rotating inertia reduced to the wheels, all driven wheels and the engine [kg m^2]."""
-        return self.wheel_inertia_kgm2 + self.spec.engine_inertia_kgm2 * self.ratio(gear) ** 2
+    def inertia(self, gear: int, wheel_radps: float) -> float:
+        """Rotating inertia reduced to the wheels [kg m^2]: all driven wheels, plus the engine once the
+        clutch is engaged (engine at or above its peak-torque speed; a slipping clutch decouples it)."""
+        ratio = self.ratio(gear)
+        if abs(wheel_radps * ratio) < self.peak_radps:
+            return self.wheel_inertia_kgm2
+        return self.wheel_inertia_kgm2 + self.spec.engine_inertia_kgm2 * ratio**2
 
     def wheel_torque(self, throttle: float, gear: int, wheel_radps: float) -> float:
         """Total torque at the driven wheels [N m] for throttle in [0, 1] (drag when it is off)."""

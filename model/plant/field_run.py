@@ -28,7 +28,7 @@ from model.plant.terrain_field import TerrainField
 from model.plant.truth import Truth
 from model.scenario import NS_PER_S, Scenario
 from model.terrain import TerrainProfile
-from model.tyre import TyreContact, tyre_contact
+from model.tyre import TyreContact, tyre_contact, tyre_pressure
 
 SLIP_SPEED_FLOOR_MPS = 0.2  # v_eps of the regularised slip (keeps the explicit step stable)
 REST_SPEED_MPS = 2e-3  # below this a vehicle whose traction cannot beat the resistance is at rest
@@ -52,6 +52,9 @@ class FieldRun:
             scenario.inflation_reduction, self.load_per_tyre_n, self.tyre
         )
         self.pressure_pa = self.load_per_tyre_n / (self.contact.width_m * self.contact.contact_length_m)
+        self.peak_pressure_pa = soil.peak_pressure(
+            self.pressure_pa, float(tyre_pressure(scenario.inflation_reduction)), spec.soil
+        )
         self.mass_kg = scenario.load_n / G_N_PER_KG
         self.dt_ns = scenario.dt_ns
         self.drivetrain = Drivetrain(spec.drivetrain, self.vehicle)
@@ -66,7 +69,13 @@ class FieldRun:
         )
         profile = TerrainProfile.draw(scenario.terrain, scenario.seed, length_m=scenario.distance_m)
         self.terrain = TerrainField(
-            profile, scenario.distance_m, self.pressure_pa, self.tyre.diameter_m, spec, scenario.seed
+            profile,
+            scenario.distance_m,
+            self.pressure_pa,
+            self.peak_pressure_pa,
+            self.tyre.diameter_m,
+            spec,
+            scenario.seed,
         )
         self.t_ns = 0
         self.position_m = 0.0
@@ -150,7 +159,7 @@ class FieldRun:
                 v_new = 0.0
                 resistance = traction + self.mass_kg * v / dt
 
-        inertia = self.drivetrain.inertia(gear)
+        inertia = self.drivetrain.inertia(gear, omega)
         alpha = (self.drivetrain.wheel_torque(throttle, gear, omega) - radius * traction) / inertia
         n = spec.drivetrain.n_driven_wheels
         hub_torque = (radius * traction + self.drivetrain.wheel_inertia_kgm2 * alpha) / n

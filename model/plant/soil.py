@@ -1,10 +1,11 @@
 """The plant's own soil laws: mat rupture, sinkage with creep and slip-sinkage, traction and resistance.
 
 These are deliberately *not* the papers' Eqs 1-35 (the logger compares against those): the plant has a
-linear pressure-sinkage law with a surface-mat stiffness bonus, a logistic rupture of the root mat, a
-visco-plastic creep of the sinkage with loading time, a Mohr-Coulomb traction capacity with an
-exponential mobilisation in slip (Brixius 1987 form), and a geometric rut resistance. All constants are
-in ``plant.toml`` [soil]; the laws and their calibration are documented in ``docs/plant.md``.
+linear pressure-sinkage law with a surface-mat stiffness bonus, a logistic rupture of the root mat under
+the peak contact pressure, a visco-plastic creep of the sinkage with loading time that saturates at
+rest, a Mohr-Coulomb traction capacity with an exponential mobilisation in slip (Brixius 1987 form), and
+a geometric rut resistance. All constants are in ``plant.toml`` [soil]; the laws and their calibration
+are documented in ``docs/plant.md``.
 Vectorised functions prepare the ground once per run; scalar functions run at every physics step.
 """
 
@@ -17,13 +18,24 @@ import numpy as np
 from model.plant.config import SoilSpec
 
 
+def peak_pressure(mean_pressure_pa: float, tyre_pressure_pa: float, spec: SoilSpec) -> float:
+    """Peak contact pressure under the tyre's crown [Pa]: ``p_peak = p + a (p_t - p)``.
+
+    p = W_t/(b H) the flat-contact mean pressure, p_t = p_i + p_c the inflation plus carcass pressure
+    (what the tyre presses on a hard surface, Bekker), a = ``peak_pressure_share``: a tyre sinking
+    into soft ground spreads its load towards the mean, but its crown still presses with a share of
+    its own stiffness; lowering the inflation lowers the peak directly.
+    """
+    return mean_pressure_pa + spec.peak_pressure_share * (tyre_pressure_pa - mean_pressure_pa)
+
+
 def mat_rupture_weight(
     pressure_pa: float, cohesion_pa: np.ndarray, cohesion_ref_pa: float, spec: SoilSpec
 ) -> np.ndarray:
     """Share w in [0, 1] of the contact on a ruptured surface mat.
 
     ``w = 1 / (1 + exp(-(p/q - 1)/width))``, mat strength ``q = q_ref (c/c_ref)^a`` [Pa], p the
-    flat-contact pressure W_t/(b H) [Pa].
+    peak contact pressure (``peak_pressure``) [Pa].
     """
     q = spec.rupture_pressure_kpa * 1e3 * (cohesion_pa / cohesion_ref_pa) ** spec.rupture_cohesion_exponent
     return 1.0 / (1.0 + np.exp(-(pressure_pa / q - 1.0) / spec.rupture_width))
@@ -53,8 +65,15 @@ def traction_coefficient(
 
 
 def creep_factor(speed_mps: float, spec: SoilSpec) -> float:
-    """Sinkage multiplier of the visco-plastic peat: ``(v_ref / max(|v|, v_min))^n`` [-]."""
-    return (spec.reference_speed_mps / max(abs(speed_mps), spec.creep_min_speed_mps)) ** spec.creep_exponent
+    """Sinkage multiplier of the visco-plastic peat [-], 1 at the reference speed v_ref:
+    ``(1 + (v_ref/v_c)^n) / (1 + (|v|/v_c)^n)``.
+
+    The creep sinkage grows with the loading time t ~ 1/v as ``(t/t_c)^n / (1 + (t/t_c)^n)``: a power
+    law well above the saturation speed v_c (t << t_c), bounded by ``1 + (v_ref/v_c)^n`` at rest
+    (consolidation under the contact ends).
+    """
+    n, v_c = spec.creep_exponent, spec.creep_saturation_speed_mps
+    return (1.0 + (spec.reference_speed_mps / v_c) ** n) / (1.0 + (abs(speed_mps) / v_c) ** n)
 
 
 def sinkage_target(z_static_m: float, speed_mps: float, slip: float, spec: SoilSpec) -> float:

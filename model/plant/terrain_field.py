@@ -64,13 +64,15 @@ def fine_strength(n: int, spec: PlantSpec, seed: int) -> np.ndarray:
 
 
 class TerrainField:
-    """The prepared ground of one run for a tyre of flat-contact pressure ``pressure_pa``."""
+    """The prepared ground of one run for a tyre of flat-contact (mean) pressure ``pressure_pa`` and
+    peak pressure ``peak_pressure_pa`` (which ruptures the mat) [Pa]."""
 
     def __init__(
         self,
         profile: TerrainProfile,
         length_m: float,
         pressure_pa: float,
+        peak_pressure_pa: float,
         diameter_m: float,
         spec: PlantSpec,
         seed: int,
@@ -84,7 +86,7 @@ class TerrainField:
         props = profile.at(x)
         strength = fine_strength(n, spec, seed)
         c_ref = float(terrain_statistics("undrained").mean.c)
-        rupture = soil.mat_rupture_weight(pressure_pa, props.c, c_ref, spec.soil)
+        rupture = soil.mat_rupture_weight(peak_pressure_pa, props.c, c_ref, spec.soil)
         cohesion = props.c * strength * (1.0 - rupture * (1.0 - spec.soil.rupture_traction_factor))
         self.rupture: list[float] = rupture.tolist()
         self.z_static: list[float] = soil.static_sinkage(
