@@ -2,42 +2,20 @@
 
 from __future__ import annotations
 
-import can
 import numpy as np
 import pytest
 
 from bridge.batch_decode import frames_from_messages
 from bridge.frames import FrameBatch
-from bridge.publisher import Publisher
-from bridge.rig import Rig
 from daq.analyze import analyze
 from daq.cli._setup import calibration_for, site_of
 from daq.records import FAULT_BITS
 from model.scenario import load_scenario
 
 
-class ListBus(can.BusABC):
-    """A bus that keeps what is sent."""
-
-    def __init__(self) -> None:
-        super().__init__(channel="list")
-        self.sent: list[can.Message] = []
-
-    def send(self, msg: can.Message, timeout: float | None = None) -> None:
-        self.sent.append(msg)
-
-    def _recv_internal(self, timeout):  # pragma: no cover - never received from
-        return None, False
-
-
 @pytest.fixture(scope="module")
-def frames() -> FrameBatch:
-    scenario = load_scenario("26kn-15pct-12kmh", distance_m=12)
-    bus = ListBus()
-    rig = Rig(scenario, Publisher(bus, realtime=False, epoch_ns=1_230_768_000 * 10**9))
-    rig.run_to_end()
-    bus.shutdown()
-    return frames_from_messages(bus.sent)
+def frames(emulate) -> FrameBatch:
+    return frames_from_messages(emulate(60.0, distance_m=12))
 
 
 def run(batch: FrameBatch) -> tuple[dict, np.ndarray, np.ndarray]:

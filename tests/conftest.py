@@ -1,0 +1,47 @@
+"""Fixtures shared across the suite: frames of the emulated rig, captured without a bus."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+
+import can
+import pytest
+
+from bridge.publisher import Publisher
+from bridge.rig import Rig
+from model.scenario import load_scenario
+
+#: simulated time zero of the captured runs (as ``lgp30 run`` in fast mode)
+EPOCH_NS = 1_230_768_000 * 10**9
+
+
+class ListBus(can.BusABC):
+    """A bus that keeps what is sent and receives nothing."""
+
+    def __init__(self) -> None:
+        super().__init__(channel="list")
+        self.sent: list[can.Message] = []
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        self.sent.append(msg)
+
+    def _recv_internal(self, timeout: float | None) -> tuple[None, bool]:
+        return None, False
+
+
+def _emulate(seconds: float, scenario_name: str = "26kn-15pct-12kmh", **changes: object) -> list[can.Message]:
+    """Frames of ``seconds`` of a fast-mode run of ``scenario_name`` (fields replaced by ``changes``)."""
+    scenario = dataclasses.replace(load_scenario(scenario_name), **changes)
+    bus = ListBus()
+    rig = Rig(scenario, Publisher(bus, realtime=False, epoch_ns=EPOCH_NS))
+    while rig.t_ns < seconds * 1e9 and not rig.done:
+        rig.step()
+    bus.shutdown()
+    return bus.sent
+
+
+@pytest.fixture(scope="session")
+def emulate() -> Callable[..., list[can.Message]]:
+    """``emulate(seconds, scenario_name="26kn-15pct-12kmh", **scenario_changes) -> [can.Message]``."""
+    return _emulate
