@@ -4,10 +4,12 @@ For consecutive frames of one message with counters ``c0, c1`` and times ``t0, t
 
     r      = (c1 - c0 - 1) mod 16                 frames lost, as far as the counter can tell
     n_t    = round((t1 - t0) / cycle) - 1         frames lost, as far as the time gap can tell
-    lost   = r + 16 k,  k = max(0, round((n_t - r) / 16))
+    lost   = r + 16 k,  k = max(0, floor((n_t - r + 2) / 16))
 
-i.e. the loss consistent with the counter residue that is nearest the time-gap estimate, so gaps
-longer than 16 frames are counted exactly as long as the arrival jitter stays under 8 cycles.
+i.e. the loss consistent with the counter residue, plus whole counter wraps only where the time gap
+shows at least 14 further cycles. Bursts longer than 16 frames are counted exactly while the arrival
+jitter stays within 2 cycles; a sender that stalls for fewer than 14 cycles (frames stamped on arrival,
+as SocketCAN does) is not mistaken for loss. Between the two the counter alone cannot tell.
 """
 
 from __future__ import annotations
@@ -23,6 +25,9 @@ from model.errors import ParameterError
 
 #: modulus of the DBC's rolling ``Counter`` signals (4 bits)
 COUNTER_MODULUS = 16
+#: a time gap counts as a further counter wrap only from ``modulus - WRAP_SLACK`` cycles beyond the
+#: residue on, so a sender stall of up to 13 cycles (frames stamped on arrival) is not taken for loss
+WRAP_SLACK = 2
 #: name of the rolling-counter signal in every message
 COUNTER_SIGNAL = "Counter"
 
@@ -47,7 +52,7 @@ def lost_per_gap(
         raise ParameterError(f"t_ns and counter differ in shape: {t.shape} != {c.shape}")
     residue = np.mod(np.diff(c) - 1, modulus)
     from_time = (np.diff(t) + cycle_ns // 2) // cycle_ns - 1
-    wraps = np.maximum(0, np.floor_divide(from_time - residue + modulus // 2, modulus))
+    wraps = np.maximum(0, np.floor_divide(from_time - residue + WRAP_SLACK, modulus))
     return residue + modulus * wraps
 
 

@@ -12,6 +12,7 @@ rig encodes and sends them.
 from __future__ import annotations
 
 import contextlib
+import termios
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
@@ -63,6 +64,10 @@ class K3GNGatewayStats:
     timeouts: int
     protocol_errors: int
     reconnects: int
+
+
+#: what a port that has gone away raises (a vanished pty makes termios fail with EIO)
+_PORT_FAILURES = (serial.SerialException, OSError, termios.error)
 
 
 class _PollError(Exception):
@@ -132,7 +137,7 @@ class K3GNGateway:
             return False
         try:
             self._attach(self.port_factory())
-        except (serial.SerialException, OSError):
+        except _PORT_FAILURES:
             return False
         self._reconnects += 1
         self._decimal_point = None
@@ -152,7 +157,7 @@ class K3GNGateway:
             if self._port is None and not self.reopen():
                 raise _PollError(CommsStatus.PORT_LOST)
             reading = self._read_meter()
-        except (serial.SerialException, OSError):
+        except _PORT_FAILURES:
             self.close()
             return self._failed(CommsStatus.PORT_LOST)
         except _PollError as failure:

@@ -31,9 +31,11 @@ from sensors.torque import TorqueTransducer, TorqueTransducerParams
 #: seed streams, one per instrument (numpy SeedSequence spawn order; never reorder)
 _STREAMS = ("torque", "radar", "pickup", "k3gn", "can")
 _CAN_FAULTS = ("error_frames", "bus_off")
+#: messages of the K3GN gateway (left to ``lgp30 gateway`` when the meter is served on a serial port)
+GATEWAY_MESSAGES = ("K3GNDisplay", "K3GNGatewayStats")
 
 
-def _signals(reading: object) -> dict[str, float | int]:
+def signal_values(reading: object) -> dict[str, float | int]:
     """A reading dataclass as DBC signal values (snake_case field -> CamelCase signal)."""
     out = {}
     for f in fields(reading):  # type: ignore[arg-type]
@@ -76,8 +78,9 @@ class TruthWindows:
 class Rig:
     """Plant + instruments + K3GN + gateway, publishing with ``publisher``.
 
-    ``k3gn_port`` is a pyserial-like port to a K3GN served elsewhere; by default the meter is served
-    in-process through a :class:`LoopbackPort` with the real protocol bytes.
+    The meter is polled in-process through a :class:`LoopbackPort` with the real protocol bytes;
+    with ``serve_gateway=False`` the rig leaves the gateway's messages to a gateway in another
+    process (the meter is then served on a serial port by the caller, see ``lgp30 emulate --k3gn-pty``).
     """
 
     def __init__(
@@ -88,6 +91,7 @@ class Rig:
         protocol: str = "compoway",
         truth_windows: TruthWindows | None = None,
         on_truth: Callable[[Truth], None] | None = None,
+        serve_gateway: bool = True,
     ) -> None:
         self.scenario = scenario
         self.publisher = publisher
@@ -103,7 +107,11 @@ class Rig:
         self.k3gn_server = make_server(K3GNServices(self.meter), protocol, config.comms.unit)
         self.k3gn_port = LoopbackPort(self.k3gn_server, rng=rngs["k3gn"])
         self.gateway = K3GNGateway(self.k3gn_port, protocol=protocol, unit=config.comms.unit, config=config)
-        self.schedule = Schedule.from_database(self.run.dt_ns)
+        schedule = Schedule.from_database(self.run.dt_ns)
+        if not serve_gateway:
+            cycles = {k: v for k, v in schedule.cycle_ns.items() if k not in GATEWAY_MESSAGES}
+            schedule = Schedule(cycles, schedule.step_ns)
+        self.schedule = schedule
         self.truth_windows = truth_windows
         self.on_truth = on_truth
         self._instruments = {"torque": self.torque, "radar": self.radar, "pickup": self.pickup}
@@ -168,17 +176,17 @@ class Rig:
         if "bus_off" in self._can_faults:
             return
         if name == "TorqueBridge":
-            values = _signals(self.torque.read(t_ns))
+            values = signal_values(self.torque.read(t_ns))
         elif name == "TorqueAmpConfig":
-            values = _signals(self.torque.read_config(t_ns))
+            values = signal_values(self.torque.read_config(t_ns))
         elif name == "RadarSpeed":
-            values = _signals(self.radar.read(t_ns))
+            values = signal_values(self.radar.read(t_ns))
         elif name == "WheelPickup":
-            values = _signals(self.pickup.read(t_ns))
+            values = signal_values(self.pickup.read(t_ns))
         elif name == "K3GNDisplay":
-            values = _signals(self.gateway.poll())
+            values = signal_values(self.gateway.poll())
         elif name == "K3GNGatewayStats":
-            values = _signals(self.gateway.stats)
+            values = signal_values(self.gateway.stats)
         else:  # pragma: no cover - the DBC and this table are kept in step by tests
             raise BusError(f"rig: no instrument sends {name}")
         self.publisher.send(name, values, t_ns)

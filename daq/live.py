@@ -2,12 +2,16 @@
 
 Used by ``lgp30 run`` (with the rig in a thread on the same virtual bus) and ``lgp30 log`` (a rig or
 an ECU in another process). SIGINT and SIGTERM stop the loop cleanly: the remaining frames are
-processed, the recording is finished and the summary printed.
+processed, the recording is finished and the summary printed. With ``reopen`` the receiver survives
+the interface going away (see :mod:`daq.receiver`); :func:`checked_bus` turns a bus that opened
+but cannot receive (a SocketCAN interface that is down) into a one-line :class:`BusError`.
 """
 
 from __future__ import annotations
 
+import os
 import signal
+import socket
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -15,8 +19,34 @@ from contextlib import contextmanager
 
 import can
 
+from bridge.bus import bus_error
 from daq.pipeline import Pipeline
-from daq.receiver import Receiver, frames_to_batch
+from daq.receiver import Backoff, Receiver, frames_to_batch
+
+#: kernel receive buffer asked for on socket buses [bytes]: about 10^4 frames, 8 s of the rig's traffic
+RECEIVE_BUFFER_BYTES = 8 << 20
+#: Linux's SO_RCVBUFFORCE (asm-generic/socket.h; the socket module lacks it): above rmem_max, root only
+SO_RCVBUFFORCE = 33
+
+
+def checked_bus(bus: can.BusABC, interface: str, channel: str | None) -> can.BusABC:
+    """``bus`` after checking its socket (if it has one) for a pending error, with a large receive buffer.
+
+    SocketCAN binds to an interface that is down and reports ENETDOWN only as the socket's pending
+    error; that error (read and cleared with SO_ERROR) is raised here as a BusError, the bus closed.
+    """
+    sock = getattr(bus, "socket", None)
+    if not isinstance(sock, socket.socket):
+        return bus
+    code = sock.getsockopt(socket.SOL_SOCKET, socket.SO_ERROR)
+    if code:
+        bus.shutdown()
+        raise bus_error(OSError(code, os.strerror(code)), interface, channel)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, SO_RCVBUFFORCE, RECEIVE_BUFFER_BYTES)
+    except OSError:  # not root: as much as net.core.rmem_max allows
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
+    return bus
 
 
 @contextmanager
@@ -47,13 +77,18 @@ def log_bus(
     duration_s: float | None = None,
     expected_frames: Callable[[], int | None] | None = None,
     batch_frames: int = 65536,
+    reopen: Callable[[], can.BusABC] | None = None,
+    backoff: Backoff | None = None,
+    on_event: Callable[[str], None] | None = None,
 ) -> Receiver:
     """Receive from ``bus`` and feed ``pipeline`` until ``stop`` is set or ``duration_s`` has passed.
 
     ``expected_frames`` (in-process runs) returns the number of frames the sender has sent once it is
     done (None while it runs); the loop then ends as soon as that many frames were received.
+    ``reopen``, ``backoff`` and ``on_event`` go to the :class:`Receiver`: the loop then outlives bus
+    failures; without ``reopen`` it ends at the first one (``receiver.error``).
     """
-    receiver = Receiver(bus).start()
+    receiver = Receiver(bus, reopen=reopen, backoff=backoff, on_event=on_event).start()
     deadline = None if duration_s is None else time.monotonic() + duration_s
     try:
         while True:
@@ -80,3 +115,8 @@ def log_bus(
             rest = receiver.drain(batch_frames, wait_s=0.0)
         pipeline.stats.queue_overflow = receiver.overflow
     return receiver
+
+
+def reconnect_summary(receiver: Receiver) -> dict:
+    """``bus_reconnects`` and ``bus_gaps`` of the summary JSON."""
+    return {"bus_reconnects": receiver.reconnects, "bus_gaps": [gap.as_dict() for gap in receiver.gaps]}

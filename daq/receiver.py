@@ -2,18 +2,30 @@
 
 Frames go into a bounded queue; when it is full the frame is counted in ``overflow`` (never silently
 dropped). The processing side drains the queue in batches with :meth:`Receiver.drain`.
+
+When the bus fails (interface down, adapter unplugged) and a ``reopen`` function is given, the
+thread closes the bus and reopens it with exponential :class:`Backoff` until it succeeds; each such
+outage is a :class:`BusGap` in :attr:`Receiver.gaps`, and each success counts in ``reconnects``.
+Without ``reopen`` the first failure ends the thread with the exception in :attr:`Receiver.error`.
 """
 
 from __future__ import annotations
 
+import contextlib
 import queue
 import threading
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import can
 import numpy as np
 
 from daq.records import FrameBatch
+from model.errors import Lgp30Error, ParameterError
+
+#: what a failing bus raises from ``recv`` (python-can wraps OSError in CanOperationError)
+BUS_FAILURES = (can.CanError, OSError, ValueError)
 
 
 def frames_to_batch(messages: list[can.Message]) -> FrameBatch:
@@ -34,15 +46,89 @@ def frames_to_batch(messages: list[can.Message]) -> FrameBatch:
     )
 
 
-class Receiver:
-    """Reads ``bus`` on its own thread into a bounded queue of ``capacity`` frames."""
+@dataclass(frozen=True)
+class Backoff:
+    """Delays between reopen attempts: ``first_s``, times ``factor`` per attempt, at most ``max_s`` [s]."""
 
-    def __init__(self, bus: can.BusABC, capacity: int = 1_000_000) -> None:
+    first_s: float = 0.1
+    factor: float = 2.0
+    max_s: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not 0 < self.first_s <= self.max_s:
+            raise ParameterError(f"backoff: first_s = {self.first_s} (expected 0 < first_s <= max_s)")
+        if not self.factor >= 1:
+            raise ParameterError(f"backoff: factor = {self.factor} (expected >= 1)")
+
+    def delay_s(self, attempt: int) -> float:
+        """Wait before reopen attempt ``attempt`` (0, 1, ...) [s]."""
+        return min(self.max_s, self.first_s * self.factor**attempt)
+
+
+@dataclass(frozen=True)
+class BusGap:
+    """An outage: from the failed receive to the reopened bus, wall clock [ns since 1970].
+
+    The same clock as SocketCAN's receive timestamps, so frames never fall inside a gap.
+    """
+
+    start_ns: int
+    end_ns: int
+    reason: str
+    attempts: int
+    recovered: bool
+
+    @property
+    def duration_s(self) -> float:
+        return (self.end_ns - self.start_ns) / 1e9
+
+    def as_dict(self) -> dict[str, int | float | str]:
+        """The gap as a JSON object of the summary."""
+        return {
+            "start_ns": self.start_ns,
+            "end_ns": self.end_ns,
+            "duration_s": round(self.duration_s, 3),
+            "reason": self.reason,
+            "attempts": self.attempts,
+            "recovered": self.recovered,
+        }
+
+
+class Receiver:
+    """Reads ``bus`` on its own thread into a bounded queue of ``capacity`` frames.
+
+    Parameters
+    ----------
+    bus : the open bus
+    capacity : queue length [frames]
+    reopen : opens the bus again after a failure (raises :class:`Lgp30Error` while it cannot);
+        None: a failure ends the thread
+    backoff : delays between reopen attempts
+    on_event : called from the receive thread with one line per outage and per reconnect
+    clock_ns : wall clock of the gaps [ns since 1970]
+    """
+
+    def __init__(
+        self,
+        bus: can.BusABC,
+        capacity: int = 1_000_000,
+        *,
+        reopen: Callable[[], can.BusABC] | None = None,
+        backoff: Backoff | None = None,
+        on_event: Callable[[str], None] | None = None,
+        clock_ns: Callable[[], int] = time.time_ns,
+    ) -> None:
         self.bus = bus
         self.queue: queue.Queue[can.Message] = queue.Queue(maxsize=capacity)
         self.overflow = 0
         self.received = 0
         self.error: BaseException | None = None
+        self.gaps: list[BusGap] = []
+        self.reconnects = 0
+        self.reopen = reopen
+        self.backoff = Backoff() if backoff is None else backoff
+        self.on_event = on_event
+        self._clock_ns = clock_ns
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="lgp30-receiver", daemon=True)
 
@@ -52,18 +138,52 @@ class Receiver:
 
     def _run(self) -> None:
         put = self.queue.put_nowait
-        try:
-            while not self._stop.is_set():
+        while not self._stop.is_set():
+            try:
                 msg = self.bus.recv(timeout=0.05)
-                if msg is None:
-                    continue
-                self.received += 1
-                try:
-                    put(msg)
-                except queue.Full:
-                    self.overflow += 1
-        except (can.CanError, OSError, ValueError) as exc:  # interface gone: reported, not raised here
-            self.error = exc
+            except BUS_FAILURES as exc:  # interface gone: reported, not raised here
+                if self.reopen is None:
+                    self.error = exc
+                    return
+                if not self._reconnect(exc):
+                    return
+                continue
+            if msg is None:
+                continue
+            self.received += 1
+            try:
+                put(msg)
+            except queue.Full:
+                self.overflow += 1
+
+    def _reconnect(self, failure: BaseException) -> bool:
+        """Close the bus and reopen it with backoff; False if stopped first (the gap ends unrecovered)."""
+        start_ns = self._clock_ns()
+        reason = " ".join(str(failure).split()) or type(failure).__name__
+        self._event(f"bus lost ({reason}); reconnecting")
+        self._close_bus()
+        attempt = 0
+        while not self._stop.wait(self.backoff.delay_s(attempt)):
+            attempt += 1
+            try:
+                self.bus = self.reopen()  # type: ignore[misc]  # only called with reopen set
+            except Lgp30Error:
+                continue
+            gap = BusGap(start_ns, self._clock_ns(), reason, attempt, recovered=True)
+            self.gaps.append(gap)
+            self.reconnects += 1
+            self._event(f"bus back after {gap.duration_s:.3f} s (reconnect {self.reconnects})")
+            return True
+        self.gaps.append(BusGap(start_ns, self._clock_ns(), reason, attempt, recovered=False))
+        return False
+
+    def _close_bus(self) -> None:
+        with contextlib.suppress(Exception):  # a dead bus may fail to close in any driver-specific way
+            self.bus.shutdown()
+
+    def _event(self, line: str) -> None:
+        if self.on_event is not None:
+            self.on_event(line)
 
     def drain(self, max_frames: int = 65536, wait_s: float = 0.05) -> list[can.Message]:
         """Up to ``max_frames`` queued frames, waiting at most ``wait_s`` for the first."""

@@ -1,4 +1,9 @@
-"""``lgp30 emulate``: the emulated rig alone onto a bus (e.g. SocketCAN vcan0 for HIL rehearsal)."""
+"""``lgp30 emulate``: the emulated rig alone onto a bus (e.g. SocketCAN vcan0 for HIL rehearsal).
+
+With ``--k3gn-pty`` the rig's K3GN meter is served on a pseudo-terminal with the real protocol bytes
+(its device path is the first line of stdout) and the rig sends neither K3GNDisplay nor
+K3GNGatewayStats: ``lgp30 gateway --port DEV`` polls the meter and publishes them from its own process.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +11,8 @@ import argparse
 import sys
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 from bridge.publisher import Publisher
 from bridge.rig import Rig
@@ -13,6 +20,8 @@ from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.cli._setup import add_scenario_arguments, scenario_from_args
 from daq.live import stop_on_signals
 from model.errors import ParameterError
+from sensors.k3gn import load_config
+from sensors.k3gn.server import PtyPort, SerialServer
 
 NAME = "emulate"
 HELP = "run the emulated rig alone onto a bus (real time by default)"
@@ -31,6 +40,40 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--protocol", choices=("compoway", "modbus"), default="compoway", help="K3GN protocol"
     )
+    parser.add_argument(
+        "--k3gn-pty",
+        action="store_true",
+        help="serve the K3GN on a pty (path on stdout's first line) for `lgp30 gateway`; no gateway here",
+    )
+
+
+@contextmanager
+def serve_k3gn_on_pty(rig: Rig, protocol: str) -> Iterator[str]:
+    """Serve ``rig``'s K3GN on a new pty from a thread while inside; yields the device path.
+
+    Build the rig with ``serve_gateway=False`` so that it leaves the gateway's messages to the
+    gateway process.
+    """
+    comms = load_config().comms
+    port = PtyPort()
+    server = SerialServer(
+        port,
+        rig.k3gn_server,
+        baud=comms.baud,
+        bits_per_character=comms.framing(protocol).bits_per_character,
+        send_wait_s=comms.send_wait_s,
+    )
+    done = threading.Event()
+    thread = threading.Thread(
+        target=server.serve_forever, args=(done.is_set,), name="lgp30-k3gn-pty", daemon=True
+    )
+    thread.start()
+    try:
+        yield port.device_path
+    finally:
+        done.set()
+        thread.join()
+        port.close()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -42,10 +85,10 @@ def run(args: argparse.Namespace) -> int:
     epoch_ns = time.time_ns() // 10**9 * 10**9
     try:
         publisher = Publisher(bus, realtime=args.realtime, epoch_ns=epoch_ns)
-        rig = Rig(scenario, publisher, protocol=args.protocol)
+        rig = Rig(scenario, publisher, protocol=args.protocol, serve_gateway=not args.k3gn_pty)
         limit_ns = None if args.duration is None else round(args.duration * 1e9)
         started = time.monotonic()
-        with stop_on_signals(stop):
+        with stop_on_signals(stop), _k3gn_pty(rig, args.protocol, args.k3gn_pty):
             while not rig.done and not stop.is_set() and (limit_ns is None or rig.t_ns < limit_ns):
                 rig.step()
     finally:
@@ -57,3 +100,13 @@ def run(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     return 0
+
+
+@contextmanager
+def _k3gn_pty(rig: Rig, protocol: str, wanted: bool) -> Iterator[None]:
+    if not wanted:
+        yield
+        return
+    with serve_k3gn_on_pty(rig, protocol) as path:
+        print(path, flush=True)
+        yield

@@ -1,10 +1,19 @@
-"""``lgp30 log``: the logger alone, for a rig (or an ECU) in another process."""
+"""``lgp30 log``: the logger alone, for a rig (or an ECU) in another process.
+
+When the bus fails (interface down, adapter gone) the logger reopens it with backoff, prints one
+line per outage and per reconnect on stderr, and adds ``bus_reconnects`` and ``bus_gaps`` to the
+summary; ``--no-reconnect`` ends it at the first failure instead (exit status 1).
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
 import threading
 
+import can
+
+from bridge.bus import bus_error
 from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.cli._setup import (
     add_scenario_arguments,
@@ -19,7 +28,7 @@ from daq.cli._setup import (
 )
 from daq.cli._sinks import add_record_arguments, open_sinks
 from daq.dashboard import add_rerun_arguments
-from daq.live import log_bus, stop_on_signals
+from daq.live import checked_bus, log_bus, reconnect_summary, stop_on_signals
 from daq.pipeline import Pipeline
 from model.errors import ParameterError
 
@@ -34,6 +43,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_rerun_arguments(parser)
     parser.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S seconds")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    parser.add_argument(
+        "--no-reconnect", action="store_true", help="stop at the first bus failure instead of reopening"
+    )
+
+
+def _open(args: argparse.Namespace) -> can.BusABC:
+    return checked_bus(bus_from_args(args), _interface(args), args.channel)
+
+
+def _interface(args: argparse.Namespace) -> str:
+    return str(args.interface or args._default_interface)
+
+
+def _event(line: str) -> None:
+    print(f"lgp30 log: {line}", file=sys.stderr, flush=True)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -43,21 +67,33 @@ def run(args: argparse.Namespace) -> int:
     site = site_of(scenario)
     calibration = calibration_for(site, args.calibration)
     record_path = None if args.no_record else (args.record or default_record_path(f"log-{scenario.name}"))
-    bus = bus_from_args(args)
-    channel = str(args.channel or args.interface)
+    bus = _open(args)
+    interface = _interface(args)
+    channel = str(args.channel or interface)
     metadata = recording_metadata(calibration, site, scenario)
+    _event(f"logging {interface} channel {channel!r}")
     try:
         sinks = open_sinks(args, record_path, metadata, scenario_toml(scenario), channel=channel, live=True)
         pipeline = Pipeline(calibration, comparison_for(site), sinks)
         stop = threading.Event()
         try:
             with stop_on_signals(stop):
-                receiver = log_bus(bus, pipeline, stop=stop, duration_s=args.duration)
+                receiver = log_bus(
+                    bus,
+                    pipeline,
+                    stop=stop,
+                    duration_s=args.duration,
+                    reopen=None if args.no_reconnect else lambda: _open(args),
+                    on_event=_event,
+                )
+                bus = receiver.bus
         finally:
             summary = pipeline.finish(None if record_path is None else str(record_path))
     finally:
         bus.shutdown()
+    summary.update(reconnect_summary(receiver))
     if receiver.error is not None:
-        summary["bus_error"] = str(receiver.error)
+        summary["bus_error"] = str(bus_error(receiver.error, interface, args.channel, "receive on"))
+        _event(f"error: {summary['bus_error']}")
     print_summary(summary, args.json)
     return 1 if receiver.error is not None else 0

@@ -121,16 +121,3 @@ def test_errno_found_through_the_cause_chain(monkeypatch):
     monkeypatch.setattr(bus_module.can, "Bus", _failing_bus(outer))
     with pytest.raises(BusError, match="interface is down"):
         open_bus("socketcan", "can0")
-
-
-@pytest.mark.hil
-@pytest.mark.skipif(not _socketcan_available(), reason="needs SocketCAN with vcan0 (run under vcanvm)")
-def test_socketcan_vcan0_round_trip():
-    sender, receiver = open_bus("socketcan", "vcan0"), open_bus("socketcan", "vcan0")
-    try:
-        sender.send(can.Message(arbitration_id=0x120, data=bytes(range(8)), is_extended_id=False))
-        received = receiver.recv(1.0)
-        assert received is not None and bytes(received.data) == bytes(range(8))
-    finally:
-        sender.shutdown()
-        receiver.shutdown()

@@ -112,3 +112,19 @@ def test_bad_inputs_raise():
         lost_per_gap(np.zeros(3), np.zeros(2), CYCLE)
     with pytest.raises(ParameterError, match="message='Nope'"):
         CounterTracker({"RadarSpeed": CYCLE}).update("Nope", np.zeros(1), np.zeros(1))
+
+
+def test_a_sender_stall_without_loss_is_not_counted():
+    """Frames stamped on arrival: the sender paused for 10 cycles, the counter says nothing was lost."""
+    cycle = 10_000_000
+    t = np.array([0, 1, 2, 12, 13]) * cycle
+    counter = np.array([0, 1, 2, 3, 4])
+    assert lost_per_gap(t, counter, cycle).tolist() == [0, 0, 0, 0]
+
+
+def test_a_long_burst_needs_the_time_gap_to_show_the_wrap():
+    cycle = 10_000_000
+    # 18 frames lost: the counter says 2, the time gap (20 cycles) shows one more wrap
+    t = np.array([0, 1, 20]) * cycle
+    counter = np.array([0, 1, (1 + 19) % 16])
+    assert lost_per_gap(t, counter, cycle).tolist() == [0, 18]
