@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -10,8 +11,10 @@ from bridge.batch_decode import DecodedBatch
 from bridge.busload import frame_bits
 from bridge.dbc import bitrate
 from bridge.frames import BusStatistics, FrameBatch
-from daq.dashboard import Dashboard
 from daq.records import WindowBatch
+
+if TYPE_CHECKING:
+    from daq.dashboard import Dashboard
 
 _BITS_PER_DLC = np.array([frame_bits(d) for d in range(9)], np.int64)
 

@@ -24,7 +24,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy import signal
 
 from model.errors import ParameterError
 from sensors.config import bounded, check_bounds, load_params
@@ -176,6 +175,8 @@ def _butterworth(
 
     sum h^2 is the white-noise power gain of the discrete filter (impulse response energy).
     """
+    from scipy import signal  # imported when a transducer is built: scipy.signal is slow to import
+
     fs = 1e9 / dt_ns
     if cutoff_hz >= fs / 2:
         raise ParameterError(

@@ -16,13 +16,13 @@ import numpy as np
 import rerun as rr
 
 from daq.dashboard import layout
+from daq.dashboard.options import MODES
 from daq.dashboard.viewer import DashboardError, WebViewerServer, spawn_viewer
 from daq.records import FAULT_BITS, VERDICTS, BusStatistics, WindowBatch
 from model import parameters
 from model.errors import ParameterError
 
 #: Modes of :class:`Dashboard` (and of the ``--rerun`` option).
-MODES = ("spawn", "save", "serve", "off")
 
 #: Levels accepted by :meth:`Dashboard.log_event` (those of ``rr.TextLogLevel``).
 LEVELS = ("TRACE", "DEBUG", "INFO", "WARN", "ERROR", "CRITICAL")

@@ -4,9 +4,15 @@ from __future__ import annotations
 
 import argparse
 import os
+from typing import TYPE_CHECKING
 
-from daq.dashboard.dashboard import MODES, Dashboard
 from model.errors import ParameterError
+
+if TYPE_CHECKING:
+    from daq.dashboard.dashboard import Dashboard
+
+#: the ``--rerun`` modes
+MODES = ("spawn", "save", "serve", "off")
 
 
 def add_rerun_arguments(parser: argparse.ArgumentParser, *, default: str = "off") -> None:
@@ -57,5 +63,7 @@ def dashboard_from_args(
     recording_name: str = "lgp30 run",
 ) -> Dashboard:
     """The :class:`Dashboard` the options of :func:`add_rerun_arguments` ask for."""
+    from daq.dashboard.dashboard import Dashboard  # rerun is imported only when a dashboard is built
+
     mode, path = parse_rerun_option(args.rerun, default_save_path)
     return Dashboard(mode, path, recording_name=recording_name, bind=args.rerun_bind)

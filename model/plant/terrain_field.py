@@ -13,7 +13,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
 
 from model.parameters import terrain_statistics
 from model.plant import soil
@@ -58,6 +57,8 @@ def fine_strength(n: int, spec: PlantSpec, seed: int) -> np.ndarray:
     a = math.exp(-f.cell_m / f.correlation_length_m)
     drive = math.sqrt(1.0 - a * a) * rng.standard_normal(n)
     drive[0] /= math.sqrt(1.0 - a * a)  # start in the stationary state: e[0] ~ N(0, 1)
+    from scipy.signal import lfilter  # imported when a field is built: scipy.signal is slow to import
+
     e = lfilter([1.0], [1.0, -a], drive)
     sigma = math.sqrt(math.log1p(f.fine_cv**2))
     return np.exp(sigma * e - sigma**2 / 2.0)
