@@ -93,23 +93,26 @@ class BatchDecoder:
         for index, codec in enumerate(self._codecs):
             rows = np.flatnonzero(known & (slot_clipped == index))
             right_length = dlc[rows] == codec.length
-            rejected["wrong_dlc"] += int(rows.shape[0] - np.count_nonzero(right_length))
-            rows = rows[right_length]
+            wrong = int(rows.shape[0] - np.count_nonzero(right_length))
+            rejected["wrong_dlc"] += wrong
+            if wrong:
+                rows = rows[right_length]
             word = words[rows]
             raws = {s.name: _extract(word, s.start, s.length, s.signed) for s in codec.signals}
             in_range = np.ones(rows.shape[0], dtype=bool)
             for s in codec.signals:
-                in_range &= (raws[s.name] >= s.raw_min) & (raws[s.name] <= s.raw_max)
-            rejected["out_of_range"] += int(rows.shape[0] - np.count_nonzero(in_range))
-            rows = rows[in_range]
+                if not s.spans_field:
+                    in_range &= (raws[s.name] >= s.raw_min) & (raws[s.name] <= s.raw_max)
+            out = int(rows.shape[0] - np.count_nonzero(in_range))
+            rejected["out_of_range"] += out
+            if out:
+                rows = rows[in_range]
+                raws = {name: raw[in_range] for name, raw in raws.items()}
             messages[codec.name] = DecodedMessage(
                 name=codec.name,
                 rows=rows,
                 t_ns=frames.t_ns[rows],
-                signals={
-                    s.name: raws[s.name][in_range] * s.scale + s.offset  # float64
-                    for s in codec.signals
-                },
+                signals={s.name: _physical(raws[s.name], s.scale, s.offset) for s in codec.signals},
             )
         return DecodedBatch(
             messages=messages,
@@ -126,6 +129,13 @@ def _extract(word: np.ndarray, start: int, length: int, signed: bool) -> np.ndar
         sign = np.int64(1 << (length - 1))
         raw = (raw ^ sign) - sign
     return raw
+
+
+def _physical(raw: np.ndarray, scale: float, offset: float) -> np.ndarray:
+    """``raw * scale + offset`` as float64 (the identity conversion is a plain cast, same values)."""
+    if scale == 1.0 and offset == 0.0:
+        return raw.astype(np.float64)
+    return raw * scale + offset
 
 
 def frames_from_messages(messages: Iterable[can.Message]) -> FrameBatch:

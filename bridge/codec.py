@@ -87,6 +87,13 @@ class SignalLayout:
         """``2**length - 1``."""
         return (1 << self.length) - 1
 
+    @property
+    def spans_field(self) -> bool:
+        """Whether ``[raw_min, raw_max]`` holds every value of the field (no raw can be out of range)."""
+        half = 1 << (self.length - 1)
+        lo, hi = (-half, half - 1) if self.signed else (0, 2 * half - 1)
+        return self.raw_min <= lo and self.raw_max >= hi
+
 
 class MessageCodec:
     """Packer of one DBC message: physical values -> ``dlc`` bytes."""

@@ -151,17 +151,21 @@ def decode_records(
             shape = (count,) if leaf.array_length is None else (count, leaf.array_length)
             out[leaf.path] = np.zeros(shape, base) if base is not object else np.full(count, "", object)
 
-    def solve(rows: np.ndarray, lengths: list[int], big_endian: bool) -> None:
-        _, body_size = body_fields(leaves, lengths, big_endian)
-        if BODY_START + body_size > stride:
+    def solve(rows: np.ndarray | slice, lengths: list[int], big_endian: bool) -> None:
+        """Fill ``out`` at ``rows`` (a slice when they are all rows: no gather, no scatter)."""
+        if record_dtype(leaves, lengths, big_endian).itemsize > stride:
             valid[rows] = False
             return
         view = np.frombuffer(buffer, record_dtype(leaves, lengths, big_endian, stride), count, offset)
         if len(lengths) < len(strings):
             length_field = leaves[strings[len(lengths)]].path + LENGTH_SUFFIX
             next_lengths = view[length_field][rows]
+            if next_lengths.size and (next_lengths == next_lengths[0]).all():
+                solve(rows, [*lengths, int(next_lengths[0])], big_endian)
+                return
+            indices = np.arange(count)[rows]
             for length in np.unique(next_lengths):
-                solve(rows[next_lengths == length], [*lengths, int(length)], big_endian)
+                solve(indices[next_lengths == length], [*lengths, int(length)], big_endian)
             return
         names = set(view.dtype.names)
         for path, column in out.items():
@@ -175,7 +179,9 @@ def decode_records(
                 column[rows] = view[path][rows]
 
     for big_endian in (False, True):
-        rows = np.flatnonzero(valid & (encapsulation[:, 1] == (0 if big_endian else 1)))
-        if rows.size:
-            solve(rows, [], big_endian)
+        same_order = valid & (encapsulation[:, 1] == (0 if big_endian else 1))
+        if same_order.all():
+            solve(slice(None), [], big_endian)
+        elif same_order.any():
+            solve(np.flatnonzero(same_order), [], big_endian)
     return out, valid

@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from model.errors import ParameterError
 
@@ -45,9 +46,11 @@ class FieldSpec:
     array_length: int | None = None
 
 
-@dataclass(frozen=True)
-class Leaf:
-    """A primitive or string at ``path`` (dotted) of a flattened message."""
+class Leaf(NamedTuple):
+    """A primitive or string at ``path`` (dotted) of a flattened message.
+
+    A named tuple, not a dataclass: layouts are cached by their leaves, and a tuple hashes in C.
+    """
 
     path: str
     type_name: str

@@ -2,11 +2,13 @@
 
 The data section is walked record by record from the start (so a file without summary, cut by a
 crash, reads up to its last complete chunk); a valid summary only lets the walk jump over damage
-to the next indexed chunk. Every length read from the file is checked against the bytes left and
-against ``max_record_bytes`` before anything is allocated. Message records are decoded in runs
-(:mod:`daq.mcapio.scan`) through numpy structured views (:mod:`daq.mcapio.cdr`); any writer's
-``can_msgs/msg/Frame`` (other frame_id lengths, big-endian CDR, unchunked files) takes the same
-path. What could not be read is in :attr:`RecordingReader.report`.
+to the next indexed chunk, and lets a pass that wants some channels skip the chunks that hold
+none of them (by the chunk index's channels, without reading them). Every length read from the
+file is checked against the bytes left and against ``max_record_bytes`` before anything is
+allocated. Message records are decoded in runs (:mod:`daq.mcapio.scan`) through numpy structured
+views (:mod:`daq.mcapio.cdr`); any writer's ``can_msgs/msg/Frame`` (other frame_id lengths,
+big-endian CDR, unchunked files) takes the same path. What could not be read is in
+:attr:`RecordingReader.report`.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from __future__ import annotations
 import os
 import struct
 import zlib
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import BinaryIO
 
@@ -45,6 +47,8 @@ class ReadReport:
     complete: bool = True
     chunks_read: int = 0
     chunks_damaged: int = 0
+    #: chunks not read: the summary says they hold none of the channels asked for
+    chunks_skipped: int = 0
     bytes_unreadable: int = 0
     messages_read: int = 0
     last_good_t_ns: int | None = None
@@ -66,6 +70,8 @@ class _Summary:
     metadata_offsets: list[int]
     attachment_offsets: list[int]
     data_end: int
+    #: chunk offset -> the channel ids it holds (from the Message Index offsets of its ChunkIndex)
+    chunk_channels: dict[int, frozenset[int]] = field(default_factory=dict)
 
 
 class RecordingReader:
@@ -86,15 +92,21 @@ class RecordingReader:
         self._schemas: dict[int, rec.SchemaRecord] = {}
         self._channels: dict[int, rec.ChannelRecord] = {}
         self._leaves: dict[int, tuple[Leaf, ...] | None] = {}
+        #: Schema and Channel records registered so far (what a channel means may change with each)
+        self._registrations = 0
         self._report: ReadReport | None = None
 
     # -- public API -------------------------------------------------------------------------
 
     @property
     def report(self) -> ReadReport:
-        """The :class:`ReadReport` of the last full pass (a pass is made if none was)."""
+        """The :class:`ReadReport` of the last full pass (a pass is made if none was).
+
+        A pass for some channels (``iter_frames``, ``iter_windows``, ``read_topic``) does not check
+        the chunks it skipped (``chunks_skipped``); the pass made here checks every chunk.
+        """
         if self._report is None:
-            for _ in self._chunks({}):
+            for _ in self._chunks({}, skip_unwanted=False):
                 pass
         assert self._report is not None
         return self._report
@@ -192,7 +204,9 @@ class RecordingReader:
                 opcode, length = cursor.unpack("BQ")
                 content = cursor.take(length)
                 if opcode == rec.CHUNK_INDEX:
-                    found.chunk_offsets.append(rec.parse_chunk_index(content).offset)
+                    index = rec.parse_chunk_index(content)
+                    found.chunk_offsets.append(index.offset)
+                    found.chunk_channels[index.offset] = frozenset(index.message_index_offsets)
                 elif opcode in (rec.METADATA_INDEX, rec.ATTACHMENT_INDEX):
                     offset = struct.unpack_from("<Q", content)[0]
                     kind = (
@@ -203,8 +217,14 @@ class RecordingReader:
             return None
         return found
 
-    def _top_level(self, report: ReadReport, keep: set[int]) -> Iterator[tuple[int, int, memoryview | None]]:
-        """(opcode, offset, content or None if not in ``keep``) of each top-level record."""
+    def _top_level(
+        self, report: ReadReport, keep: set[int], skip: Callable[[int], bool] | None = None
+    ) -> Iterator[tuple[int, int, memoryview | None]]:
+        """(opcode, offset, content) of each top-level record.
+
+        ``content`` is None (the bytes not read) if the opcode is not in ``keep``, or for a Chunk at
+        an offset where ``skip(offset)`` is true.
+        """
         end = self._summary.data_end if self._summary else self._size
         position = len(rec.MAGIC)
         resume = sorted(self._summary.chunk_offsets) if self._summary else []
@@ -229,7 +249,8 @@ class RecordingReader:
                 continue
             if opcode == rec.DATA_END:
                 break
-            content = memoryview(self._read(position + 9, length)) if opcode in keep else None
+            wanted = opcode in keep and not (opcode == rec.CHUNK and skip is not None and skip(position))
+            content = memoryview(self._read(position + 9, length)) if wanted else None
             yield opcode, position, content
             position += 9 + length
         if not self._summary:
@@ -260,17 +281,36 @@ class RecordingReader:
                     continue
 
     def _chunks(
-        self, types: dict[str, set[str] | None] | None, topics: set[str] | None = None
+        self,
+        types: dict[str, set[str] | None] | None,
+        topics: set[str] | None = None,
+        *,
+        skip_unwanted: bool = True,
     ) -> Iterator[dict[str, list[dict[str, np.ndarray]]]]:
         """Decoded columns per chunk (or block of top-level messages): type -> column parts.
 
         ``types`` maps a message type to the leaf paths wanted (None: all); None takes every type.
-        ``topics`` restricts the channels. Each pass replaces :attr:`report`.
+        ``topics`` restricts the channels. With ``skip_unwanted``, chunks that the summary says hold
+        only known channels, none of them wanted, are not read (nor checked: their damage is not
+        reported). Each pass replaces :attr:`report`.
         """
         report = ReadReport()
         block = bytearray()
+        verdicts: dict[tuple[frozenset[int], int], bool] = {}
+
+        def unwanted(offset: int) -> bool:
+            held = self._summary.chunk_channels.get(offset) if self._summary else None
+            if held is None:
+                return False
+            key = (held, self._registrations)
+            if key not in verdicts:
+                verdicts[key] = held <= self._channels.keys() and not any(
+                    self._wanted(channel_id, types, topics) for channel_id in held
+                )
+            return verdicts[key]
+
         for opcode, offset, content in self._top_level(
-            report, {rec.CHUNK, rec.SCHEMA, rec.CHANNEL, rec.MESSAGE}
+            report, {rec.CHUNK, rec.SCHEMA, rec.CHANNEL, rec.MESSAGE}, unwanted if skip_unwanted else None
         ):
             if opcode == rec.MESSAGE:
                 block += rec.RECORD_PREFIX.pack(opcode, len(content)) + content
@@ -281,7 +321,9 @@ class RecordingReader:
                     np.frombuffer(bytes(block), np.uint8), offset, types, topics, report
                 )
                 block = bytearray()
-            if opcode == rec.CHUNK:
+            if opcode == rec.CHUNK and content is None:
+                report.chunks_skipped += 1
+            elif opcode == rec.CHUNK:
                 records = self._decompress(content, offset, report)
                 if records is not None:
                     report.chunks_read += 1
@@ -326,6 +368,7 @@ class RecordingReader:
         return np.frombuffer(data, np.uint8)
 
     def _register(self, opcode: int, content: memoryview, offset: int, report: ReadReport) -> None:
+        self._registrations += 1
         try:
             if opcode == rec.SCHEMA:
                 schema = rec.parse_schema(content)
@@ -345,6 +388,16 @@ class RecordingReader:
         if schema is None or channel.message_encoding != "cdr" or schema.encoding != "ros2msg":
             return None
         return schema.name
+
+    def _wanted(
+        self, channel_id: int, types: dict[str, set[str] | None] | None, topics: set[str] | None
+    ) -> bool:
+        """Whether a pass for ``types`` and ``topics`` (see :meth:`_chunks`) decodes this channel."""
+        type_name = self._channel_type(channel_id)
+        channel = self._channels.get(channel_id)
+        if type_name is None or channel is None or (types is None and topics is None):
+            return False
+        return (types is None or type_name in types) and (topics is None or channel.topic in topics)
 
     def _is_frame(self, channel_id: int) -> bool:
         return self._channel_type(channel_id) == FRAME_TYPE
@@ -405,16 +458,9 @@ class RecordingReader:
         report: ReadReport,
         out: dict[str, list[dict[str, np.ndarray]]],
     ) -> None:
+        if not self._wanted(run.channel_id, types, topics):
+            return
         type_name = self._channel_type(run.channel_id)
-        channel = self._channels.get(run.channel_id)
-        if type_name is None or channel is None:
-            return
-        if (types is not None and type_name not in types) or (
-            topics is not None and channel.topic not in topics
-        ):
-            return
-        if types is None and topics is None:
-            return
         leaves = self._channel_leaves(run.channel_id)
         if leaves is None or run.stride < BODY_START:
             return

@@ -3,7 +3,8 @@
 A run is a sequence of consecutive records with the same opcode, the same length and, for Message
 records, the same channel: a writer that packs batches (this one) produces a few long runs per
 chunk, and a run is decoded as one numpy array. Runs are found with a galloping check over a
-strided view, so the cost is linear in the number of records whatever the interleaving.
+strided view, so the cost is linear in the number of records whatever the interleaving; a region
+that is a whole number of records of the first one's size is checked in one probe first.
 """
 
 from __future__ import annotations
@@ -54,15 +55,10 @@ def _probe_dtype(stride: int) -> np.dtype:
 def _run_length(buffer: np.ndarray, offset: int, stride: int, opcode: int, channel_id: int) -> int:
     """How many records from ``offset`` repeat the first one's opcode, length and channel."""
     rows_left = (buffer.size - offset) // stride
-    probe_dtype = np.dtype(
-        {
-            "names": ["op", "length", "channel"],
-            "formats": ["u1", "<u8", "<u2"],
-            "offsets": [0, 1, 9],
-            "itemsize": stride,
-        }
-    )
-    count, probe = 1, _FIRST_PROBE
+    probe_dtype = _probe_dtype(stride)
+    # a region of whole records of this stride is likely one run (a chunk of one channel): one probe
+    whole = (buffer.size - offset) % stride == 0
+    count, probe = 1, rows_left if whole else _FIRST_PROBE
     while count < rows_left:
         size = min(probe, rows_left - count)
         rows = np.frombuffer(buffer, probe_dtype, size, offset + count * stride)

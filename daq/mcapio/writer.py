@@ -1,12 +1,14 @@
 """The MCAP recorder: raw frames, DBC-decoded and derived channels in ROS 2 CDR, zstd chunks.
 
-Records are packed with numpy, a whole batch per channel at once (:mod:`daq.mcapio.cdr`), and a
-chunk's records region is compressed with zstandard and written with its Message Index records and
-flushed to the OS as soon as the chunk closes: when its first message is ``flush_interval_s`` old
-(in message time, or by ``clock`` in live mode) or its records reach ``chunk_size``. A crash so
-loses at most about one interval. :meth:`Recorder.close` writes the summary (schemas, channels,
-statistics, chunk/attachment/metadata indexes, summary offsets) and the footer; the file layout is
-described in ``docs/recording-format.md``.
+Records are packed with numpy, a whole batch per channel at once (:mod:`daq.mcapio.cdr`). Raw
+frames, DBC-decoded and derived channels go into chunks of their own (:data:`LANES`), so that a
+reader of one kind skips the others' chunks by the summary's chunk index without decompressing
+them. A chunk's records region is compressed with zstandard and written with its Message Index
+records and flushed to the OS as soon as the chunk closes: when its first message is
+``flush_interval_s`` old (in message time, or by ``clock`` in live mode) or its records reach
+``chunk_size``. A crash so loses at most about one interval of each kind. :meth:`Recorder.close`
+writes the summary (schemas, channels, statistics, chunk/attachment/metadata indexes, summary
+offsets) and the footer; the file layout is described in ``docs/recording-format.md``.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import errno
 import os
 import zlib
 from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
 from typing import BinaryIO
@@ -47,6 +49,13 @@ WINDOW_ROW_BYTES = 512
 PROFILE = "ros2"
 NS_PER_S = 1_000_000_000
 _INT32_MAX = 2**31 - 1
+#: topic prefixes whose channels share chunks; each prefix has its own open chunk
+LANES = ("/can/", "/decoded/", "/derived/")
+_FRAMES, _DECODED, _DERIVED = range(len(LANES))
+
+
+def _lane_of(topic: str) -> int:
+    return next(i for i, prefix in enumerate(LANES) if topic.startswith(prefix))
 
 
 @dataclass
@@ -55,6 +64,20 @@ class _Stream:
     leaves: tuple[Leaf, ...]
     strings: tuple[bytes, ...]
     stride: int
+    lane: int
+
+
+@dataclass
+class _OpenChunk:
+    """Records of one lane not yet written: packed blocks and their message index entries."""
+
+    blocks: list[np.ndarray] = field(default_factory=list)
+    index: dict[int, list[tuple[np.ndarray, np.ndarray]]] = field(default_factory=dict)
+    size: int = 0
+    first_t: int = 0
+    opened_at: int = 0
+    start: int = 2**64 - 1
+    end: int = 0
 
 
 class Recorder:
@@ -107,7 +130,7 @@ class Recorder:
         self._chunk_indexes: list[rec.ChunkIndex] = []
         self._attachment_indexes: list[bytes] = []
         self._metadata_indexes: list[bytes] = []
-        self._reset_chunk()
+        self._open = [_OpenChunk() for _ in LANES]
         self._closed = False
         self._failure: str | None = None
         self._decoded: tuple[DecodedType, ...] = ()
@@ -157,8 +180,10 @@ class Recorder:
         if n and int(batch.dlc.max()) > 8:
             raise ParameterError(f"FrameBatch.dlc has {int(batch.dlc.max())}, more than 8")
         frame = self._stream(f"/can/{self._can_channel}", FRAME_TYPE, (self._can_channel.encode(),))
-        per_row = frame.stride + self._decoded_row_bytes
-        for start, stop in self._pieces(t_ns, per_row):
+        row_bytes = {_FRAMES: frame.stride}
+        if self._decoded:
+            row_bytes[_DECODED] = self._decoded_row_bytes
+        for start, stop in self._pieces(t_ns, row_bytes):
             part = slice(start, stop)
             t = t_ns[part]
             columns = {
@@ -183,7 +208,7 @@ class Recorder:
         verdict = np.asarray(batch.verdict)
         if int(verdict.max()) >= len(VERDICTS):
             raise ParameterError(f"WindowBatch.verdict has code {int(verdict.max())}; known: {VERDICTS}")
-        for start, stop in self._pieces(t_ns, WINDOW_ROW_BYTES):
+        for start, stop in self._pieces(t_ns, {_DERIVED: WINDOW_ROW_BYTES}):
             part = slice(start, stop)
             t = t_ns[part]
             for topic, type_name in DERIVED_TOPICS.items():
@@ -258,7 +283,8 @@ class Recorder:
             return
         try:
             if self._failure is None:
-                self._close_chunk()
+                for lane in range(len(LANES)):
+                    self._close_chunk(lane)
                 self._write(rec.data_end())
                 self._write_summary()
                 self._flush()
@@ -299,7 +325,7 @@ class Recorder:
             self._write(record)
         leaves = self._registry.leaves(type_name)
         stride = record_dtype(leaves, [len(s) + 1 for s in strings]).itemsize
-        stream = _Stream(self._channel_ids[topic], leaves, strings, stride)
+        stream = _Stream(self._channel_ids[topic], leaves, strings, stride, _lane_of(topic))
         self._streams[key] = stream
         return stream
 
@@ -311,15 +337,16 @@ class Recorder:
         sequence = (first + np.arange(n, dtype=np.uint64)) & np.uint64(0xFFFFFFFF)
         self._sequences[stream.channel_id] = first + n
         block = encode_records(stream.leaves, columns, stream.strings, stream.channel_id, sequence, t_ns)
-        if not self._blocks:
-            self._first_t = int(t_ns[0])
-            self._opened_at = self._clock() if self._clock is not None else 0
-        offsets = self._size + np.arange(n, dtype=np.uint64) * np.uint64(stream.stride)
-        self._index.setdefault(stream.channel_id, []).append((t_ns, offsets))
-        self._blocks.append(block)
-        self._size += block.size
-        self._start = min(self._start, int(t_ns.min()))
-        self._end = max(self._end, int(t_ns.max()))
+        chunk = self._open[stream.lane]
+        if not chunk.blocks:
+            chunk.first_t = int(t_ns[0])
+            chunk.opened_at = self._clock() if self._clock is not None else 0
+        offsets = chunk.size + np.arange(n, dtype=np.uint64) * np.uint64(stream.stride)
+        chunk.index.setdefault(stream.channel_id, []).append((t_ns, offsets))
+        chunk.blocks.append(block)
+        chunk.size += block.size
+        chunk.start = min(chunk.start, int(t_ns.min()))
+        chunk.end = max(chunk.end, int(t_ns.max()))
         counts = self._stats.channel_message_counts
         counts[stream.channel_id] = counts.get(stream.channel_id, 0) + n
 
@@ -352,52 +379,55 @@ class Recorder:
                 columns[leaf.path] = np.asarray(getattr(batch, leaf.path))[part][select]
         return columns
 
-    def _pieces(self, t_ns: np.ndarray, row_bytes: int) -> Iterator[tuple[int, int]]:
-        """Row ranges of a time-ordered batch that each fit the open chunk; closes full chunks."""
+    def _pieces(self, t_ns: np.ndarray, row_bytes: dict[int, int]) -> Iterator[tuple[int, int]]:
+        """Row ranges of a time-ordered batch that each fit the open chunks of the lanes written.
+
+        ``row_bytes`` bounds the bytes one row adds to each lane; full or due chunks are closed.
+        """
         start, n = 0, len(t_ns)
         while start < n:
-            first = self._first_t if self._blocks else int(t_ns[start])
-            room = (self._chunk_size - self._size) // row_bytes
-            if self._clock is None:
-                room = min(room, int(np.searchsorted(t_ns[start:], first + self._interval_ns)))
-            if room < 1 and self._blocks:
-                self._close_chunk()
-                continue
-            stop = min(n, start + max(room, 1))
-            yield start, stop
-            start = stop
+            room = n - start
+            for lane, size in row_bytes.items():
+                chunk = self._open[lane]
+                first = chunk.first_t if chunk.blocks else int(t_ns[start])
+                lane_room = (self._chunk_size - chunk.size) // size
+                if self._clock is None:
+                    lane_room = min(lane_room, int(np.searchsorted(t_ns[start:], first + self._interval_ns)))
+                if lane_room < 1 and chunk.blocks:
+                    self._close_chunk(lane)
+                    break
+                room = min(room, lane_room)
+            else:
+                stop = min(n, start + max(room, 1))
+                yield start, stop
+                start = stop
 
     def _close_if_due(self) -> None:
-        if not self._blocks:
-            return
-        if self._clock is not None:
-            due = self._clock() - self._opened_at >= self._interval_ns
-        else:
-            due = self._end - self._first_t >= self._interval_ns
-        if due or self._size >= self._chunk_size:
-            self._close_chunk()
+        for lane, chunk in enumerate(self._open):
+            if not chunk.blocks:
+                continue
+            if self._clock is not None:
+                due = self._clock() - chunk.opened_at >= self._interval_ns
+            else:
+                due = chunk.end - chunk.first_t >= self._interval_ns
+            if due or chunk.size >= self._chunk_size:
+                self._close_chunk(lane)
 
-    def _reset_chunk(self) -> None:
-        self._blocks: list[np.ndarray] = []
-        self._index: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
-        self._size = 0
-        self._first_t = 0
-        self._opened_at = 0
-        self._start = 2**64 - 1
-        self._end = 0
-
-    def _close_chunk(self) -> None:
-        """Compress the open chunk, write it with its Message Index records, flush to the OS."""
-        if not self._blocks:
+    def _close_chunk(self, lane: int) -> None:
+        """Compress a lane's open chunk, write it with its Message Index records, flush to the OS."""
+        open_chunk = self._open[lane]
+        if not open_chunk.blocks:
             return
-        records = b"".join(memoryview(block) for block in self._blocks)
+        self._open[lane] = _OpenChunk()
+        records = b"".join(memoryview(block) for block in open_chunk.blocks)
         compressed = self._compressor.compress(records)
-        chunk = rec.chunk(self._start, self._end, len(records), zlib.crc32(records), "zstd", compressed)
+        start, end = open_chunk.start, open_chunk.end
+        chunk = rec.chunk(start, end, len(records), zlib.crc32(records), "zstd", compressed)
         chunk_offset = self._offset
         index_offsets = {}
         indexes = []
         position = chunk_offset + len(chunk)
-        for channel_id, parts in self._index.items():
+        for channel_id, parts in open_chunk.index.items():
             t_ns = np.concatenate([t for t, _ in parts])
             offsets = np.concatenate([o for _, o in parts])
             order = np.argsort(t_ns, kind="stable")
@@ -413,8 +443,8 @@ class Recorder:
         self._flush()
         self._chunk_indexes.append(
             rec.ChunkIndex(
-                start=self._start,
-                end=self._end,
+                start=start,
+                end=end,
                 offset=chunk_offset,
                 length=len(chunk),
                 message_index_offsets=index_offsets,
@@ -425,10 +455,9 @@ class Recorder:
             )
         )
         stats = self._stats
-        stats.start = self._start if not stats.chunk_count else min(stats.start, self._start)
-        stats.end = max(stats.end, self._end)
+        stats.start = start if not stats.chunk_count else min(stats.start, start)
+        stats.end = max(stats.end, end)
         stats.chunk_count += 1
-        self._reset_chunk()
 
     def _write_summary(self) -> None:
         stats = self._stats

@@ -1,0 +1,216 @@
+"""Run the benchmark suite and print its table: ``.venv/bin/python -m bench [--quick] [--write-readme]``.
+
+Each benchmark is a module ``bench/bench_<name>.py`` with ``run(quick) -> dict``; this runner calls
+them in turn (``--only P1,P3`` picks some), prints one table of figures, targets and ratios, and with
+``--write-readme`` puts the table, the command and the machine into ``bench/README.md`` between its
+markers. ``--json FILE`` keeps every figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from bench import bench_analyze, bench_emulator, bench_live, bench_model, bench_replay
+from bench.measure import machine
+
+README = Path(__file__).with_name("README.md")
+BEGIN, END = "<!-- bench:table:begin -->", "<!-- bench:table:end -->"
+
+Row = tuple[str, str, str, str, bool | None]  # id, what, measured, target, met
+
+
+def _p1(r: dict) -> list[Row]:
+    return [
+        (
+            "P1",
+            f"`lgp30 analyze` in-process, {r['frames'] / 1e6:.2f} M frames",
+            f"{r['analyze_frames_per_s'] / 1e6:.2f} M frames/s wall "
+            f"({r['analyze_frames_per_cpu_s'] / 1e6:.2f} M/s CPU)",
+            ">= 2 M frames/s",
+            r["analyze_frames_per_s"] >= 2e6,
+        ),
+        (
+            "P1",
+            f"vs naive loop (mcap iter + can.Message + cantools), {r['naive_frames'] // 1000} k frames",
+            f"{r['naive_frames_per_s'] / 1e3:.1f} k frames/s: **{r['speedup']:.0f}x** "
+            f"({r['speedup_cpu']:.0f}x CPU)",
+            ">= 50x",
+            r["speedup"] >= 50,
+        ),
+        (
+            "P1",
+            f"peak RSS `lgp30 analyze`, 1 M vs {r['big_frames'] / 1e6:.0f} M frames",
+            f"{r['rss_small_mib']:.0f} MiB vs {r['rss_big_mib']:.0f} MiB",
+            "flat",
+            r["rss_big_mib"] <= 1.2 * r["rss_small_mib"],
+        ),
+        (
+            "P1",
+            f"`lgp30 analyze` command, {r['big_frames'] / 1e6:.0f} M frames "
+            f"(start-up {r['cli_start_up_s']:.1f} s)",
+            f"{r['cli_big_wall_s']:.1f} s: {r['cli_big_frames_per_s'] / 1e6:.2f} M frames/s incl. start-up",
+            "",
+            None,
+        ),
+    ]
+
+
+def _p2(r: dict) -> list[Row]:
+    rows: list[Row] = [
+        (
+            "P2",
+            "live logger (MCAP + Rerun save) alone, from the virtual bus",
+            f"{r['alone_frames_per_s'] / 1e3:.0f} k frames/s, lost {r['lost']}, "
+            f"overflow {r['queue_overflow']}",
+            ">= 50 k frames/s, 0 lost",
+            r["alone_frames_per_s"] >= 50e3 and r["lost"] == 0 and r["all_received"],
+        ),
+        (
+            "P2",
+            "live logger with the sender in the same process (one GIL)",
+            f"{r['concurrent_frames_per_s'] / 1e3:.0f} k frames/s, lost {r['lost']}",
+            "(>= 50 k frames/s)",
+            r["concurrent_frames_per_s"] >= 50e3 and r["lost"] == 0,
+        ),
+    ]
+    for rate in bench_live.LATENCY_RATES:
+        p = r[f"paced_{rate}"]
+        rows.append(
+            (
+                "P2",
+                f"frame-to-window latency, sender paced at {rate / 1e3:.1f} k frames/s",
+                f"p50 {p['latency_p50_ms']:.1f} ms, p99 {p['latency_p99_ms']:.1f} ms "
+                f"({p['achieved_per_s'] / 1e3:.1f} k/s achieved)",
+                "p99 < 20 ms",
+                p["latency_p99_ms"] < 20,
+            )
+        )
+    return rows
+
+
+def _p3(r: dict) -> list[Row]:
+    j, v, n = r["jitter"], r["fast_virtual"], r["fast_null"]
+    return [
+        (
+            "P3",
+            f"real-time 1 kHz TorqueBridge, {j['frames']} frames",
+            f"timing error p50 {j['error_p50_ms']:.3f} ms, p99 {j['error_p99_ms']:.2f} ms; interval "
+            f"jitter p50 {j['interval_jitter_p50_ms']:.3f} ms, p99 {j['interval_jitter_p99_ms']:.2f} ms",
+            "p99 < 1 ms",
+            j["error_p99_ms"] < 1,
+        ),
+        (
+            "P3",
+            "fast mode `Rig.step()` loop, virtual bus / null bus",
+            f"{v['frames_per_s'] / 1e3:.1f} k / {n['frames_per_s'] / 1e3:.1f} k frames/s wall, "
+            f"{v['frames_per_cpu_s'] / 1e3:.1f} k / {n['frames_per_cpu_s'] / 1e3:.1f} k frames/s CPU "
+            f"({r['step_us_null_cpu']:.0f} us CPU a step)",
+            ">= 200 k frames/s",
+            v["frames_per_s"] >= 200e3,
+        ),
+    ]
+
+
+def _p4(r: dict) -> list[Row]:
+    return [
+        (
+            "P4",
+            f"vectorised model vs scalar loop, {r['points'] // 1000} k points",
+            f"{r['vectorised_s'] * 1e3:.1f} ms vs {r['loop_s_per_100k']:.1f} s: **{r['speedup']:.0f}x**",
+            ">= 50x",
+            r["speedup"] >= 50,
+        )
+    ]
+
+
+def _p5(r: dict) -> list[Row]:
+    ours, theirs = r["lgp30_replay"], r["can_player"]
+    return [
+        (
+            "P5",
+            f"`lgp30 replay` 1x, {ours['recorded_s']:.0f} s recorded",
+            f"error p50 {ours['error_p50_ms']:.3f} ms, p99 {ours['error_p99_ms']:.3f} ms; "
+            f"played in {ours['played_s']:.3f} s",
+            "p99 < 1 ms; 120 +- 0.5 s",
+            ours["error_p99_ms"] < 1 and abs(ours["played_s"] - ours["recorded_s"]) <= 0.5,
+        ),
+        (
+            "P5",
+            f"`python -m can.player` 1x, same frames, {theirs['recorded_s']:.0f} s",
+            f"error p50 {theirs['error_p50_ms']:.3f} ms, p99 {theirs['error_p99_ms']:.3f} ms; "
+            f"played in {theirs['played_s']:.3f} s",
+            "(baseline)",
+            None,
+        ),
+    ]
+
+
+BENCHES: dict[str, tuple[Callable[[bool], dict], Callable[[dict], list[Row]]]] = {
+    "P1": (bench_analyze.run, _p1),
+    "P2": (bench_live.run, _p2),
+    "P3": (bench_emulator.run, _p3),
+    "P4": (bench_model.run, _p4),
+    "P5": (bench_replay.run, _p5),
+}
+
+
+def table(rows: list[Row]) -> str:
+    """The rows as a Markdown table."""
+    mark = {True: "yes", False: "**no**", None: ""}
+    lines = ["| | what | measured | target | met |", "|---|---|---|---|---|"]
+    lines += [f"| {i} | {what} | {got} | {target} | {mark[met]} |" for i, what, got, target, met in rows]
+    return "\n".join(lines)
+
+
+def write_readme(text: str) -> None:
+    """Replace the table between the markers of ``bench/README.md``."""
+    readme = README.read_text()
+    if BEGIN not in readme or END not in readme:
+        raise SystemExit(f"{README}: markers {BEGIN} / {END} not found")
+    head, rest = readme.split(BEGIN, 1)
+    README.write_text(f"{head}{BEGIN}\n{text}\n{END}{rest.split(END, 1)[1]}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="smaller inputs, fewer repeats (~2 min)")
+    parser.add_argument("--only", default=",".join(BENCHES), help="benchmarks to run, e.g. P1,P3")
+    parser.add_argument("--write-readme", action="store_true", help="put the table into bench/README.md")
+    parser.add_argument("--json", type=Path, default=None, metavar="FILE", help="write every figure here")
+    args = parser.parse_args(argv)
+    chosen = [name.strip().upper() for name in args.only.split(",") if name.strip()]
+    unknown = [name for name in chosen if name not in BENCHES]
+    if unknown:
+        parser.error(f"--only: unknown benchmark(s) {unknown} (known: {', '.join(BENCHES)})")
+    host = machine()
+    started = time.perf_counter()
+    results, rows = {}, []
+    for name in chosen:
+        run, to_rows = BENCHES[name]
+        print(f"running {name} ...", file=sys.stderr, flush=True)
+        begun = time.perf_counter()
+        results[name] = run(args.quick)
+        results[name]["bench_s"] = time.perf_counter() - begun
+        rows += to_rows(results[name])
+    elapsed = time.perf_counter() - started
+    command = "python -m bench" + (" --quick" if args.quick else "")
+    footer = (
+        f"`{command}` in {elapsed:.0f} s on {host['nproc']} x {host['cpu']}, Python {host['python']}, "
+        f"load average {host['load_1min']} at the start (wall figures are medians; CPU = process time)"
+    )
+    text = f"{table(rows)}\n\n{footer}"
+    print(text)
+    if args.json is not None:
+        args.json.write_text(json.dumps({"machine": host, "results": results}, indent=1, default=str))
+    if args.write_readme:
+        write_readme(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

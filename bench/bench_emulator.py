@@ -1,0 +1,172 @@
+"""Bench P3: the emulator's real-time cycle jitter (1 kHz TorqueBridge) and its fast-mode frames/s.
+
+- jitter: the rig (default scenario) with a real-time :class:`bridge.publisher.Publisher` onto a
+  virtual bus whose sender stamps each frame with the wall clock at send (``preserve_timestamps=
+  False``); the 0x100 frames are read back after the run (nothing competes with the publisher).
+  Frame ``k`` is due ``k`` ms after the first: the schedule offset is ``(t_k - t_0) - k ms``, the
+  timing error its distance from the median offset (p50/p99), and the interval jitter
+  ``|t_k - t_(k-1) - 1 ms|``, after the first :data:`WARMUP_FRAMES` frames.
+- fast mode: ``Rig.step()`` in a loop with a fast publisher, onto a virtual bus with a listener
+  (as ``lgp30 run``) and onto a null bus (no bus cost), frames/s of each; and where the time of a
+  step goes (cProfile, cumulative per part).
+
+Run: ``.venv/bin/python -m bench.bench_emulator [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import json
+import pstats
+import time
+
+import can
+import numpy as np
+
+from bench.measure import timed
+from bridge.bus import open_bus
+from bridge.dbc import load_database
+from bridge.publisher import Publisher
+from bridge.rig import Rig
+from model.scenario import load_scenario
+
+SCENARIO = "26kn-15pct-12kmh"
+NS_PER_MS = 1_000_000
+#: 0x100 frames left out at the start of a real-time run: the publisher's clock starts when it is
+#: built, before the rig's set-up, so the first frames leave late and catch up
+WARMUP_FRAMES = 100
+#: parts of a rig step for the profile: label -> (file suffix, function name)
+STEP_PARTS = {
+    "plant (FieldRun.step)": ("field_run.py", "step"),
+    "driver": ("driver.py", "command"),
+    "torque transducer": ("torque.py", "update"),
+    "radar": ("radar.py", "update"),
+    "pickup": ("pickup.py", "update"),
+    "K3GN meter + conditioner": ("meter.py", "update"),
+    "K3GN gateway poll": ("k3gn_gateway.py", "poll"),
+    "publisher.send": ("publisher.py", "send"),
+}
+
+
+class NullBus(can.BusABC):
+    """A bus that takes every frame and does nothing (the publisher's cost without python-can's)."""
+
+    def __init__(self) -> None:
+        super().__init__(channel="null")
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        """Drop the frame."""
+
+    def _recv_internal(self, timeout: float | None) -> tuple[None, bool]:
+        return None, False
+
+
+def _rig(bus: can.BusABC, realtime: bool) -> Rig:
+    return Rig(load_scenario(SCENARIO), Publisher(bus, realtime=realtime))
+
+
+def jitter(seconds: float) -> dict:
+    """Real-time run of ``seconds``: lateness and interval jitter of the 1 ms message [ms]."""
+    channel = f"bench-jitter-{time.monotonic_ns()}"
+    sender = open_bus("virtual", channel, preserve_timestamps=False)
+    receiver = open_bus("virtual", channel)
+    bridge_id = load_database().get_message_by_name("TorqueBridge").frame_id
+    try:
+        rig = _rig(sender, realtime=True)
+        steps = round(seconds * 1e9 / rig.run.dt_ns)
+        rig.run_to_end(max_steps=steps)
+        stamps = []
+        while (message := receiver.recv(timeout=0)) is not None:
+            if message.arbitration_id == bridge_id:
+                stamps.append(message.timestamp)
+    finally:
+        sender.shutdown()
+        receiver.shutdown()
+    stamps = stamps[WARMUP_FRAMES:]
+    t_ns = np.round((np.asarray(stamps) - stamps[0]) * 1e9).astype(np.int64)
+    offset = t_ns - np.arange(t_ns.size, dtype=np.int64) * NS_PER_MS
+    error = np.abs(offset - np.median(offset))
+    interval = np.abs(np.diff(t_ns) - NS_PER_MS)
+    return {
+        "frames": int(t_ns.size),
+        "error_p50_ms": float(np.percentile(error, 50)) / 1e6,
+        "error_p99_ms": float(np.percentile(error, 99)) / 1e6,
+        "error_max_ms": float(error.max()) / 1e6,
+        "interval_jitter_p50_ms": float(np.percentile(interval, 50)) / 1e6,
+        "interval_jitter_p99_ms": float(np.percentile(interval, 99)) / 1e6,
+        "publisher_max_late_ms": rig.publisher.max_late_ns / 1e6,
+    }
+
+
+def fast_rate(steps: int, repeats: int, virtual: bool) -> dict:
+    """Frames/s of ``steps`` fast-mode rig steps onto a virtual bus (with a listener) or a null bus."""
+    results = []
+
+    def once() -> None:
+        if virtual:
+            channel = f"bench-fast-{time.monotonic_ns()}"
+            sender, listener = open_bus("virtual", channel), open_bus("virtual", channel)
+        else:
+            sender, listener = NullBus(), None
+        try:
+            rig = _rig(sender, realtime=False)
+            rig.run_to_end(max_steps=steps)
+            results.append(rig.publisher.frames_sent)
+        finally:
+            sender.shutdown()
+            if listener is not None:
+                listener.shutdown()
+
+    timing = timed(once, repeats)
+    frames = int(np.median(results))
+    return {
+        "frames": frames,
+        "frames_per_s": frames / timing.wall_s,
+        "frames_per_cpu_s": frames / timing.cpu_s,
+        "steps_per_cpu_s": steps / timing.cpu_s,
+    }
+
+
+def step_profile(steps: int) -> dict[str, float]:
+    """Share of a fast-mode step's time in each of :data:`STEP_PARTS` (cProfile cumulative)."""
+    bus = NullBus()
+    rig = _rig(bus, realtime=False)
+    profile = cProfile.Profile()
+    profile.runcall(rig.run_to_end, max_steps=steps)
+    bus.shutdown()
+    stats = pstats.Stats(profile).stats  # type: ignore[attr-defined]
+    total = sum(row[2] for row in stats.values())  # every function's own time
+    shares = {}
+    for label, (suffix, name) in STEP_PARTS.items():
+        shares[label] = (
+            sum(row[3] for (path, _, func), row in stats.items() if path.endswith(suffix) and func == name)
+            / total
+        )
+    return shares
+
+
+def run(quick: bool = False) -> dict:
+    """Jitter of a few real-time seconds; fast-mode rates (median of runs); the step profile."""
+    steps = 5_000 if quick else 20_000
+    repeats = 3
+    virtual = fast_rate(steps, repeats, virtual=True)
+    null = fast_rate(steps, repeats, virtual=False)
+    return {
+        "jitter": jitter(2.0 if quick else 5.0),
+        "fast_virtual": virtual,
+        "fast_null": null,
+        "step_us_null_cpu": 1e6 / null["steps_per_cpu_s"],
+        "profile_share": step_profile(steps // 2),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="2 s of real time, fewer steps")
+    args = parser.parse_args()
+    print(json.dumps(run(args.quick), indent=1))
+
+
+if __name__ == "__main__":
+    main()

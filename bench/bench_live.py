@@ -1,0 +1,221 @@
+"""Bench P2: frames/s the live logger sustains from a virtual bus with zero loss, and its latency.
+
+A sender thread puts the frames of a real emulator run (:func:`bench.recordings.source_recording`,
+recorded timestamps kept: ``preserve_timestamps``) onto a python-can virtual bus; the logger is what
+``lgp30 log --record X.mcap --rerun save X.rrd`` runs: :func:`daq.live.log_bus` feeding a
+:class:`daq.pipeline.Pipeline` whose sinks are the MCAP recorder (live clock) and the Rerun
+dashboard in save mode, all in this process (one GIL, as ``lgp30 run``).
+
+- logger alone: every frame is sent before the logger starts (the virtual bus queues them); frames/s
+  = frames / (logger start to the last frame processed). This is what the logger sustains.
+- concurrent: the sender thread sends as fast as it can while the logger runs (as in ``lgp30 run``:
+  one GIL, and python-can's ``VirtualBus.send`` deep-copies each message, so the sender's cost
+  counts); frames/s = frames / (first send to the last frame processed).
+- latency: the sender paces the frames at each of :data:`LATENCY_RATES` (bursts each millisecond).
+  A window closes when the first frame at or after its end arrives; its latency is from that
+  frame's send to the moment the pipeline has handed the window to the MCAP and Rerun sinks (a
+  probe sink last in the list). p50/p99 over all windows.
+
+Every run reports the counts that show nothing was lost: received, decoded, counter gaps, queue
+overflow.
+
+Run: ``.venv/bin/python -m bench.bench_live [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import threading
+import time
+from pathlib import Path
+
+import can
+import numpy as np
+
+from bench.measure import percentiles_ms
+from bench.recordings import CACHE_DIR, load_source, source_recording
+from bridge.bus import open_bus
+from daq.analyze import recorded_setup
+from daq.cli._sinks import open_sinks
+from daq.comparison import ModelComparison
+from daq.live import log_bus
+from daq.mcapio import RecordingReader
+from daq.pipeline import Pipeline
+from daq.records import BusStatistics, FrameBatch, WindowBatch
+
+#: paced rates of the latency runs [frames/s]: the rig's own (~1.2 k/s), 20 k/s, the P2 target
+LATENCY_RATES = (1_221, 20_000, 50_000)
+#: length of each paced run [s]
+LATENCY_RUN_S = 10.0
+
+
+class HandOffProbe:
+    """A sink, last in the list: when each window batch was handed on [perf_counter ns], and its ends."""
+
+    def __init__(self) -> None:
+        self.handed: list[tuple[int, np.ndarray]] = []
+
+    def write_frames(self, frames: FrameBatch) -> None:
+        """Frames are not timed."""
+
+    def write_decoded(self, decoded: object) -> None:
+        """Decoded frames are not timed."""
+
+    def write_windows(self, windows: WindowBatch) -> None:
+        self.handed.append((time.perf_counter_ns(), windows.t_ns.copy()))
+
+    def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None:
+        """Statistics are not timed."""
+
+    def poll(self) -> None:
+        """Nothing to flush."""
+
+    def close(self) -> None:
+        """Nothing to close."""
+
+
+def _messages(frames: FrameBatch) -> list[can.Message]:
+    raw = frames.data.tobytes()
+    return [
+        can.Message(
+            timestamp=t / 1e9,
+            arbitration_id=i,
+            is_extended_id=False,
+            dlc=d,
+            data=raw[8 * k : 8 * k + d],
+            check=False,
+        )
+        for k, (t, i, d) in enumerate(
+            zip(frames.t_ns.tolist(), frames.arbitration_id.tolist(), frames.dlc.tolist(), strict=True)
+        )
+    ]
+
+
+def _send(bus: can.BusABC, messages: list[can.Message], rate: float | None, sent_ns: list[int]) -> None:
+    """Send ``messages``, at ``rate`` [frames/s] in bursts of a millisecond, or as fast as possible."""
+    clock = time.perf_counter_ns
+    burst = max(1, round((rate or 0) / 1000))
+    start = clock()
+    for index, message in enumerate(messages):
+        if rate is not None and index % burst == 0:
+            deadline = start + round(index / rate * 1e9)
+            while (left := deadline - clock()) > 0:
+                time.sleep(left / 1e9 if left > 200_000 else 0)
+        bus.send(message)
+        sent_ns.append(clock())
+
+
+def logger_run(
+    source_path: Path, messages: list[can.Message], rate: float | None, tag: str, *, prefill: bool = False
+) -> dict:
+    """One run: sender thread -> virtual bus -> logger with MCAP + Rerun (save) sinks.
+
+    ``rate``: paced sender [frames/s], None as fast as possible; ``prefill``: send all, then log.
+    """
+    with RecordingReader(source_path) as reader:
+        calibration, site = recorded_setup(reader)
+    channel = f"bench-live-{tag}-{time.monotonic_ns()}"
+    sender, receiver = open_bus("virtual", channel), open_bus("virtual", channel)
+    record = CACHE_DIR / f"live-{tag}.mcap"
+    args = argparse.Namespace(rerun=["save", str(record.with_suffix(".rrd"))], rerun_bind="127.0.0.1")
+    probe = HandOffProbe()
+    sinks = [*open_sinks(args, record, {}, None, channel="virtual", live=True), probe]
+    pipeline = Pipeline(calibration, ModelComparison(site), sinks)
+    sent_ns: list[int] = []
+    done: dict[str, int] = {}
+
+    def send() -> None:
+        _send(sender, messages, rate, sent_ns)
+        done["frames"] = len(sent_ns)
+
+    thread = threading.Thread(target=send, name="bench-sender", daemon=True)
+    try:
+        thread.start()
+        if prefill:
+            thread.join()
+        started_ns = time.perf_counter_ns()
+        result = log_bus(
+            receiver, pipeline, stop=threading.Event(), expected_frames=lambda: done.get("frames")
+        )
+        finished_ns = time.perf_counter_ns()
+        thread.join()
+        pipeline.finish(str(record))
+    finally:
+        sender.shutdown()
+        receiver.shutdown()
+    return {
+        "elapsed_s": (finished_ns - (started_ns if prefill else sent_ns[0])) / 1e9,
+        "sent": len(sent_ns),
+        "received": result.received,
+        "decoded": pipeline.stats.decoded,
+        "lost": pipeline.stats.lost_total,
+        "queue_overflow": result.overflow,
+        "latency_ns": _latencies(messages, sent_ns, probe.handed),
+    }
+
+
+def _latencies(
+    messages: list[can.Message], sent_ns: list[int], handed: list[tuple[int, np.ndarray]]
+) -> np.ndarray:
+    """Per window: hand-off instant minus the send instant of the frame that closed it [ns]."""
+    frame_t = np.array([round(m.timestamp * 1e9) for m in messages], np.int64)
+    sends = np.asarray(sent_ns, np.int64)
+    out = []
+    for at_ns, ends in handed:
+        closing = np.searchsorted(frame_t, ends, side="left")
+        closed = closing < sends.size  # the last windows are closed by finish(), not by a frame
+        out.append(at_ns - sends[closing[closed]])
+    return np.concatenate(out) if out else np.zeros(0, np.int64)
+
+
+def _rate(runs: list[dict]) -> float:
+    return float(np.median([r["received"] / r["elapsed_s"] for r in runs]))
+
+
+def run(quick: bool = False) -> dict:
+    """Throughput alone and concurrent (medians of runs) and latency at each paced rate."""
+    path = source_recording()
+    source = load_source(path)
+    if not np.all(np.diff(source.frames.t_ns) >= 0):
+        raise RuntimeError(f"{path}: frames are not in time order; the latency mapping needs them sorted")
+    messages = _messages(source.frames)
+    if quick:
+        messages = messages[:30_000]
+    repeats = 2 if quick else 3
+    alone = [logger_run(path, messages, None, "alone", prefill=True) for _ in range(repeats)]
+    concurrent = [logger_run(path, messages, None, "concurrent") for _ in range(repeats)]
+    paced = {}
+    for rate in LATENCY_RATES:
+        count = min(len(messages), round(rate * LATENCY_RUN_S * (0.5 if quick else 1)))
+        paced[rate] = logger_run(path, messages[:count], rate, f"paced-{rate}")
+    runs = [*alone, *concurrent, *paced.values()]
+    out = {
+        "frames": len(messages),
+        "alone_frames_per_s": _rate(alone),
+        "concurrent_frames_per_s": _rate(concurrent),
+        "runs": repeats,
+        "lost": max(r["lost"] for r in runs),
+        "queue_overflow": max(r["queue_overflow"] for r in runs),
+        "all_received": all(r["received"] == r["sent"] == r["decoded"] for r in runs),
+    }
+    for rate, result in paced.items():
+        latency = percentiles_ms(result["latency_ns"])
+        out[f"paced_{rate}"] = {
+            "frames": result["sent"],
+            "achieved_per_s": result["received"] / result["elapsed_s"],
+            "windows": int(result["latency_ns"].size),
+            **{f"latency_{k}": v for k, v in latency.items()},
+        }
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="30 000 frames, fewer runs")
+    args = parser.parse_args()
+    print(json.dumps(run(args.quick), indent=1))
+
+
+if __name__ == "__main__":
+    main()

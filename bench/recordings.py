@@ -1,0 +1,90 @@
+"""Benchmark inputs: a real emulator recording, tiled with shifted timestamps to any number of frames.
+
+The source is one ``lgp30 run --record`` of the default scenario (its frames, derived windows and
+metadata). A tiled copy repeats its frames and windows ``k`` times, tile ``k`` shifted by ``k`` spans
+of the source, written second by second through :class:`daq.mcapio.Recorder` in message time as a
+live run writes them. Files live under :data:`CACHE_DIR` (never in the tree) and are reused.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from daq.cli._sinks import DBC_FILE
+from daq.mcapio import Recorder, RecordingReader
+from daq.records import FrameBatch, WindowBatch
+
+CACHE_DIR = Path(os.environ.get("LGP30_BENCH_DIR", "/tmp/lgp30-bench"))
+NS_PER_S = 1_000_000_000
+LGP30 = Path(sys.executable).with_name("lgp30")
+
+
+@dataclass(frozen=True)
+class SourceRun:
+    """All frames and windows of the source recording, with its metadata and time span [ns]."""
+
+    frames: FrameBatch
+    windows: WindowBatch
+    metadata: dict[str, dict[str, str]]
+    span_ns: int
+
+
+def source_recording() -> Path:
+    """Record one emulator run of the default scenario (``lgp30 run --record``) once; the path."""
+    path = CACHE_DIR / "source.mcap"
+    if not path.exists():
+        CACHE_DIR.mkdir(parents=True, exist_ok=True)
+        partial = path.with_suffix(".partial.mcap")
+        subprocess.run(
+            [str(LGP30), "run", "--record", str(partial), "--json"], check=True, stdout=subprocess.DEVNULL
+        )
+        partial.rename(path)
+    return path
+
+
+def _concat(batches: list, kind: type) -> FrameBatch | WindowBatch:
+    names = kind.__dataclass_fields__
+    return kind(**{n: np.concatenate([getattr(b, n) for b in batches]) for n in names})
+
+
+def load_source(path: Path) -> SourceRun:
+    """Read the whole source recording into memory (it is small: ~10^5 frames)."""
+    with RecordingReader(path) as reader:
+        frames = _concat(list(reader.iter_frames()), FrameBatch)
+        windows = _concat(list(reader.iter_windows()), WindowBatch)
+        metadata = {k: v for k, v in reader.metadata.items() if k != "lgp30"}
+    span = int(frames.t_ns[-1] - frames.t_ns[0]) + NS_PER_S // 1000
+    return SourceRun(frames, windows, metadata, span)
+
+
+def _shifted(batch: FrameBatch | WindowBatch, rows: slice, offset_ns: int) -> FrameBatch | WindowBatch:
+    parts = {name: getattr(batch, name)[rows] for name in type(batch).__dataclass_fields__}
+    return replace(batch, **{**parts, "t_ns": parts["t_ns"] + np.int64(offset_ns)})
+
+
+def tiled_recording(source: SourceRun, n_frames: int) -> Path:
+    """A recording of at least ``n_frames`` frames tiled from ``source`` (built once, then reused)."""
+    path = CACHE_DIR / f"tiled-{n_frames}.mcap"
+    if path.exists():
+        return path
+    frames, windows = source.frames, source.windows
+    edges = np.arange(frames.t_ns[0], frames.t_ns[-1] + NS_PER_S, NS_PER_S)
+    frame_cuts = [*np.searchsorted(frames.t_ns, edges).tolist(), len(frames)]
+    window_cuts = [*np.searchsorted(windows.t_ns, edges).tolist(), len(windows)]
+    seconds = list(zip(frame_cuts, frame_cuts[1:], window_cuts, window_cuts[1:], strict=False))
+    partial = path.with_suffix(".partial.mcap")
+    with Recorder(partial, can_channel="virtual", dbc_path=DBC_FILE, metadata=source.metadata) as recorder:
+        for tile in range(-(-n_frames // len(frames))):
+            offset = tile * source.span_ns
+            for f0, f1, w0, w1 in seconds:
+                recorder.write_frames(_shifted(frames, slice(f0, f1), offset))
+                if w1 > w0:
+                    recorder.write_windows(_shifted(windows, slice(w0, w1), offset))
+    partial.rename(path)
+    return path
