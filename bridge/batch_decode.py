@@ -15,21 +15,19 @@ Every frame ends in exactly one place, so ``received == decoded + sum(rejected)`
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 from dataclasses import dataclass
 
-import can
 import numpy as np
 from cantools.database.can import Database
 
 from bridge.codec import MessageCodec
 from bridge.dbc import load_database
-from bridge.frames import BusStatistics, FrameBatch
+from bridge.frames import MAX_CLASSIC_DLC, BusStatistics, FrameBatch
 
 #: rejection reasons, in the order frames are classified
 REJECT_REASONS = ("malformed", "unknown_id", "wrong_dlc", "out_of_range")
-
-_MAX_CLASSIC_DLC = 8
+#: per-frame status code of each rejection reason (0 = decoded)
+STATUS = {reason: code for code, reason in enumerate(REJECT_REASONS, start=1)}
 
 
 @dataclass(frozen=True)
@@ -53,6 +51,8 @@ class DecodedBatch:
     received: int
     rejected: dict[str, int]
     error_frames: int
+    #: per frame of the batch: 0 decoded, else 1 + the index of its reason in REJECT_REASONS
+    status: np.ndarray
 
     @property
     def decoded(self) -> int:
@@ -80,12 +80,15 @@ class BatchDecoder:
         """Classify and decode every frame of ``frames``."""
         n = len(frames)
         dlc = frames.dlc.astype(np.int64)
-        malformed = frames.is_remote | frames.is_error | frames.is_extended | (dlc > _MAX_CLASSIC_DLC)
+        malformed = frames.is_remote | frames.is_error | frames.is_extended | (dlc > MAX_CLASSIC_DLC)
         slot = np.searchsorted(self._ids, frames.arbitration_id)
         slot_clipped = np.minimum(slot, len(self._ids) - 1)
         known = ~malformed & (self._ids[slot_clipped] == frames.arbitration_id)
         words = np.ascontiguousarray(frames.data, dtype=np.uint8).view("<u8").reshape(n)
 
+        status = np.where(malformed, STATUS["malformed"], np.where(known, 0, STATUS["unknown_id"])).astype(
+            np.uint8
+        )
         rejected = {reason: 0 for reason in REJECT_REASONS}
         rejected["malformed"] = int(np.count_nonzero(malformed))
         rejected["unknown_id"] = int(n - rejected["malformed"] - np.count_nonzero(known))
@@ -96,6 +99,7 @@ class BatchDecoder:
             wrong = int(rows.shape[0] - np.count_nonzero(right_length))
             rejected["wrong_dlc"] += wrong
             if wrong:
+                status[rows[~right_length]] = STATUS["wrong_dlc"]
                 rows = rows[right_length]
             word = words[rows]
             raws = {s.name: _extract(word, s.start, s.length, s.signed) for s in codec.signals}
@@ -106,6 +110,7 @@ class BatchDecoder:
             out = int(rows.shape[0] - np.count_nonzero(in_range))
             rejected["out_of_range"] += out
             if out:
+                status[rows[~in_range]] = STATUS["out_of_range"]
                 rows = rows[in_range]
                 raws = {name: raw[in_range] for name, raw in raws.items()}
             messages[codec.name] = DecodedMessage(
@@ -119,6 +124,7 @@ class BatchDecoder:
             received=n,
             rejected=rejected,
             error_frames=int(np.count_nonzero(frames.is_error)),
+            status=status,
         )
 
 
@@ -136,24 +142,3 @@ def _physical(raw: np.ndarray, scale: float, offset: float) -> np.ndarray:
     if scale == 1.0 and offset == 0.0:
         return raw.astype(np.float64)
     return raw * scale + offset
-
-
-def frames_from_messages(messages: Iterable[can.Message]) -> FrameBatch:
-    """Received python-can messages as a :class:`FrameBatch`; ``t_ns = round(timestamp * 1e9)``.
-
-    Data past 8 bytes (CAN FD) is cut, the DLC kept, so such frames are classified ``malformed``.
-    """
-    rows = list(messages)
-    data = np.zeros((len(rows), _MAX_CLASSIC_DLC), dtype=np.uint8)
-    for i, m in enumerate(rows):
-        payload = bytes(m.data[:_MAX_CLASSIC_DLC])
-        data[i, : len(payload)] = np.frombuffer(payload, dtype=np.uint8)
-    return FrameBatch(
-        t_ns=np.array([round(m.timestamp * 1e9) for m in rows], dtype=np.int64),
-        arbitration_id=np.array([m.arbitration_id for m in rows], dtype=np.uint32),
-        is_extended=np.array([m.is_extended_id for m in rows], dtype=bool),
-        is_remote=np.array([m.is_remote_frame for m in rows], dtype=bool),
-        is_error=np.array([m.is_error_frame for m in rows], dtype=bool),
-        dlc=np.array([m.dlc for m in rows], dtype=np.uint8),
-        data=data,
-    )

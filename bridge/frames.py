@@ -5,9 +5,14 @@ Shared by the bridge (decoding, counters, the rig) and the logger; time is integ
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
+import can
 import numpy as np
+
+#: data bytes of a classic CAN frame
+MAX_CLASSIC_DLC = 8
 
 
 @dataclass(frozen=True)
@@ -24,6 +29,17 @@ class FrameBatch:
 
     def __len__(self) -> int:
         return int(self.t_ns.shape[0])
+
+    def slice(self, start: int, stop: int) -> FrameBatch:
+        """Frames ``start:stop``."""
+        return FrameBatch(**{f: getattr(self, f)[start:stop] for f in self.__dataclass_fields__})
+
+    @classmethod
+    def concat(cls, batches: Sequence[FrameBatch]) -> FrameBatch:
+        """One batch of the frames of ``batches``, in order."""
+        if len(batches) == 1:
+            return batches[0]
+        return cls(**{f: np.concatenate([getattr(b, f) for b in batches]) for f in cls.__dataclass_fields__})
 
     @classmethod
     def empty(cls) -> FrameBatch:
@@ -59,3 +75,24 @@ class BusStatistics:
     @property
     def lost_total(self) -> int:
         return sum(self.lost.values())
+
+
+def frames_from_messages(messages: Iterable[can.Message]) -> FrameBatch:
+    """Received python-can messages as a :class:`FrameBatch`; ``t_ns = round(timestamp * 1e9)``.
+
+    Data past 8 bytes (CAN FD) is cut, the DLC kept, so such frames are classified ``malformed``.
+    """
+    rows = list(messages)
+    data = np.zeros((len(rows), MAX_CLASSIC_DLC), dtype=np.uint8)
+    for i, m in enumerate(rows):
+        payload = bytes(m.data[:MAX_CLASSIC_DLC])
+        data[i, : len(payload)] = np.frombuffer(payload, dtype=np.uint8)
+    return FrameBatch(
+        t_ns=np.array([round(m.timestamp * 1e9) for m in rows], dtype=np.int64),
+        arbitration_id=np.array([m.arbitration_id for m in rows], dtype=np.uint32),
+        is_extended=np.array([m.is_extended_id for m in rows], dtype=bool),
+        is_remote=np.array([m.is_remote_frame for m in rows], dtype=bool),
+        is_error=np.array([m.is_error_frame for m in rows], dtype=bool),
+        dlc=np.array([m.dlc for m in rows], dtype=np.uint8),
+        data=data,
+    )

@@ -14,12 +14,11 @@ from pathlib import Path
 
 import can
 
-from bridge.frames import FrameBatch
+from bridge.frames import FrameBatch, frames_from_messages
 from daq.calibration import Calibration
 from daq.comparison import ModelComparison, SiteSetup
 from daq.mcapio import ReadReport, RecordingReader
 from daq.pipeline import Pipeline, Sink
-from daq.receiver import frames_to_batch
 from daq.records import WindowBatch
 from model.errors import Lgp30Error, ParameterError
 
@@ -66,10 +65,10 @@ def _can_log_batches(path: str | os.PathLike[str], batch_frames: int) -> Iterato
         for message in reader:
             pending.append(message)
             if len(pending) >= batch_frames:
-                yield frames_to_batch(pending)
+                yield frames_from_messages(pending)
                 pending = []
     if pending:
-        yield frames_to_batch(pending)
+        yield frames_from_messages(pending)
 
 
 class WindowCollector:

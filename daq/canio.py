@@ -15,8 +15,8 @@ from typing import Any, BinaryIO
 import can
 from can.io.generic import MessageReader, MessageWriter
 
+from bridge.frames import frames_from_messages
 from daq.mcapio import Recorder
-from daq.receiver import frames_to_batch
 from daq.replay.sources import RecordingFrames
 from model.errors import ParameterError
 
@@ -82,7 +82,7 @@ class MCAPWriter(MessageWriter):
 
     def _write_pending(self) -> None:
         if self._pending:
-            batch, self._pending = frames_to_batch(self._pending), []
+            batch, self._pending = frames_from_messages(self._pending), []
             self._recorder.write_frames(batch)
 
 

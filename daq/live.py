@@ -20,8 +20,9 @@ from contextlib import contextmanager
 import can
 
 from bridge.bus import bus_error
+from bridge.frames import frames_from_messages
 from daq.pipeline import Pipeline
-from daq.receiver import Backoff, Receiver, frames_to_batch
+from daq.receiver import Backoff, Receiver
 
 #: kernel receive buffer asked for on socket buses [bytes]: about 10^4 frames, 8 s of the rig's traffic
 RECEIVE_BUFFER_BYTES = 8 << 20
@@ -94,7 +95,7 @@ def log_bus(
         while True:
             batch = receiver.drain(batch_frames)
             if batch:
-                pipeline.process(frames_to_batch(batch))
+                pipeline.process(frames_from_messages(batch))
             else:
                 pipeline.poll()
             if deadline is not None and time.monotonic() >= deadline:
@@ -111,7 +112,7 @@ def log_bus(
         receiver.stop()
         rest = receiver.drain(batch_frames, wait_s=0.0)
         while rest:
-            pipeline.process(frames_to_batch(rest))
+            pipeline.process(frames_from_messages(rest))
             rest = receiver.drain(batch_frames, wait_s=0.0)
         pipeline.stats.queue_overflow = receiver.overflow
     return receiver

@@ -14,6 +14,7 @@ import numpy as np
 
 from bridge.batch_decode import BatchDecoder, DecodedBatch
 from bridge.counters import COUNTER_SIGNAL, CounterTracker
+from daq.busstats import BusSnapshots
 from daq.calibration import Calibration
 from daq.comparison import ModelComparison
 from daq.records import FAULT_BITS, BusStatistics, FrameBatch, WindowBatch
@@ -28,6 +29,21 @@ class Sink(Protocol):
     def write_decoded(self, decoded: DecodedBatch) -> None: ...
     def write_windows(self, windows: WindowBatch) -> None: ...
     def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None: ...
+    def _write_in_time_order(self, batch: WindowBatch, snapshots: list[tuple[int, BusStatistics]]) -> None:
+        """Windows and the bus snapshots taken at their ends, interleaved in time order (so a
+        recording's bytes do not depend on how the frames were batched)."""
+        start = 0
+        for t_ns, stats in [*snapshots, (None, None)]:
+            stop = len(batch) if t_ns is None else int(np.searchsorted(batch.t_ns, t_ns, side="right"))
+            if stop > start:
+                part = batch.slice(start, stop)
+                for sink in self.sinks:
+                    sink.write_windows(part)
+            if t_ns is not None:
+                for sink in self.sinks:
+                    sink.write_bus_stats(t_ns, stats)
+            start = stop
+
     def poll(self) -> None: ...
     def close(self) -> None: ...
 
@@ -72,6 +88,8 @@ class Pipeline:
         self.windows = WindowAccumulator(calibration)
         self.summary = SummaryAccumulator(calibration.period_s)
         self._events: dict[str, list[np.ndarray]] = {"error_frames": [], "frames_lost": []}
+        self._snapshots = BusSnapshots()
+        self._last_window_end: int | None = None
         self._closed = False
 
     def process(self, frames: FrameBatch) -> WindowBatch | None:
@@ -82,12 +100,14 @@ class Pipeline:
         decoded.add_to(self.stats)
         if decoded.error_frames:
             self._events["error_frames"].append(frames.t_ns[frames.is_error])
+        lost = {}
         for name, message in decoded.messages.items():
             if len(message):
-                gap_times, _ = self.counters.gaps(name, message.t_ns, message.signals[COUNTER_SIGNAL])
-                self._events["frames_lost"].append(gap_times)
+                lost[name] = self.counters.gaps(name, message.t_ns, message.signals[COUNTER_SIGNAL])
+                self._events["frames_lost"].append(lost[name][0])
                 self.windows.add(name, {"t_ns": message.t_ns, **message.signals})
         self.stats.lost = {k: v for k, v in self.counters.lost.items() if v}
+        self._snapshots.add(frames, decoded, lost)
         for sink in self.sinks:
             sink.write_frames(frames)
             sink.write_decoded(decoded)
@@ -106,11 +126,25 @@ class Pipeline:
         )
         self.summary.add(batch)
         t_last = int(batch.t_ns[-1])
-        for sink in self.sinks:
-            sink.write_windows(batch)
-            sink.write_bus_stats(t_last, self.stats)
+        self._write_in_time_order(batch, self._snapshots.due(batch.t_ns))
+        self._last_window_end = t_last
         self._events = {k: [v[v >= t_last]] for k, v in events.items()}
         return batch
+
+    def _write_in_time_order(self, batch: WindowBatch, snapshots: list[tuple[int, BusStatistics]]) -> None:
+        """Windows and the bus snapshots taken at their ends, interleaved in time order (so a
+        recording's bytes do not depend on how the frames were batched)."""
+        start = 0
+        for t_ns, stats in [*snapshots, (None, None)]:
+            stop = len(batch) if t_ns is None else int(np.searchsorted(batch.t_ns, t_ns, side="right"))
+            if stop > start:
+                part = batch.slice(start, stop)
+                for sink in self.sinks:
+                    sink.write_windows(part)
+            if t_ns is not None:
+                for sink in self.sinks:
+                    sink.write_bus_stats(t_ns, stats)
+            start = stop
 
     def poll(self) -> None:
         """Give time-based sinks a chance to flush while no frames arrive."""
@@ -123,6 +157,11 @@ class Pipeline:
             self._closed = True
             try:
                 self._finalise(self.windows.finish())
+                if self._last_window_end is not None:
+                    final = self._snapshots.final()
+                    final.queue_overflow = self.stats.queue_overflow
+                    for sink in self.sinks:
+                        sink.write_bus_stats(self._last_window_end, final)
             finally:  # a failed sink (disk full) must not leave the others open
                 for sink in self.sinks:
                     sink.close()

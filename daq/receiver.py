@@ -19,31 +19,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import can
-import numpy as np
 
-from daq.records import FrameBatch
 from model.errors import Lgp30Error, ParameterError
 
 #: what a failing bus raises from ``recv`` (python-can wraps OSError in CanOperationError)
 BUS_FAILURES = (can.CanError, OSError, ValueError)
-
-
-def frames_to_batch(messages: list[can.Message]) -> FrameBatch:
-    """Columns of a list of python-can messages (timestamps in seconds -> integer ns)."""
-    n = len(messages)
-    data = np.zeros((n, 8), np.uint8)
-    for i, m in enumerate(messages):
-        payload = bytes(m.data[:8])
-        data[i, : len(payload)] = np.frombuffer(payload, np.uint8)
-    return FrameBatch(
-        t_ns=np.array([round(m.timestamp * 1e9) for m in messages], np.int64),
-        arbitration_id=np.array([m.arbitration_id for m in messages], np.uint32),
-        is_extended=np.array([m.is_extended_id for m in messages], bool),
-        is_remote=np.array([m.is_remote_frame for m in messages], bool),
-        is_error=np.array([m.is_error_frame for m in messages], bool),
-        dlc=np.array([min(m.dlc, 255) for m in messages], np.uint8),
-        data=data,
-    )
 
 
 @dataclass(frozen=True)

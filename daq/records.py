@@ -6,6 +6,7 @@ these in batches; sinks consume them without knowing how they were computed.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -54,6 +55,17 @@ class WindowBatch:
 
     def __len__(self) -> int:
         return int(self.t_ns.shape[0])
+
+    def slice(self, start: int, stop: int) -> WindowBatch:
+        """Rows ``start:stop``."""
+        return WindowBatch(**{k: getattr(self, k)[start:stop] for k in self.column_names()})
+
+    @classmethod
+    def concat(cls, batches: Sequence[WindowBatch]) -> WindowBatch:
+        """One batch of the rows of ``batches``, in order."""
+        if len(batches) == 1:
+            return batches[0]
+        return cls(**{k: np.concatenate([getattr(b, k) for b in batches]) for k in cls.column_names()})
 
     @classmethod
     def column_names(cls) -> tuple[str, ...]:

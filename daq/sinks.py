@@ -15,6 +15,7 @@ from daq.records import WindowBatch
 
 if TYPE_CHECKING:
     from daq.dashboard import Dashboard
+    from daq.mcapio import Recorder
 
 _BITS_PER_DLC = np.array([frame_bits(d) for d in range(9)], np.int64)
 
@@ -63,3 +64,87 @@ class DashboardSink:
 
     def close(self) -> None:
         self.dashboard.close()
+
+
+class RecorderSink:
+    """The pipeline's output into an MCAP :class:`~daq.mcapio.Recorder`.
+
+    ``aligned`` (offline and fast runs): frames, windows and bus statistics are handed to the recorder
+    in groups of whole seconds of frame time, always in the same order, so that the file's bytes
+    depend only on the frames, not on how they were batched. Live recording passes everything
+    straight through (its chunks close by wall clock anyway).
+    """
+
+    def __init__(self, recorder: Recorder, *, aligned: bool = False, period_ns: int = 1_000_000_000) -> None:
+        self.recorder = recorder
+        self.aligned = aligned
+        self.period_ns = period_ns
+        self._frames: list[FrameBatch] = []
+        self._windows: list[WindowBatch] = []
+        self._stats: list[tuple[int, BusStatistics]] = []
+        self._boundary: int | None = None
+
+    def write_frames(self, frames: FrameBatch) -> None:
+        if not self.aligned:
+            self.recorder.write_frames(frames)
+        elif len(frames):
+            self._frames.append(frames)
+            if self._boundary is None:
+                self._boundary = (int(frames.t_ns[0]) // self.period_ns + 1) * self.period_ns
+
+    def write_decoded(self, decoded: DecodedBatch) -> None:
+        """Decoded channels are written by the recorder from the frames."""
+
+    def write_windows(self, windows: WindowBatch) -> None:
+        if not self.aligned:
+            self.recorder.write_windows(windows)
+            return
+        self._windows.append(windows)
+        while self._boundary is not None and len(windows) and int(windows.t_ns[-1]) >= self._boundary:
+            self._write_group(self._boundary)
+            self._boundary += self.period_ns
+
+    def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None:
+        if self.aligned:
+            self._stats.append((t_ns, stats))
+        else:
+            self.recorder.write_bus_statistics(t_ns, stats)
+
+    def _write_group(self, boundary: int | None) -> None:
+        """Frames before ``boundary``, windows ending at or before it, then the statistics (None: all)."""
+        frames, self._frames = _split(self._frames, boundary, "left")
+        if frames:  # one call per group: the decoded records' order then depends on the frames only
+            self.recorder.write_frames(FrameBatch.concat(frames))
+        windows, self._windows = _split(self._windows, boundary, "right")
+        if windows:
+            self.recorder.write_windows(WindowBatch.concat(windows))
+        due = [s for s in self._stats if boundary is None or s[0] <= boundary]
+        self._stats = self._stats[len(due) :]
+        for t_ns, stats in due:
+            self.recorder.write_bus_statistics(t_ns, stats)
+
+    def poll(self) -> None:
+        self.recorder.poll()
+
+    def close(self) -> None:
+        if self.aligned:
+            self._write_group(None)
+        self.recorder.close()
+
+
+def _split(batches: list, boundary: int | None, side: str) -> tuple[list, list]:
+    """Batches (frames or windows, time-ordered) cut at ``boundary``: rows before it, rows from it on.
+
+    ``side="left"`` puts rows at ``boundary`` after the cut (frames), ``"right"`` before it (windows,
+    stamped at their end).
+    """
+    if boundary is None:
+        return batches, []
+    before, after = [], []
+    for batch in batches:
+        cut = int(np.searchsorted(batch.t_ns, boundary, side=side))
+        if cut:
+            before.append(batch.slice(0, cut))
+        if cut < len(batch):
+            after.append(batch.slice(cut, len(batch)))
+    return before, after

@@ -7,13 +7,10 @@ import time
 from pathlib import Path
 
 import bridge.dbc
-from bridge.batch_decode import DecodedBatch
-from bridge.frames import BusStatistics, FrameBatch
 from daq.dashboard import dashboard_from_args
 from daq.mcapio import Recorder
 from daq.pipeline import Sink
-from daq.records import WindowBatch
-from daq.sinks import DashboardSink
+from daq.sinks import DashboardSink, RecorderSink
 
 DBC_FILE = Path(bridge.dbc.__file__).with_name(bridge.dbc.DBC_RESOURCE)
 
@@ -25,31 +22,6 @@ def add_record_arguments(parser: argparse.ArgumentParser) -> None:
         "--record", type=Path, default=None, metavar="PATH", help="MCAP file to record (default under runs/)"
     )
     group.add_argument("--no-record", action="store_true", help="do not record")
-
-
-class RecorderSink:
-    """The pipeline's output into an MCAP :class:`Recorder`."""
-
-    def __init__(self, recorder: Recorder) -> None:
-        self.recorder = recorder
-
-    def write_frames(self, frames: FrameBatch) -> None:
-        self.recorder.write_frames(frames)
-
-    def write_decoded(self, decoded: DecodedBatch) -> None:
-        """Decoded channels are written by the recorder from the frames."""
-
-    def write_windows(self, windows: WindowBatch) -> None:
-        self.recorder.write_windows(windows)
-
-    def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None:
-        self.recorder.write_bus_statistics(t_ns, stats)
-
-    def poll(self) -> None:
-        self.recorder.poll()
-
-    def close(self) -> None:
-        self.recorder.close()
 
 
 def open_sinks(
@@ -73,7 +45,7 @@ def open_sinks(
             metadata=metadata,
             clock=time.monotonic_ns if live else None,
         )
-        sinks.append(RecorderSink(recorder))
+        sinks.append(RecorderSink(recorder, aligned=not live))
     default_rrd = None if record_path is None else record_path.with_suffix(".rrd")
     dashboard = dashboard_from_args(args, default_rrd)
     sinks.append(DashboardSink(dashboard))

@@ -67,11 +67,6 @@ def _model_curve(site: SiteSetup) -> tuple[np.ndarray, np.ndarray]:
     return slips, traction_curve(slips, terrain_statistics(site.condition).mean, contact)
 
 
-def _concat(windows: list[WindowBatch]) -> WindowBatch:
-    names = WindowBatch.column_names()
-    return WindowBatch(**{k: np.concatenate([getattr(w, k) for w in windows]) for k in names})
-
-
 def run(args: argparse.Namespace) -> int:
     path: Path = args.file
     if not path.exists():
@@ -109,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
         from daq.plots import plot_run
 
         plot_run(
-            _concat(result.windows),
+            WindowBatch.concat(result.windows),
             args.plot,
             model_curve=_model_curve(site),
             limits=limits(),

@@ -71,13 +71,15 @@ def run(args: argparse.Namespace) -> int:
     interface = _interface(args)
     channel = str(args.channel or interface)
     metadata = recording_metadata(calibration, site, scenario)
-    _event(f"logging {interface} channel {channel!r}")
+    stop = threading.Event()
     try:
-        sinks = open_sinks(args, record_path, metadata, scenario_toml(scenario), channel=channel, live=True)
-        pipeline = Pipeline(calibration, comparison_for(site), sinks)
-        stop = threading.Event()
-        try:
-            with stop_on_signals(stop):
+        with stop_on_signals(stop):  # from here a SIGINT/SIGTERM stops cleanly, even during set-up
+            sinks = open_sinks(
+                args, record_path, metadata, scenario_toml(scenario), channel=channel, live=True
+            )
+            pipeline = Pipeline(calibration, comparison_for(site), sinks)
+            _event(f"logging {interface} channel {channel!r}")  # ready: the receive loop starts now
+            try:
                 receiver = log_bus(
                     bus,
                     pipeline,
@@ -87,8 +89,8 @@ def run(args: argparse.Namespace) -> int:
                     on_event=_event,
                 )
                 bus = receiver.bus
-        finally:
-            summary = pipeline.finish(None if record_path is None else str(record_path))
+            finally:
+                summary = pipeline.finish(None if record_path is None else str(record_path))
     finally:
         bus.shutdown()
     summary.update(reconnect_summary(receiver))

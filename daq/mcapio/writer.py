@@ -308,6 +308,15 @@ class Recorder:
         stream = self._streams.get(key)
         if stream is not None:
             return stream
+        self._declare(topic, type_name)
+        leaves = self._registry.leaves(type_name)
+        stride = record_dtype(leaves, [len(s) + 1 for s in strings]).itemsize
+        stream = _Stream(self._channel_ids[topic], leaves, strings, stride, _lane_of(topic))
+        self._streams[key] = stream
+        return stream
+
+    def _declare(self, topic: str, type_name: str) -> None:
+        """Write the schema and channel records of ``topic`` if not done yet."""
         if type_name not in self._schemas:
             schema_id = len(self._schemas) + 1
             text = self._registry.schema_text(type_name).encode("utf-8")
@@ -323,11 +332,6 @@ class Recorder:
             self._channel_records.append(record)
             self._stats.channel_count += 1
             self._write(record)
-        leaves = self._registry.leaves(type_name)
-        stride = record_dtype(leaves, [len(s) + 1 for s in strings]).itemsize
-        stream = _Stream(self._channel_ids[topic], leaves, strings, stride, _lane_of(topic))
-        self._streams[key] = stream
-        return stream
 
     def _append(self, stream: _Stream, columns: dict[str, object], t_ns: np.ndarray) -> None:
         n = len(t_ns)

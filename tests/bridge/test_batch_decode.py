@@ -10,7 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bridge.batch_decode import REJECT_REASONS, BatchDecoder, frames_from_messages
+from bridge.batch_decode import REJECT_REASONS, BatchDecoder
+from bridge.frames import frames_from_messages
 from daq.records import BusStatistics, FrameBatch
 
 KNOWN_IDS = (0x100, 0x101, 0x110, 0x120, 0x130, 0x131)

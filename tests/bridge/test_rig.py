@@ -8,8 +8,9 @@ import can
 import numpy as np
 import pytest
 
-from bridge.batch_decode import BatchDecoder, frames_from_messages
+from bridge.batch_decode import BatchDecoder
 from bridge.dbc import cycle_time_ns, load_database
+from bridge.frames import frames_from_messages
 from bridge.publisher import Publisher
 from bridge.rig import Rig
 from model.errors import ParameterError

@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bridge.batch_decode import frames_from_messages
-from bridge.frames import FrameBatch
+from bridge.frames import FrameBatch, frames_from_messages
 from daq.analyze import analyze
 from daq.cli._setup import calibration_for, site_of
 from daq.records import FAULT_BITS
