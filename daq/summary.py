@@ -9,8 +9,12 @@ import numpy as np
 
 from daq.records import VERDICTS, BusStatistics, WindowBatch
 
-#: Below this true speed with the wheel still turning, a window counts as stuck [m/s].
+#: Below this true speed, with the wheel turning, a window counts as spinning in place [m/s].
 STUCK_SPEED_MPS = 0.1
+#: Spinning in place for at least this long, after the vehicle has moved, is a stuck event [s].
+STUCK_MIN_S = 1.0
+#: Without radar lock, a window counts as standing only if the last ground speed was below this [m/s].
+STUCK_APPROACH_MPS = 1.0
 #: Windows are "mobile" (counted in the means) from this true speed on [m/s].
 MOBILE_SPEED_MPS = 0.3
 
@@ -20,8 +24,10 @@ class SummaryAccumulator:
     """Running totals of the windows; identical for a live run and its offline analysis.
 
     Means of tractive force and slip are over *mobile* windows (true speed >= 0.3 m/s, not stuck,
-    value valid), as the papers exclude starting, stopping and stuck time. A stuck event is a run of
-    windows where the true speed is below 0.1 m/s while the wheel turns (theoretical speed >= 0.3 m/s).
+    value valid), as the papers exclude starting, stopping and stuck time. A stuck event is at least
+    1 s, after the vehicle first moved, of the wheel turning (theoretical speed >= 0.3 m/s) while the
+    ground speed is below 0.1 m/s, or the radar has no lock after the vehicle had slowed below 1 m/s;
+    its windows from the first second on are stuck time.
     The verdict is the most frequent model verdict over the windows that have one.
     """
 
@@ -35,7 +41,9 @@ class SummaryAccumulator:
     slip_windows: list[int] = field(default_factory=list)
     stuck_events: int = 0
     stuck_windows: int = 0
-    _was_stuck: bool = False
+    _moved: bool = False
+    _spin_windows: int = 0
+    _last_speed: float = 0.0
     verdicts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(VERDICTS, 0))
 
     def add(self, w: WindowBatch) -> None:
@@ -49,22 +57,42 @@ class SummaryAccumulator:
         if finite.size:
             self.distance_m = max(self.distance_m, float(finite.max()))
         with np.errstate(invalid="ignore"):
-            stuck = (w.v_true_mps < STUCK_SPEED_MPS) & (w.v_theoretical_mps >= MOBILE_SPEED_MPS)
-            mobile = (w.v_true_mps >= MOBILE_SPEED_MPS) & ~stuck
+            mobile = w.v_true_mps >= MOBILE_SPEED_MPS
+        stuck = self._stuck(w.v_true_mps, w.v_theoretical_mps)
+        mobile &= ~stuck
         force_ok = mobile & w.force_valid
         slip_ok = mobile & w.slip_valid
         self.force_sum_n += float(w.tractive_force_n[force_ok].sum())
         self.slip_sum += float(w.slip[slip_ok].sum())
         self.force_windows.extend(int(x) for x in t[force_ok])
         self.slip_windows.extend(int(x) for x in t[slip_ok])
-        for s in stuck:
-            if s and not self._was_stuck:
-                self.stuck_events += 1
-            self._was_stuck = bool(s)
         self.stuck_windows += int(stuck.sum())
         codes, counts = np.unique(w.verdict, return_counts=True)
         for code, count in zip(codes, counts, strict=True):
             self.verdicts[VERDICTS[int(code)]] += int(count)
+
+    def _stuck(self, v_true: np.ndarray, v_wheel: np.ndarray) -> np.ndarray:
+        """Windows inside a spell of spinning in place long enough to be a stuck event (counted).
+
+        Spinning: the wheel turns while the ground speed is below 0.1 m/s, or the radar has no lock
+        after the vehicle had slowed below 1 m/s (the radar loses lock below about 0.5 km/h; a dropout
+        at speed is not a stand).
+        """
+        need = max(round(STUCK_MIN_S / self.period_s), 1)
+        stuck = np.zeros(v_true.size, bool)
+        for i, (v, wheel) in enumerate(zip(v_true.tolist(), v_wheel.tolist(), strict=True)):
+            if v == v:  # a valid ground speed
+                self._moved |= v >= MOBILE_SPEED_MPS
+                self._last_speed = v
+                standing = v < STUCK_SPEED_MPS
+            else:
+                standing = self._last_speed < STUCK_APPROACH_MPS
+            spinning = standing and wheel >= MOBILE_SPEED_MPS and self._moved
+            self._spin_windows = self._spin_windows + 1 if spinning else 0
+            if self._spin_windows == need:
+                self.stuck_events += 1
+            stuck[i] = self._spin_windows >= need
+        return stuck
 
     @property
     def verdict(self) -> str:

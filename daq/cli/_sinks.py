@@ -22,6 +22,12 @@ def add_record_arguments(parser: argparse.ArgumentParser) -> None:
         "--record", type=Path, default=None, metavar="PATH", help="MCAP file to record (default under runs/)"
     )
     group.add_argument("--no-record", action="store_true", help="do not record")
+    parser.add_argument(
+        "--no-decoded",
+        dest="record_decoded",
+        action="store_false",
+        help="record raw and derived channels only (the DBC is attached; about half the size)",
+    )
 
 
 def open_sinks(
@@ -44,6 +50,7 @@ def open_sinks(
             scenario_toml=scenario_toml,
             metadata=metadata,
             clock=time.monotonic_ns if live else None,
+            decoded=getattr(args, "record_decoded", True),
         )
         sinks.append(RecorderSink(recorder, aligned=not live))
     default_rrd = None if record_path is None else record_path.with_suffix(".rrd")

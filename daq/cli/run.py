@@ -102,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
         "tractive_force_kn_mean": round(force_n / 1e3, 4),
         "slip_mean": round(slip, 5),
         "frames_sent": publisher.frames_sent,
+        "stuck_events": sum(1 for _, kind, _ in rig.run.events if kind == "stuck"),
     }
     print_summary(summary, args.json)
     return 0

@@ -87,6 +87,8 @@ class Recorder:
     ----------
     can_channel : name of the bus; raw frames go to ``/can/<can_channel>`` with that frame_id.
     dbc_path : the DBC; attached to the file, and its messages give the ``/decoded/*`` channels.
+    decoded : write the ``/decoded/*`` channels (False: only attach the DBC; about half the size,
+        and ``lgp30 analyze FILE --record OUT`` writes them later).
     scenario_toml : the scenario's TOML text, attached as ``scenario.toml``.
     metadata : Metadata records, name -> {key: value} strings (``calibration``, ``scenario``,
         ``lgp30``; ``lgp30`` gets ``version`` if not given).
@@ -109,6 +111,7 @@ class Recorder:
         chunk_size: int = 4 << 20,
         clock: Callable[[], int] | None = None,
         compression_level: int = 1,
+        decoded: bool = True,
     ) -> None:
         if not flush_interval_s > 0:
             raise ParameterError(f"flush_interval_s must be > 0 s, got {flush_interval_s!r}")
@@ -146,15 +149,15 @@ class Recorder:
         self._offset = 0
         self._good_offset = 0
         self._write(rec.MAGIC + rec.header(PROFILE, f"lgp30-daq/{__version__}"))
-        if dbc_path is not None:
-            dbc_bytes = Path(dbc_path).read_bytes()
+        if dbc_path is not None and decoded:
             self._decoded = decoded_types(cantools.database.load_file(os.fspath(dbc_path)))
-            for decoded in self._decoded:
-                self._registry.register(decoded.type_name, decoded.definition)
+            for decoded_type in self._decoded:
+                self._registry.register(decoded_type.type_name, decoded_type.definition)
             self._decoded_row_bytes = max(
                 record_dtype(self._registry.leaves(d.type_name), []).itemsize for d in self._decoded
             )
-            self.add_attachment(Path(dbc_path).name, dbc_bytes, "text/plain")
+        if dbc_path is not None:
+            self.add_attachment(Path(dbc_path).name, Path(dbc_path).read_bytes(), "text/plain")
         if scenario_toml is not None:
             self.add_attachment("scenario.toml", scenario_toml.encode("utf-8"), "application/toml")
         all_metadata = {"lgp30": {"version": __version__}, **(metadata or {})}
