@@ -1,9 +1,10 @@
 """Sending DBC messages onto a bus: encoding, rolling counters, simulated timestamps and pacing.
 
 In real-time mode a frame stamped ``t_ns`` (simulated time) leaves at the absolute deadline
-``start + t_ns`` of a monotonic clock: the publisher sleeps until about 1 ms before it and spins
-the rest, so errors never accumulate. In fast mode it never waits. Either way the frame's
-timestamp is ``(epoch_ns + t_ns) / 1e9`` [s], with ``epoch_ns`` fixed when the publisher starts.
+``start + t_ns`` of a monotonic clock, ``start`` fixed by the first frame: the publisher sleeps
+until about 1 ms before it and spins the rest, so errors never accumulate. In fast mode it never
+waits. Either way the frame's timestamp is ``(epoch_ns + t_ns) / 1e9`` [s], with ``epoch_ns``
+fixed when the publisher starts.
 """
 
 from __future__ import annotations
@@ -51,7 +52,8 @@ class Publisher:
         self.epoch_ns = time.time_ns() if epoch_ns is None else int(epoch_ns)
         self.send_timeout_s = send_timeout_s
         self._clock_ns = clock_ns
-        self.start_monotonic_ns = clock_ns()
+        #: monotonic time [ns] of simulated t = 0, fixed by the first send (so set-up time is not lost)
+        self.start_monotonic_ns: int | None = None
         #: frames handed to the bus without error
         self.frames_sent = 0
         #: frames the bus refused without failing (full queue, transmit buffer busy)
@@ -82,6 +84,8 @@ class Publisher:
             check=False,
         )
         if self.realtime:
+            if self.start_monotonic_ns is None:
+                self.start_monotonic_ns = self._clock_ns() - t_ns
             self._wait_until(self.start_monotonic_ns + t_ns)
         # the counter advances even when the bus refuses the frame, so the receiver sees the gap
         self._counters[message_name] = (counter + 1) % COUNTER_MODULUS

@@ -159,9 +159,9 @@ def test_closed_or_vanished_interface_raises_bus_error(codec):
 def test_realtime_pacing_over_one_second(codec):
     bus = RecordingBus()
     publisher = Publisher(bus, realtime=True, codec=codec, epoch_ns=0)
-    deadlines = [publisher.start_monotonic_ns + k * 10_000_000 for k in range(101)]
     for k in range(101):
         publisher.send("RadarSpeed", _values(codec, "RadarSpeed"), k * 10_000_000)
+    deadlines = [publisher.start_monotonic_ns + k * 10_000_000 for k in range(101)]
     bus.shutdown()
     late_ns = np.array(bus.sent_at_ns) - np.array(deadlines)
     print(
