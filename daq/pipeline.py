@@ -29,21 +29,6 @@ class Sink(Protocol):
     def write_decoded(self, decoded: DecodedBatch) -> None: ...
     def write_windows(self, windows: WindowBatch) -> None: ...
     def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None: ...
-    def _write_in_time_order(self, batch: WindowBatch, snapshots: list[tuple[int, BusStatistics]]) -> None:
-        """Windows and the bus snapshots taken at their ends, interleaved in time order (so a
-        recording's bytes do not depend on how the frames were batched)."""
-        start = 0
-        for t_ns, stats in [*snapshots, (None, None)]:
-            stop = len(batch) if t_ns is None else int(np.searchsorted(batch.t_ns, t_ns, side="right"))
-            if stop > start:
-                part = batch.slice(start, stop)
-                for sink in self.sinks:
-                    sink.write_windows(part)
-            if t_ns is not None:
-                for sink in self.sinks:
-                    sink.write_bus_stats(t_ns, stats)
-            start = stop
-
     def poll(self) -> None: ...
     def close(self) -> None: ...
 
