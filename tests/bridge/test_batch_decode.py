@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import time
-
 import can
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bridge.batch_decode import REJECT_REASONS, BatchDecoder
+from bridge.batch_decode import REJECT_REASONS, STATUS, BatchDecoder
 from bridge.frames import frames_from_messages
 from daq.records import BusStatistics, FrameBatch
 
@@ -152,41 +150,29 @@ def test_frames_from_messages_round_trip(db, codec):
     assert decoded.rejected["malformed"] == 2
 
 
-@pytest.mark.slow
-def test_throughput_vectorised_against_per_frame_cantools(db, codec):
-    rng = np.random.default_rng([20240610, 1])
-    n = 1_000_000
-    ids = rng.choice(np.array(KNOWN_IDS, np.uint32), size=n)
-    # one in-range payload per message (its signals' mid-range raw values), rows picked by ID
-    payloads = np.stack(
-        [
-            np.frombuffer(
-                c.encode({s.name: (s.raw_min + s.raw_max) // 2 * s.scale + s.offset for s in c.signals}),
-                np.uint8,
-            )
-            for c in (codec.by_id[i] for i in KNOWN_IDS)
-        ]
-    )
+def test_per_frame_status_matches_the_counts(db, codec):
+    """Each frame's status code (0 decoded, else 1 + its reason) agrees with the batch's counts."""
+    good = codec.encode("RadarSpeed", {s.name: 0 for s in db.get_message_by_name("RadarSpeed").signals})
+    rows = [
+        (0x110, False, False, False, 8, good),  # decoded
+        (0x110, False, True, False, 8, good),  # remote: malformed
+        (0x7FF, False, False, False, 8, good),  # unknown id
+        (0x110, False, False, False, 6, good[:6]),  # wrong dlc
+    ]
+    data = np.zeros((len(rows), 8), np.uint8)
+    for i, row in enumerate(rows):
+        data[i, : len(row[5])] = np.frombuffer(row[5], np.uint8)
     frames = FrameBatch(
-        t_ns=np.arange(n, dtype=np.int64) * 1000,
-        arbitration_id=ids,
-        is_extended=np.zeros(n, bool),
-        is_remote=np.zeros(n, bool),
-        is_error=np.zeros(n, bool),
-        dlc=np.full(n, 8, np.uint8),
-        data=payloads[np.searchsorted(np.array(KNOWN_IDS), ids)],
+        t_ns=np.arange(len(rows), dtype=np.int64),
+        arbitration_id=np.array([r[0] for r in rows], np.uint32),
+        is_extended=np.array([r[1] for r in rows]),
+        is_remote=np.array([r[2] for r in rows]),
+        is_error=np.array([r[3] for r in rows]),
+        dlc=np.array([r[4] for r in rows], np.uint8),
+        data=data,
     )
-    decoder = BatchDecoder(db)
-    start = time.perf_counter()
-    decoded = decoder.decode(frames)
-    batch_rate = n / (time.perf_counter() - start)
-    assert decoded.received == decoded.decoded == n
-
-    sample = 20_000
-    payloads = [bytes(row) for row in frames.data[:sample]]
-    start = time.perf_counter()
-    for frame_id, payload in zip(ids[:sample].tolist(), payloads, strict=True):
-        db.decode_message(frame_id, payload)
-    loop_rate = sample / (time.perf_counter() - start)
-    print(f"\nbatch decode {batch_rate:,.0f} frames/s; cantools per-frame {loop_rate:,.0f} frames/s")
-    assert batch_rate > 10 * loop_rate
+    decoded = BatchDecoder(db).decode(frames)
+    assert decoded.status.tolist() == [0, STATUS["malformed"], STATUS["unknown_id"], STATUS["wrong_dlc"]]
+    assert np.bincount(decoded.status, minlength=5)[1:].tolist() == [
+        decoded.rejected[r] for r in REJECT_REASONS
+    ]

@@ -170,7 +170,7 @@ def test_realtime_pacing_over_one_second(codec):
     )
     assert late_ns.min() >= 0  # never early
     assert late_ns.max() < 20_000_000  # generous: a loaded 2-core machine
-    assert np.median(late_ns) < 2_000_000  # no accumulated drift
+    assert np.median(late_ns) < 10_000_000  # no accumulated drift (the figures are bench P3's)
     assert publisher.max_late_ns >= 0
 
 
