@@ -26,6 +26,7 @@ import cantools
 import numpy as np
 import zstandard
 
+from bridge.batch_decode import BatchDecoder
 from daq import __version__, msg
 from daq.mcapio import records as rec
 from daq.mcapio.cdr import encode_records, record_dtype
@@ -150,7 +151,9 @@ class Recorder:
         self._good_offset = 0
         self._write(rec.MAGIC + rec.header(PROFILE, f"lgp30-daq/{__version__}"))
         if dbc_path is not None and decoded:
-            self._decoded = decoded_types(cantools.database.load_file(os.fspath(dbc_path)))
+            database = cantools.database.load_file(os.fspath(dbc_path))
+            self._decoded = decoded_types(database)
+            self._decoder = BatchDecoder(database)
             for decoded_type in self._decoded:
                 self._registry.register(decoded_type.type_name, decoded_type.definition)
             self._decoded_row_bytes = max(
@@ -360,16 +363,15 @@ class Recorder:
     def _append_decoded(self, batch: FrameBatch, part: slice, t_ns: np.ndarray) -> None:
         if not self._decoded:
             return
-        arbitration_id = batch.arbitration_id[part]
-        plain = ~(batch.is_extended[part] | batch.is_remote[part] | batch.is_error[part])
-        dlc = batch.dlc[part]
-        for decoded in self._decoded:
-            rows = plain & (arbitration_id == decoded.frame_id) & (dlc == decoded.length)
-            if not rows.any():
+        decoded = self._decoder.decode(batch.slice(part.start, part.stop))
+        for decoded_type in self._decoded:
+            message = decoded.messages[decoded_type.message_name]
+            if not len(message):
                 continue
-            t = t_ns[rows]
-            columns = {**self._stamp_columns("stamp", t), **decoded.decode(batch.data[part][rows])}
-            self._append(self._stream(decoded.topic, decoded.type_name, ()), columns, t)
+            t = t_ns[message.rows]
+            values = {field: message.signals[name] for name, field in decoded_type.fields.items()}
+            columns = {**self._stamp_columns("stamp", t), **values}
+            self._append(self._stream(decoded_type.topic, decoded_type.type_name, ()), columns, t)
 
     def _window_columns(
         self,

@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from bridge.codec import default_codec
 from daq.records import VERDICTS, FrameBatch, WindowBatch
 
 DBC = Path(__file__).resolve().parents[2] / "bridge" / "lgp30.dbc"
@@ -35,9 +36,15 @@ def frames_every_combination() -> FrameBatch:
 
 
 def bus_frames(n: int, period_ns: int = 819_000, seed: int = 7) -> FrameBatch:
-    """``n`` frames of the DBC's messages at a bus-like rate, random payloads."""
+    """``n`` frames of the DBC's messages at a bus-like rate, random in-range signal values."""
     rng = np.random.default_rng(seed)
     ids = rng.choice([0x100, 0x101, 0x110, 0x120, 0x130, 0x131], n, p=[0.82, 0.01, 0.08, 0.08, 0.008, 0.002])
+    codec = default_codec()
+    data = np.zeros((n, 8), np.uint8)
+    for i, frame_id in enumerate(ids.tolist()):
+        message = codec.by_id[frame_id]
+        values = {s.name: rng.uniform(s.minimum, s.maximum) for s in message.signals}
+        data[i] = np.frombuffer(message.encode(values), np.uint8)
     return FrameBatch(
         t_ns=np.arange(n, dtype=np.int64) * period_ns,
         arbitration_id=ids.astype(np.uint32),
@@ -45,7 +52,7 @@ def bus_frames(n: int, period_ns: int = 819_000, seed: int = 7) -> FrameBatch:
         is_remote=np.zeros(n, bool),
         is_error=np.zeros(n, bool),
         dlc=np.full(n, 8, np.uint8),
-        data=rng.integers(0, 256, (n, 8), dtype=np.uint8),
+        data=data,
     )
 
 
