@@ -34,7 +34,7 @@ class NothingReadableError(Lgp30Error):
 
 @dataclass
 class Analysis:
-    """The outcome of :func:`analyze`: the summary, the windows (small: 10 per second) and the losses."""
+    """The outcome of :func:`analyze`: the summary, the windows if kept, and the losses."""
 
     summary: dict
     windows: list[WindowBatch] = field(default_factory=list)
@@ -103,10 +103,14 @@ def analyze(
     *,
     sinks: Sequence[Sink] = (),
     recording: str | None = None,
+    keep_windows: bool = False,
 ) -> Analysis:
-    """Run ``frames`` through the logger pipeline; the summary has the keys of ``lgp30 run --json``."""
+    """Run ``frames`` through the logger pipeline; the summary has the keys of ``lgp30 run --json``.
+
+    ``keep_windows`` keeps every window in :attr:`Analysis.windows` (for plots: 10 rows a second).
+    """
     collector = WindowCollector()
-    pipeline = Pipeline(calibration, ModelComparison(site), [*sinks, collector])
+    pipeline = Pipeline(calibration, ModelComparison(site), [*sinks, collector] if keep_windows else sinks)
     analysis = Analysis(summary={})
     try:
         for batch in frames:

@@ -34,37 +34,55 @@ class BusSnapshots:
         self._error = np.concatenate((self._error, frames.is_error))
         self._lost.extend((t, n, name) for name, (t, n) in lost.items() if t.size)
 
-    def _upto(self, end_ns: int | None) -> BusStatistics:
-        """Totals of the frames stamped before ``end_ns`` (all if None), without consuming them."""
-        take = np.ones(self._t.size, bool) if end_ns is None else self._t < end_ns
-        status = self._status[take]
-        codes = np.bincount(status, minlength=len(REJECT_REASONS) + 1)
-        base = self.counted
-        lost = dict(base.lost)
-        for t, n, name in self._lost:
-            got = int(n[t < end_ns].sum()) if end_ns is not None else int(n.sum())
-            if got:
-                lost[name] = lost.get(name, 0) + got
-        return BusStatistics(
-            received=base.received + int(take.sum()),
-            decoded=base.decoded + int(codes[0]),
-            rejected={r: base.rejected.get(r, 0) + int(codes[i + 1]) for i, r in enumerate(REJECT_REASONS)},
-            lost=lost,
-            error_frames=base.error_frames + int(self._error[take].sum()),
-        )
+    def _snapshots(self, ends: list[int | None]) -> list[BusStatistics]:
+        """Totals of the frames stamped before each of the ascending ``ends`` (None: all), in one pass."""
+        order = np.argsort(self._t, kind="stable")
+        t = self._t[order]
+        codes = np.zeros((t.size + 1, len(REJECT_REASONS) + 1), np.int64)
+        codes[1:][np.arange(t.size), self._status[order]] = 1
+        np.cumsum(codes, axis=0, out=codes)
+        errors = np.concatenate(([0], np.cumsum(self._error[order])))
+        lost = {}
+        for name in {name for _, _, name in self._lost}:
+            times = np.concatenate([lt for lt, _, n in self._lost if n == name])
+            counts = np.concatenate([ln for _, ln, n in self._lost if n == name])
+            by_time = np.argsort(times, kind="stable")
+            lost[name] = (times[by_time], np.concatenate(([0], np.cumsum(counts[by_time]))))
+        base, out = self.counted, []
+        for end in ends:
+            k = t.size if end is None else int(np.searchsorted(t, end, side="left"))
+            total_lost = dict(base.lost)
+            for name, (times, cum) in lost.items():
+                got = int(cum[times.size if end is None else int(np.searchsorted(times, end, side="left"))])
+                if got:
+                    total_lost[name] = total_lost.get(name, 0) + got
+            out.append(
+                BusStatistics(
+                    received=base.received + k,
+                    decoded=base.decoded + int(codes[k, 0]),
+                    rejected={
+                        r: base.rejected.get(r, 0) + int(codes[k, i + 1])
+                        for i, r in enumerate(REJECT_REASONS)
+                    },
+                    lost=total_lost,
+                    error_frames=base.error_frames + int(errors[k]),
+                )
+            )
+        return out
 
     def due(self, window_ends: np.ndarray) -> list[tuple[int, BusStatistics]]:
         """Snapshots at the window ends that fall on whole periods; consumes what they counted."""
-        out = []
-        for end in (int(e) for e in window_ends if int(e) % SNAPSHOT_PERIOD_NS == 0):
-            snapshot = self._upto(end)
-            out.append((end, snapshot))
-            keep = self._t >= end
-            self._t, self._status, self._error = self._t[keep], self._status[keep], self._error[keep]
-            self._lost = [(t[t >= end], n[t >= end], name) for t, n, name in self._lost if (t >= end).any()]
-            self.counted = snapshot
-        return out
+        ends = [int(e) for e in window_ends if int(e) % SNAPSHOT_PERIOD_NS == 0]
+        if not ends:
+            return []
+        snapshots = self._snapshots(ends)
+        last = ends[-1]
+        keep = self._t >= last
+        self._t, self._status, self._error = self._t[keep], self._status[keep], self._error[keep]
+        self._lost = [(t[t >= last], n[t >= last], name) for t, n, name in self._lost if (t >= last).any()]
+        self.counted = snapshots[-1]
+        return list(zip(ends, snapshots, strict=True))
 
     def final(self) -> BusStatistics:
         """Totals of everything seen."""
-        return self._upto(None)
+        return self._snapshots([None])[0]

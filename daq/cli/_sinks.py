@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 import bridge.dbc
-from daq.dashboard import dashboard_from_args
+from daq.dashboard import dashboard_from_args, parse_rerun_option
 from daq.mcapio import Recorder
 from daq.pipeline import Sink
 from daq.sinks import DashboardSink, RecorderSink
@@ -54,6 +54,7 @@ def open_sinks(
         )
         sinks.append(RecorderSink(recorder, aligned=not live))
     default_rrd = None if record_path is None else record_path.with_suffix(".rrd")
-    dashboard = dashboard_from_args(args, default_rrd)
-    sinks.append(DashboardSink(dashboard))
+    mode, _ = parse_rerun_option(args.rerun, default_rrd)
+    if mode != "off":  # no dashboard, no rerun import
+        sinks.append(DashboardSink(dashboard_from_args(args, default_rrd)))
     return sinks

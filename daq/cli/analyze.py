@@ -80,7 +80,9 @@ def run(args: argparse.Namespace) -> int:
     )
     if sys.stderr.isatty():
         frames = tqdm(frames, desc=path.name, unit=" batches", file=sys.stderr)
-    result = analyze(frames, calibration, site, sinks=sinks, recording=str(path))
+    result = analyze(
+        frames, calibration, site, sinks=sinks, recording=str(path), keep_windows=args.plot is not None
+    )
     if reader is not None:
         report = reader.report
         if not report.complete:

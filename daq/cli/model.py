@@ -12,7 +12,6 @@ from model.parameters import TERRAIN_CONDITIONS
 from model.predict import check_slip, model_constants
 from model.reading import OPTIONS, Reading
 from model.simulation import mean_case, path_case, spread
-from model.validation import validation_markdown
 
 NAME = "model"
 HELP = "print the papers' model for both loads x both terrains, or write docs/validation.md"
@@ -174,6 +173,8 @@ def run(args: argparse.Namespace) -> int:
     """Print the tables (or JSON), or write the validation file."""
     if args.validate:
         reading_from(args)  # validate the options even though the validation uses its own readings
+        from model.validation import validation_markdown  # scipy.optimize: imported only when asked
+
         text = validation_markdown(seed=args.seed, deflection_m=args.deflection_m)
         Path(args.output).write_text(text, encoding="utf-8")
         print(f"wrote {args.output}")

@@ -20,7 +20,7 @@ def frames(emulate) -> FrameBatch:
 def run(batch: FrameBatch) -> tuple[dict, np.ndarray, np.ndarray]:
     """The summary, window end times and fault bits of ``batch`` through the logger pipeline."""
     site = site_of(load_scenario("26kn-15pct-12kmh", distance_m=12))
-    result = analyze(iter([batch]), calibration_for(site, None), site)
+    result = analyze(iter([batch]), calibration_for(site, None), site, keep_windows=True)
     t = np.concatenate([w.t_ns for w in result.windows])
     faults = np.concatenate([w.faults for w in result.windows])
     return result.summary, t, faults
