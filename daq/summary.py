@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from array import array
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -37,8 +38,9 @@ class SummaryAccumulator:
     distance_m: float = 0.0
     force_sum_n: float = 0.0
     slip_sum: float = 0.0
-    force_windows: list[int] = field(default_factory=list)
-    slip_windows: list[int] = field(default_factory=list)
+    #: end times [ns] of the windows counted in the means (compact: 8 bytes a window)
+    force_windows: array = field(default_factory=lambda: array("q"))
+    slip_windows: array = field(default_factory=lambda: array("q"))
     stuck_events: int = 0
     stuck_windows: int = 0
     _moved: bool = False
@@ -64,8 +66,8 @@ class SummaryAccumulator:
         slip_ok = mobile & w.slip_valid
         self.force_sum_n += float(w.tractive_force_n[force_ok].sum())
         self.slip_sum += float(w.slip[slip_ok].sum())
-        self.force_windows.extend(int(x) for x in t[force_ok])
-        self.slip_windows.extend(int(x) for x in t[slip_ok])
+        self.force_windows.extend(t[force_ok].tolist())
+        self.slip_windows.extend(t[slip_ok].tolist())
         self.stuck_windows += int(stuck.sum())
         codes, counts = np.unique(w.verdict, return_counts=True)
         for code, count in zip(codes, counts, strict=True):
