@@ -68,6 +68,9 @@ class HandOffProbe:
     def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None:
         """Statistics are not timed."""
 
+    def write_event(self, t_ns: int, level: str, text: str) -> None:
+        """Events are not timed."""
+
     def poll(self) -> None:
         """Nothing to flush."""
 

@@ -89,6 +89,9 @@ class WindowCollector:
     def write_bus_stats(self, t_ns: int, stats: object) -> None:
         """Statistics are in the summary."""
 
+    def write_event(self, t_ns: int, level: str, text: str) -> None:
+        """Events are not kept."""
+
     def poll(self) -> None:
         """Nothing to flush."""
 

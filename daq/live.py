@@ -91,9 +91,11 @@ def log_bus(
     """
     receiver = Receiver(bus, reopen=reopen, backoff=backoff, on_event=on_event).start()
     deadline = None if duration_s is None else time.monotonic() + duration_s
+    recorded_gaps = 0
     try:
         while True:
             batch = receiver.drain(batch_frames)
+            recorded_gaps = _record_gaps(receiver, pipeline, recorded_gaps)
             if batch:
                 pipeline.process(frames_from_messages(batch))
             else:
@@ -114,8 +116,19 @@ def log_bus(
         while rest:
             pipeline.process(frames_from_messages(rest))
             rest = receiver.drain(batch_frames, wait_s=0.0)
+        _record_gaps(receiver, pipeline, recorded_gaps)
         pipeline.stats.queue_overflow = receiver.overflow
     return receiver
+
+
+def _record_gaps(receiver: Receiver, pipeline: Pipeline, recorded: int) -> int:
+    """Hand the receiver's new bus gaps to the pipeline as events (in the main thread); returns the count."""
+    gaps = receiver.gaps[recorded:]
+    for gap in gaps:
+        outcome = "reconnected" if gap.recovered else "not reconnected"
+        text = f"bus gap of {gap.duration_s:.3f} s ({gap.reason}); {outcome} after {gap.attempts} attempt(s)"
+        pipeline.event(gap.end_ns, "WARN", text)
+    return recorded + len(gaps)
 
 
 def reconnect_summary(receiver: Receiver) -> dict:

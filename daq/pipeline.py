@@ -29,6 +29,7 @@ class Sink(Protocol):
     def write_decoded(self, decoded: DecodedBatch) -> None: ...
     def write_windows(self, windows: WindowBatch) -> None: ...
     def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None: ...
+    def write_event(self, t_ns: int, level: str, text: str) -> None: ...
     def poll(self) -> None: ...
     def close(self) -> None: ...
 
@@ -130,6 +131,11 @@ class Pipeline:
                 for sink in self.sinks:
                     sink.write_bus_stats(t_ns, stats)
             start = stop
+
+    def event(self, t_ns: int, level: str, text: str) -> None:
+        """Hand a logger event (e.g. a bus gap) to the sinks."""
+        for sink in self.sinks:
+            sink.write_event(t_ns, level, text)
 
     def poll(self) -> None:
         """Give time-based sinks a chance to flush while no frames arrive."""

@@ -59,6 +59,9 @@ class DashboardSink:
             self._last_stats_t, self._bits = t_ns, 0
         self.dashboard.log_bus_stats(int(self._rel(np.int64(t_ns))), stats, bus_load=load)
 
+    def write_event(self, t_ns: int, level: str, text: str) -> None:
+        self.dashboard.log_event(int(self._rel(np.int64(t_ns))), text, level)
+
     def poll(self) -> None:
         """Nothing to flush: the dashboard streams."""
 
@@ -109,6 +112,10 @@ class RecorderSink:
             self._stats.append((t_ns, stats))
         else:
             self.recorder.write_bus_statistics(t_ns, stats)
+
+    def write_event(self, t_ns: int, level: str, text: str) -> None:
+        """Events (live only: bus gaps) go straight to the recorder."""
+        self.recorder.write_event(t_ns, level, text)
 
     def _write_group(self, boundary: int | None) -> None:
         """Frames before ``boundary``, windows ending at or before it, then the statistics (None: all)."""

@@ -44,6 +44,8 @@ DERIVED_TOPICS = {
     "/derived/Verdict": "lgp30_msgs/msg/Verdict",
 }
 BUS_STATS_TOPIC = "/derived/BusStats"
+EVENT_TOPIC = "/derived/Events"
+EVENT_TYPE = "lgp30_msgs/msg/Event"
 BUS_STATS_TYPE = "lgp30_msgs/msg/BusStats"
 #: upper bound of the bytes of the derived records of one window
 WINDOW_ROW_BYTES = 512
@@ -247,6 +249,13 @@ class Recorder:
         if unknown:
             raise ParameterError(f"BusStatistics.rejected has unknown reasons {sorted(unknown)}")
         self._append(stream, columns, t)
+        self._close_if_due()
+
+    def write_event(self, t_ns: int, level: str, text: str) -> None:
+        """Record one logger event (a bus gap, a reconnect ...) at ``t_ns`` on ``/derived/Events``."""
+        t = self._checked_times(np.array([t_ns], np.int64), "t_ns")
+        stream = self._stream(EVENT_TOPIC, EVENT_TYPE, (level.encode("utf-8"), text.encode("utf-8")))
+        self._append(stream, self._stamp_columns("stamp", t), t)
         self._close_if_due()
 
     def add_attachment(self, name: str, data: bytes, media_type: str, log_time_ns: int = 0) -> None:

@@ -162,3 +162,56 @@ def test_checked_bus_passes_healthy_and_socketless_buses():
         assert checked_bus(bus, "socketcan", "vcan0") is bus and not bus.shut
     other = ScriptedBus([], fails=False)
     assert checked_bus(other, "virtual", "x") is other
+
+
+class EventSink:
+    """A pipeline sink that keeps the events and ignores the rest."""
+
+    def __init__(self) -> None:
+        self.events: list[tuple[int, str, str]] = []
+
+    def write_frames(self, frames) -> None: ...
+    def write_decoded(self, decoded) -> None: ...
+    def write_windows(self, windows) -> None: ...
+    def write_bus_stats(self, t_ns, stats) -> None: ...
+    def poll(self) -> None: ...
+    def close(self) -> None: ...
+
+    def write_event(self, t_ns: int, level: str, text: str) -> None:
+        self.events.append((t_ns, level, text))
+
+
+def test_the_live_loop_records_each_gap_as_an_event(tmp_path):
+    import threading
+
+    from daq.cli._setup import calibration_for, comparison_for, site_of
+    from daq.live import log_bus
+    from daq.mcapio import Recorder
+    from daq.pipeline import Pipeline
+    from daq.sinks import RecorderSink
+    from model.scenario import load_scenario
+
+    site = site_of(load_scenario("26kn-15pct-12kmh"))
+    events = EventSink()
+    path = tmp_path / "gap.mcap"
+    recorder = RecorderSink(Recorder(path, clock=time.monotonic_ns))
+    pipeline = Pipeline(calibration_for(site, None), comparison_for(site), [events, recorder])
+    first, second = ScriptedBus([0x100], fails=True), ScriptedBus([0x120], fails=False)
+    receiver = log_bus(
+        first, pipeline, stop=threading.Event(), duration_s=0.5, reopen=Reopener(2, second), backoff=FAST
+    )
+    pipeline.finish()
+    assert len(receiver.gaps) == 1
+    (t_ns, level, text), gap = events.events[0], receiver.gaps[0]
+    assert (t_ns, level) == (gap.end_ns, "WARN") and "reconnected after 3 attempt(s)" in text
+
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, "rb") as f:
+        recorded = [
+            (m.log_time, d.level, d.text)
+            for _, c, m, d in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()
+            if c.topic == "/derived/Events"
+        ]
+    assert recorded == events.events
