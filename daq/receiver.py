@@ -7,6 +7,10 @@ When the bus fails (interface down, adapter unplugged) and a ``reopen`` function
 thread closes the bus and reopens it with exponential :class:`Backoff` until it succeeds; each such
 outage is a :class:`BusGap` in :attr:`Receiver.gaps`, and each success counts in ``reconnects``.
 Without ``reopen`` the first failure ends the thread with the exception in :attr:`Receiver.error`.
+
+Frames that reached the bus before a failure or before the stop are not lost: SocketCAN reports an
+interface that went down once (``ENETDOWN``) and keeps the frames queued before it, so the thread
+salvages them (reads without waiting) before it closes the bus, and likewise when told to stop.
 """
 
 from __future__ import annotations
@@ -86,6 +90,7 @@ class Receiver:
     backoff : delays between reopen attempts
     on_event : called from the receive thread with one line per outage and per reconnect
     clock_ns : wall clock of the gaps [ns since 1970]
+    salvage_s : longest time spent taking the frames still queued in the bus at a failure or stop [s]
     """
 
     def __init__(
@@ -97,6 +102,7 @@ class Receiver:
         backoff: Backoff | None = None,
         on_event: Callable[[str], None] | None = None,
         clock_ns: Callable[[], int] = time.time_ns,
+        salvage_s: float = 0.5,
     ) -> None:
         self.bus = bus
         self.queue: queue.Queue[can.Message] = queue.Queue(maxsize=capacity)
@@ -109,6 +115,7 @@ class Receiver:
         self.backoff = Backoff() if backoff is None else backoff
         self.on_event = on_event
         self._clock_ns = clock_ns
+        self.salvage_s = salvage_s
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="lgp30-receiver", daemon=True)
 
@@ -117,28 +124,43 @@ class Receiver:
         return self
 
     def _run(self) -> None:
-        put = self.queue.put_nowait
         while not self._stop.is_set():
             try:
                 msg = self.bus.recv(timeout=0.05)
             except BUS_FAILURES as exc:  # interface gone: reported, not raised here
+                failed_ns = self._clock_ns()
+                self._salvage()
                 if self.reopen is None:
                     self.error = exc
                     return
-                if not self._reconnect(exc):
+                if not self._reconnect(exc, failed_ns):
                     return
                 continue
-            if msg is None:
-                continue
-            self.received += 1
-            try:
-                put(msg)
-            except queue.Full:
-                self.overflow += 1
+            if msg is not None:
+                self._enqueue(msg)
+        self._salvage()  # what reached the bus before the stop
 
-    def _reconnect(self, failure: BaseException) -> bool:
+    def _enqueue(self, msg: can.Message) -> None:
+        self.received += 1
+        try:
+            self.queue.put_nowait(msg)
+        except queue.Full:
+            self.overflow += 1
+
+    def _salvage(self) -> None:
+        """Take the frames the bus still holds, without waiting, for at most ``salvage_s``."""
+        deadline = time.monotonic() + self.salvage_s
+        while time.monotonic() < deadline:
+            try:
+                msg = self.bus.recv(timeout=0.0)
+            except BUS_FAILURES:
+                return
+            if msg is None:
+                return
+            self._enqueue(msg)
+
+    def _reconnect(self, failure: BaseException, start_ns: int) -> bool:
         """Close the bus and reopen it with backoff; False if stopped first (the gap ends unrecovered)."""
-        start_ns = self._clock_ns()
         reason = " ".join(str(failure).split()) or type(failure).__name__
         self._event(f"bus lost ({reason}); reconnecting")
         self._close_bus()
@@ -184,9 +206,9 @@ class Receiver:
     def alive(self) -> bool:
         return self._thread.is_alive()
 
-    def stop(self, timeout_s: float = 1.0) -> None:
-        """Stop reading (the queue keeps what was received)."""
+    def stop(self, timeout_s: float | None = None) -> None:
+        """Stop reading after the salvage, waiting at most ``timeout_s`` (default ``salvage_s`` + 1 s)."""
         self._stop.set()
-        deadline = time.monotonic() + timeout_s
+        deadline = time.monotonic() + (self.salvage_s + 1.0 if timeout_s is None else timeout_s)
         if self._thread.is_alive():
             self._thread.join(max(0.0, deadline - time.monotonic()))

@@ -215,3 +215,50 @@ def test_the_live_loop_records_each_gap_as_an_event(tmp_path):
             if c.topic == "/derived/Events"
         ]
     assert recorded == events.events
+
+
+class KernelLikeBus:
+    """SocketCAN's behaviour when the interface goes down: the error is reported once, by the first
+    ``recv`` after it, and the frames queued before it stay readable (``sock_error`` clears sk_err)."""
+
+    def __init__(self, before: list[int], queued: list[int]) -> None:
+        self.before, self.queued, self.error_pending = list(before), list(queued), True
+
+    def recv(self, timeout: float | None = None) -> can.Message | None:
+        if self.before:
+            ident = self.before.pop(0)
+        elif self.error_pending:
+            self.error_pending = False
+            raise can.CanOperationError("Failed to receive: Network is down", errno.ENETDOWN)
+        elif self.queued:
+            ident = self.queued.pop(0)
+        else:
+            raise can.CanOperationError("Failed to receive: Network is down", errno.ENETDOWN)
+        return can.Message(arbitration_id=ident, data=bytes(8), is_extended_id=False)
+
+    def shutdown(self) -> None: ...
+
+
+def test_frames_queued_before_a_failure_are_salvaged_before_the_bus_closes():
+    failing = KernelLikeBus([0x100], queued=[0x101, 0x102, 0x103])
+    receiver = Receiver(failing, reopen=lambda: ScriptedBus([0x120], fails=False), backoff=FAST).start()
+    ids = drain_until(receiver, 5)
+    receiver.stop()
+    assert ids == [0x100, 0x101, 0x102, 0x103, 0x120]
+    assert receiver.received == 5 and receiver.reconnects == 1
+
+
+def test_without_reopen_the_queued_frames_are_salvaged_too():
+    receiver = Receiver(KernelLikeBus([0x100], queued=[0x101, 0x102])).start()
+    assert drain_until(receiver, 3) == [0x100, 0x101, 0x102]
+    receiver.stop()
+    assert isinstance(receiver.error, can.CanOperationError)
+
+
+def test_frames_still_in_the_bus_at_the_stop_are_taken():
+    bus = ScriptedBus([0x100, 0x101, 0x102], fails=False)
+    receiver = Receiver(bus)
+    receiver.stop()  # before the thread runs: only the salvage reads
+    receiver.start().stop()
+    assert [m.arbitration_id for m in receiver.drain(wait_s=0.0)] == [0x100, 0x101, 0x102]
+    assert not receiver.alive

@@ -26,6 +26,7 @@ from bridge.bus import open_bus
 from bridge.codec import default_codec
 from bridge.dbc import cycle_time_ns, load_database
 from daq.cli import build_parser, main
+from daq.receiver import Receiver
 
 pytestmark = pytest.mark.hil
 
@@ -251,6 +252,25 @@ def test_logger_reconnects_after_the_interface_goes_down_and_up(tmp_path):
     assert gap["recovered"] and gap["attempts"] >= 1
     assert gap["duration_s"] == pytest.approx(float(back.group(1)), abs=1e-3)
     assert 1.5 <= gap["duration_s"] < 30
+
+
+def test_frames_queued_before_the_interface_went_down_are_salvaged():
+    """The kernel reports ENETDOWN once and keeps the queued frames: the receiver takes them all."""
+    bus = open_bus("socketcan", CHANNEL)
+    try:
+        _cangen(20)
+        _ip_link("down")
+        try:
+            receiver = Receiver(bus).start()  # no reopen: the first failure ends the thread
+            deadline = time.monotonic() + 30
+            while receiver.alive and time.monotonic() < deadline:
+                time.sleep(0.05)
+        finally:
+            _ip_link("up")
+    finally:
+        bus.shutdown()
+    assert "Network is down" in str(receiver.error)
+    assert receiver.received == receiver.queue.qsize() == 20
 
 
 @pytest.mark.parametrize("command", ["log", "emulate", "gateway"])
