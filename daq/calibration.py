@@ -8,12 +8,11 @@ calibration run (shunt calibration, hard-surface rolling radius, radar calibrati
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass, fields, replace
-from importlib import resources
 from pathlib import Path
 
 from model.errors import ParameterError
+from model.tomlfile import read_packaged_toml, read_user_toml
 
 
 @dataclass(frozen=True)
@@ -123,20 +122,9 @@ def load_calibration(path: str | Path | None = None, *, rolling_radius_m: float 
     A rolling radius of 0 in the file means "from the scenario": pass ``rolling_radius_m``.
     """
     if path is None:
-        text = resources.files("daq").joinpath("calibration.toml").read_text(encoding="utf-8")
-        origin = "daq/calibration.toml"
+        table, origin = read_packaged_toml("daq", "calibration.toml"), "daq/calibration.toml"
     else:
-        origin = str(path)
-        try:
-            text = Path(path).read_text(encoding="utf-8")
-        except UnicodeDecodeError as exc:
-            raise ParameterError(
-                f"calibration {origin}: not UTF-8 text ({exc.reason} at byte {exc.start})"
-            ) from None
-    try:
-        table = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"calibration {origin}: malformed TOML: {exc}") from None
+        table, origin = read_user_toml(path, "calibration file"), str(path)
     values: dict[str, object] = {}
     for section, entries in table.items():
         if not isinstance(entries, dict):

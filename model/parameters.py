@@ -7,14 +7,13 @@ bulk density g/cm^3 -> unit weight N/m^3 (x 9806.65).
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from functools import cache
-from importlib import resources
 
 import numpy as np
 
 from model.errors import ParameterError
+from model.tomlfile import read_packaged_toml
 
 G_N_PER_KG = 9.80665
 TERRAIN_CONDITIONS = ("undrained", "drained")
@@ -111,8 +110,7 @@ class PathSpec:
 
 @cache
 def _raw() -> dict:
-    text = resources.files("model").joinpath("data/parameters.toml").read_text(encoding="utf-8")
-    return tomllib.loads(text)
+    return read_packaged_toml("model", "data/parameters.toml")
 
 
 def _terrain_props(table: dict, key: str) -> TerrainProperties:

@@ -9,10 +9,8 @@ Reference: P2 = Ataur et al., Open Transportation Journal 3 (2009), Eqs 1-35; re
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, fields
 from functools import cache
-from importlib import resources
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -22,6 +20,7 @@ from model.errors import ParameterError
 from model.parameters import Limits, TerrainProperties, tyre
 from model.parameters import limits as default_limits
 from model.reading import PRIMARY, Reading
+from model.tomlfile import read_packaged_toml
 
 VERDICTS = ("mobile", "at_risk", "immobile")
 
@@ -29,8 +28,7 @@ VERDICTS = ("mobile", "at_risk", "immobile")
 @cache
 def model_constants() -> dict:
     """``model/data/model.toml``: the model's constants that are not in the papers' tables."""
-    text = resources.files("model").joinpath("data/model.toml").read_text(encoding="utf-8")
-    return tomllib.loads(text)
+    return read_packaged_toml("model", "data/model.toml")
 
 
 @dataclass(frozen=True)

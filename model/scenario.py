@@ -12,15 +12,14 @@ a file may also set ``name`` and ``base``.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from functools import cache
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from model.errors import ParameterError
 from model.parameters import TERRAIN_CONDITIONS
+from model.tomlfile import read_packaged_toml, read_user_toml
 
 DEFAULT_SCENARIO = "26kn-15pct-12kmh"
 DRAINED_SUFFIX = "-drained"
@@ -179,8 +178,7 @@ class Scenario:
 
 @cache
 def _catalogue() -> dict[str, Any]:
-    text = resources.files("model").joinpath("data/scenarios.toml").read_text(encoding="utf-8")
-    return tomllib.loads(text)
+    return read_packaged_toml("model", "data/scenarios.toml")
 
 
 def list_scenarios() -> list[str]:
@@ -275,18 +273,7 @@ def _named_table(name: str) -> dict[str, Any]:
 
 
 def _file_table(path: Path) -> tuple[str, dict[str, Any]]:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ParameterError(f"scenario file {str(path)!r}: cannot read it ({exc.strerror})") from exc
-    except UnicodeDecodeError as exc:
-        raise ParameterError(
-            f"scenario file {str(path)!r}: not UTF-8 text ({exc.reason} at byte {exc.start})"
-        ) from exc
-    try:
-        table = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"scenario file {str(path)!r}: invalid TOML: {exc}") from exc
+    table = read_user_toml(path, "scenario file")
     _check_keys(f"scenario file {str(path)!r}", table, _FILE_KEYS)
     base = _string(f"scenario file {str(path)!r}", "base", table.get("base", DEFAULT_SCENARIO))
     name = _string(f"scenario file {str(path)!r}", "name", table.get("name", path.stem))

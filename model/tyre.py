@@ -17,15 +17,14 @@ This module supplies one, documented in ``docs/plant.md`` and parameterised in
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from functools import cache
-from importlib import resources
 
 import numpy as np
 
 from model import parameters
 from model.errors import ParameterError
+from model.tomlfile import read_packaged_toml
 
 MAX_INFLATION_REDUCTION = 0.5
 
@@ -54,8 +53,7 @@ class TyreContact:
 @cache
 def tyre_law() -> TyreLaw:
     """The constants of ``model/data/tyre_model.toml`` in SI units."""
-    text = resources.files("model").joinpath("data/tyre_model.toml").read_text(encoding="utf-8")
-    raw = tomllib.loads(text)["tyre_model"]
+    raw = read_packaged_toml("model", "data/tyre_model.toml")["tyre_model"]
     return TyreLaw(
         nominal_inflation_pa=raw["nominal_inflation_kpa"] * 1e3,
         carcass_pressure_pa=raw["carcass_pressure_kpa"] * 1e3,

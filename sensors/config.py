@@ -8,13 +8,12 @@ dataclass's ``__post_init__``) and :func:`load_params` (the ``from_config`` of e
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import MISSING, field, fields
-from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
 
 from model.errors import ParameterError
+from model.tomlfile import read_packaged_toml, read_user_toml
 
 T = TypeVar("T")
 
@@ -54,16 +53,9 @@ def check_bounds(params: object, section: str) -> None:
 
 def read_config(path: str | Path | None = None) -> dict[str, Any]:
     """The parsed instrument file: ``path``, or the packaged default when None."""
-    try:
-        if path is None:
-            text = resources.files("sensors").joinpath(DEFAULT_CONFIG).read_text(encoding="utf-8")
-        else:
-            text = Path(path).read_text(encoding="utf-8")
-        return tomllib.loads(text)
-    except OSError as exc:
-        raise ParameterError(f"instrument config {str(path)!r}: cannot be read ({exc.strerror})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"instrument config {str(path)!r}: not valid TOML ({exc})") from None
+    if path is None:
+        return read_packaged_toml("sensors", DEFAULT_CONFIG)
+    return read_user_toml(path, "instrument config")
 
 
 def load_params(cls: type[T], section: str, path: str | Path | None = None) -> T:

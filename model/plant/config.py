@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, fields
 from functools import cache
-from importlib import resources
 from typing import Any, TypeVar
+
+from model.tomlfile import read_packaged_toml
 
 
 @dataclass(frozen=True)
@@ -127,8 +127,7 @@ def _section(cls: type[T], table: dict[str, Any]) -> T:
 @cache
 def plant_spec() -> PlantSpec:
     """The constants of ``plant.toml``."""
-    text = resources.files("model.plant").joinpath("plant.toml").read_text(encoding="utf-8")
-    raw = tomllib.loads(text)
+    raw = read_packaged_toml("model.plant", "plant.toml")
     return PlantSpec(
         terrain_field=_section(TerrainFieldSpec, raw["terrain_field"]),
         obstacles=_section(ObstacleSpec, raw["obstacles"]),

@@ -8,13 +8,12 @@ needs the keys it changes; an unknown key or an impossible value raises
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from model.errors import ParameterError
+from model.tomlfile import read_packaged_toml, read_user_toml
 from sensors.k3gn.variables import MEASUREMENT_NAMES, SETTING_NAMES, Variable, VariableMap, element_width
 
 PROTOCOLS = ("compoway", "modbus")
@@ -376,8 +375,7 @@ def _build(raw: dict[str, Any]) -> K3GNConfig:
 
 def default_table() -> dict[str, Any]:
     """The shipped ``k3gn.toml`` as a raw table."""
-    text = resources.files("sensors.k3gn").joinpath("k3gn.toml").read_text(encoding="utf-8")
-    return tomllib.loads(text)
+    return read_packaged_toml("sensors.k3gn", "k3gn.toml")
 
 
 def load_config(path: str | Path | None = None) -> K3GNConfig:
@@ -390,11 +388,7 @@ def load_config(path: str | Path | None = None) -> K3GNConfig:
     """
     raw = default_table()
     if path is not None:
-        try:
-            override = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"k3gn config: {path} is not valid TOML ({exc})") from None
-        raw = _merge(raw, override)
+        raw = _merge(raw, read_user_toml(path, "k3gn config"))
     return _build(raw)
 
 

@@ -84,12 +84,12 @@ def test_unknown_scenario_lists_the_known_ones() -> None:
 
 def test_malformed_toml_names_file_and_line(tmp_path: Path) -> None:
     path = write(tmp_path, "load_kn = 26\nseed = = 3\n")
-    with pytest.raises(ParameterError, match=r"run\.toml'?: invalid TOML: .*line 2"):
+    with pytest.raises(ParameterError, match=r"run\.toml'?: not valid TOML \(.*line 2"):
         load_scenario(path)
 
 
 def test_missing_file(tmp_path: Path) -> None:
-    with pytest.raises(ParameterError, match=r"nothere\.toml'?: cannot read it"):
+    with pytest.raises(ParameterError, match=r"nothere\.toml'?: cannot be read"):
         load_scenario(str(tmp_path / "nothere.toml"))
 
 
