@@ -56,11 +56,8 @@ class HandOffProbe:
     def __init__(self) -> None:
         self.handed: list[tuple[int, np.ndarray]] = []
 
-    def write_frames(self, frames: FrameBatch) -> None:
+    def write_frames(self, frames: FrameBatch, decoded: object) -> None:
         """Frames are not timed."""
-
-    def write_decoded(self, decoded: object) -> None:
-        """Decoded frames are not timed."""
 
     def write_windows(self, windows: WindowBatch) -> None:
         self.handed.append((time.perf_counter_ns(), windows.t_ns.copy()))

@@ -15,6 +15,7 @@ Every frame ends in exactly one place, so ``received == decoded + sum(rejected)`
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,6 +42,27 @@ class DecodedMessage:
 
     def __len__(self) -> int:
         return int(self.rows.shape[0])
+
+    def rows_in(self, start: int, stop: int) -> DecodedMessage:
+        """The frames of batch rows ``start:stop``, their ``rows`` counted from ``start``."""
+        lo, hi = (int(i) for i in np.searchsorted(self.rows, (start, stop)))
+        return DecodedMessage(
+            name=self.name,
+            rows=self.rows[lo:hi] - start,
+            t_ns=self.t_ns[lo:hi],
+            signals={name: values[lo:hi] for name, values in self.signals.items()},
+        )
+
+    @staticmethod
+    def concat(parts: Sequence[tuple[DecodedMessage, int]]) -> DecodedMessage:
+        """One message from those of consecutive batches, each given with its batch's first row."""
+        first = parts[0][0]
+        return DecodedMessage(
+            name=first.name,
+            rows=np.concatenate([m.rows + offset for m, offset in parts]),
+            t_ns=np.concatenate([m.t_ns for m, _ in parts]),
+            signals={name: np.concatenate([m.signals[name] for m, _ in parts]) for name in first.signals},
+        )
 
 
 @dataclass(frozen=True)
@@ -75,6 +97,7 @@ class BatchDecoder:
         db = load_database() if db is None else db
         self._codecs = tuple(sorted((MessageCodec(m) for m in db.messages), key=lambda c: c.frame_id))
         self._ids = np.array([c.frame_id for c in self._codecs], dtype=np.uint32)
+        self._none = tuple(_no_frames(c) for c in self._codecs)
 
     def decode(self, frames: FrameBatch) -> DecodedBatch:
         """Classify and decode every frame of ``frames``."""
@@ -101,6 +124,9 @@ class BatchDecoder:
             if wrong:
                 status[rows[~right_length]] = STATUS["wrong_dlc"]
                 rows = rows[right_length]
+            if rows.shape[0] == 0:  # common in small live batches: nothing to extract
+                messages[codec.name] = self._none[index]
+                continue
             word = words[rows]
             raws = {s.name: _extract(word, s.start, s.length, s.signed) for s in codec.signals}
             in_range = np.ones(rows.shape[0], dtype=bool)
@@ -126,6 +152,14 @@ class BatchDecoder:
             error_frames=int(np.count_nonzero(frames.is_error)),
             status=status,
         )
+
+
+def _no_frames(codec: MessageCodec) -> DecodedMessage:
+    """The message with no frame in a batch (read-only empty arrays, shared by every such batch)."""
+    empty_int, empty_float = np.zeros(0, np.int64), np.zeros(0, np.float64)
+    empty_int.flags.writeable = empty_float.flags.writeable = False
+    signals = {s.name: empty_float for s in codec.signals}
+    return DecodedMessage(name=codec.name, rows=empty_int, t_ns=empty_int, signals=signals)
 
 
 def _extract(word: np.ndarray, start: int, length: int, signed: bool) -> np.ndarray:

@@ -77,11 +77,8 @@ class WindowCollector:
     def __init__(self) -> None:
         self.windows: list[WindowBatch] = []
 
-    def write_frames(self, frames: FrameBatch) -> None:
+    def write_frames(self, frames: FrameBatch, decoded: object) -> None:
         """Frames are not kept."""
-
-    def write_decoded(self, decoded: object) -> None:
-        """Decoded frames are not kept."""
 
     def write_windows(self, windows: WindowBatch) -> None:
         self.windows.append(windows)

@@ -25,8 +25,7 @@ from daq.windows import WindowAccumulator
 class Sink(Protocol):
     """Where the pipeline's output goes (an MCAP recorder, a dashboard ...)."""
 
-    def write_frames(self, frames: FrameBatch) -> None: ...
-    def write_decoded(self, decoded: DecodedBatch) -> None: ...
+    def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None: ...
     def write_windows(self, windows: WindowBatch) -> None: ...
     def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None: ...
     def write_event(self, t_ns: int, level: str, text: str) -> None: ...
@@ -95,8 +94,7 @@ class Pipeline:
         self.stats.lost = {k: v for k, v in self.counters.lost.items() if v}
         self._snapshots.add(frames, decoded, lost)
         for sink in self.sinks:
-            sink.write_frames(frames)
-            sink.write_decoded(decoded)
+            sink.write_frames(frames, decoded)
         return self._finalise(self.windows.emit())
 
     def _finalise(self, rows: dict[str, np.ndarray] | None) -> WindowBatch | None:

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from bridge.batch_decode import DecodedBatch
+from bridge.batch_decode import DecodedBatch, DecodedMessage
 from bridge.busload import frame_bits
 from bridge.dbc import bitrate
 from bridge.frames import BusStatistics, FrameBatch
@@ -36,12 +36,10 @@ class DashboardSink:
     def _rel(self, t_ns: np.ndarray) -> np.ndarray:
         return t_ns - (self._t0 or 0)
 
-    def write_frames(self, frames: FrameBatch) -> None:
+    def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None:
         if len(frames) and self._t0 is None:
             self._t0 = int(frames.t_ns.min())
         self._bits += int(_BITS_PER_DLC[np.minimum(frames.dlc, 8)].sum())
-
-    def write_decoded(self, decoded: DecodedBatch) -> None:
         bridge = decoded.messages.get("TorqueBridge")
         if bridge is not None and len(bridge):
             self.dashboard.log_signal(
@@ -82,21 +80,19 @@ class RecorderSink:
         self.recorder = recorder
         self.aligned = aligned
         self.period_ns = period_ns
-        self._frames: list[FrameBatch] = []
+        self._frames: list[_DecodedFrames] = []
         self._windows: list[WindowBatch] = []
         self._stats: list[tuple[int, BusStatistics]] = []
         self._boundary: int | None = None
 
-    def write_frames(self, frames: FrameBatch) -> None:
+    def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None:
+        """Frames and the pipeline's decoded messages (the recorder does not decode them again)."""
         if not self.aligned:
-            self.recorder.write_frames(frames)
+            self.recorder.write_frames(frames, decoded.messages)
         elif len(frames):
-            self._frames.append(frames)
+            self._frames.append(_DecodedFrames(frames, decoded.messages))
             if self._boundary is None:
                 self._boundary = (int(frames.t_ns[0]) // self.period_ns + 1) * self.period_ns
-
-    def write_decoded(self, decoded: DecodedBatch) -> None:
-        """Decoded channels are written by the recorder from the frames."""
 
     def write_windows(self, windows: WindowBatch) -> None:
         if not self.aligned:
@@ -121,7 +117,8 @@ class RecorderSink:
         """Frames before ``boundary``, windows ending at or before it, then the statistics (None: all)."""
         frames, self._frames = _split(self._frames, boundary, "left")
         if frames:  # one call per group: the decoded records' order then depends on the frames only
-            self.recorder.write_frames(FrameBatch.concat(frames))
+            group = _DecodedFrames.concat(frames)
+            self.recorder.write_frames(group.frames, group.messages)
         windows, self._windows = _split(self._windows, boundary, "right")
         if windows:
             self.recorder.write_windows(WindowBatch.concat(windows))
@@ -137,6 +134,34 @@ class RecorderSink:
         if self.aligned:
             self._write_group(None)
         self.recorder.close()
+
+
+@dataclasses.dataclass(frozen=True)
+class _DecodedFrames:
+    """A frame batch with its decoded messages, cut and joined together (for the aligned groups)."""
+
+    frames: FrameBatch
+    messages: dict[str, DecodedMessage]
+
+    @property
+    def t_ns(self) -> np.ndarray:
+        return self.frames.t_ns
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def slice(self, start: int, stop: int) -> _DecodedFrames:
+        messages = {name: m.rows_in(start, stop) for name, m in self.messages.items()}
+        return _DecodedFrames(self.frames.slice(start, stop), messages)
+
+    @staticmethod
+    def concat(parts: list[_DecodedFrames]) -> _DecodedFrames:
+        offsets = np.cumsum([0, *(len(p) for p in parts[:-1])]).tolist()
+        messages = {
+            name: DecodedMessage.concat([(p.messages[name], o) for p, o in zip(parts, offsets, strict=True)])
+            for name in parts[0].messages
+        }
+        return _DecodedFrames(FrameBatch.concat([p.frames for p in parts]), messages)
 
 
 def _split(batches: list, boundary: int | None, side: str) -> tuple[list, list]:

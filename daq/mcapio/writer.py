@@ -26,7 +26,7 @@ import cantools
 import numpy as np
 import zstandard
 
-from bridge.batch_decode import BatchDecoder
+from bridge.batch_decode import BatchDecoder, DecodedMessage
 from daq import __version__, msg
 from daq.mcapio import records as rec
 from daq.mcapio.cdr import encode_records, record_dtype
@@ -172,8 +172,12 @@ class Recorder:
 
     # -- public API -------------------------------------------------------------------------
 
-    def write_frames(self, batch: FrameBatch) -> None:
-        """Record raw frames on ``/can/<channel>`` and decode the DBC's messages to ``/decoded/*``."""
+    def write_frames(self, batch: FrameBatch, decoded: Mapping[str, DecodedMessage] | None = None) -> None:
+        """Record raw frames on ``/can/<channel>`` and the DBC's messages on ``/decoded/*``.
+
+        ``decoded``: the batch's messages as the pipeline decoded them with the same DBC
+        (:attr:`DecodedBatch.messages`), so they are not decoded twice; None: decoded here.
+        """
         n = len(batch)
         if n == 0:
             return
@@ -204,7 +208,7 @@ class Recorder:
                 "data": batch.data[part],
             }
             self._append(frame, columns, t)
-            self._append_decoded(batch, part, t)
+            self._append_decoded(batch, decoded, part, t)
         self._close_if_due()
 
     def write_windows(self, batch: WindowBatch) -> None:
@@ -369,12 +373,21 @@ class Recorder:
         counts = self._stats.channel_message_counts
         counts[stream.channel_id] = counts.get(stream.channel_id, 0) + n
 
-    def _append_decoded(self, batch: FrameBatch, part: slice, t_ns: np.ndarray) -> None:
+    def _append_decoded(
+        self,
+        batch: FrameBatch,
+        decoded: Mapping[str, DecodedMessage] | None,
+        part: slice,
+        t_ns: np.ndarray,
+    ) -> None:
         if not self._decoded:
             return
-        decoded = self._decoder.decode(batch.slice(part.start, part.stop))
+        if decoded is None:
+            messages = self._decoder.decode(batch.slice(part.start, part.stop)).messages
+        else:
+            messages = {name: m.rows_in(part.start, part.stop) for name, m in decoded.items()}
         for decoded_type in self._decoded:
-            message = decoded.messages[decoded_type.message_name]
+            message = messages[decoded_type.message_name]
             if not len(message):
                 continue
             t = t_ns[message.rows]

@@ -1,0 +1,79 @@
+"""The recorder writes the decoded messages the pipeline decoded: one decode per frame, same records.
+
+A recording's frames, with some made unreadable (wrong DLC, unknown ID) so that the decoded rows
+skip frames, go through the pipeline in different batchings into the aligned MCAP sink; the files
+are identical and their ``/decoded/*`` channels equal one decode of all the frames at once.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cantools
+import numpy as np
+import pytest
+
+from bridge.batch_decode import BatchDecoder
+from daq.analyze import recorded_setup
+from daq.cli._sinks import DBC_FILE
+from daq.comparison import ModelComparison
+from daq.mcapio import Recorder, RecordingReader
+from daq.mcapio.dbc_channels import decoded_types
+from daq.pipeline import Pipeline
+from daq.records import FrameBatch
+from daq.sinks import RecorderSink
+
+SOURCE = Path(__file__).parents[2] / "recordings" / "26kn-15pct-12kmh.mcap"
+FRAMES = 30_000
+
+
+@pytest.fixture(scope="module")
+def source() -> tuple[FrameBatch, object, object]:
+    with RecordingReader(SOURCE) as reader:
+        calibration, site = recorded_setup(reader)
+        frames = FrameBatch.concat(list(reader.iter_frames()))
+    frames = frames.slice(0, FRAMES)
+    dlc, ids = frames.dlc.copy(), frames.arbitration_id.copy()
+    dlc[100::997] = 3  # wrong DLC
+    ids[200::1499] = 0x7FF  # unknown ID
+    damaged = FrameBatch(**{**vars(frames), "dlc": dlc, "arbitration_id": ids})
+    return damaged, calibration, site
+
+
+def _record(path: Path, source, batch: int) -> bytes:
+    frames, calibration, site = source
+    recorder = Recorder(path, dbc_path=DBC_FILE, clock=lambda: 0)
+    pipeline = Pipeline(calibration, ModelComparison(site), [RecorderSink(recorder, aligned=True)])
+    for start in range(0, len(frames), batch):
+        pipeline.process(frames.slice(start, min(start + batch, len(frames))))
+    pipeline.finish(str(path))
+    return path.read_bytes()
+
+
+def test_batching_does_not_change_the_file(tmp_path, source):
+    assert _record(tmp_path / "a.mcap", source, 333) == _record(tmp_path / "b.mcap", source, 4096)
+
+
+def test_decoded_channels_equal_one_decode_of_all_frames(tmp_path, source):
+    frames = source[0]
+    path = tmp_path / "rec.mcap"
+    _record(path, source, 777)
+    whole = BatchDecoder().decode(frames)
+    assert whole.rejected["wrong_dlc"] > 0 and whole.rejected["unknown_id"] > 0
+    with RecordingReader(path) as reader:
+        for decoded_type in decoded_types(cantools.database.load_file(DBC_FILE)):
+            want = whole.messages[decoded_type.message_name]
+            got = reader.read_topic(decoded_type.topic)
+            assert len(want) > 0
+            np.testing.assert_array_equal(got["log_time"], want.t_ns)
+            for signal, field in decoded_type.fields.items():
+                np.testing.assert_array_equal(got[field], want.signals[signal], err_msg=field)
+
+
+def test_the_recorder_given_decoded_messages_writes_what_it_would_decode(tmp_path, source):
+    frames = source[0]
+    paths = tmp_path / "own.mcap", tmp_path / "given.mcap"
+    for path, messages in zip(paths, (None, BatchDecoder().decode(frames).messages), strict=True):
+        with Recorder(path, dbc_path=DBC_FILE, clock=lambda: 0, chunk_size=64 << 10) as recorder:
+            recorder.write_frames(frames, messages)  # small chunks: many pieces of the batch
+    assert paths[0].read_bytes() == paths[1].read_bytes()
