@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, fields
+from functools import cache
 
 import numpy as np
 
@@ -38,11 +39,17 @@ GATEWAY_MESSAGES = ("K3GNDisplay", "K3GNGatewayStats")
 def signal_values(reading: object) -> dict[str, float | int]:
     """A reading dataclass as DBC signal values (snake_case field -> CamelCase signal)."""
     out = {}
-    for f in fields(reading):  # type: ignore[arg-type]
-        name = "".join(part.capitalize() for part in f.name.split("_"))
-        value = getattr(reading, f.name)
-        out[name] = int(value) if isinstance(value, bool) else value
+    for field_name, signal in _signal_names(type(reading)):
+        value = getattr(reading, field_name)
+        out[signal] = int(value) if isinstance(value, bool) else value
     return out
+
+
+@cache
+def _signal_names(reading_type: type) -> tuple[tuple[str, str], ...]:
+    """(field, DBC signal) names of a reading dataclass, worked out once per type."""
+    names = (f.name for f in fields(reading_type))
+    return tuple((name, "".join(part.capitalize() for part in name.split("_"))) for name in names)
 
 
 @dataclass
