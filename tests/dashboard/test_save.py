@@ -1,8 +1,15 @@
-"""Save mode: the .rrd verifies and holds the expected entities, rows, times and gaps."""
+"""Save mode: the .rrd verifies and holds the expected entities, rows, times and gaps.
+
+Spawn mode streams the same data to a viewer: checked here with a headless stand-in for the native
+viewer window (no display on CI machines).
+"""
 
 from __future__ import annotations
 
+import signal
+import socket
 import subprocess
+import time
 from collections import defaultdict
 from pathlib import Path
 
@@ -133,3 +140,52 @@ def test_the_file_carries_the_dashboard_layout(recording) -> None:
     reader = rr.chunk.RrdReader(path)
     assert len(reader.recordings()) == 1 and reader.recordings()[0].application_id == "lgp30"
     assert len(reader.blueprints()) == 1
+
+
+def _listening(port: int, timeout_s: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
+            return
+        except OSError:
+            time.sleep(0.05)
+    pytest.fail(f"nothing listens on port {port} after {timeout_s} s")
+
+
+def _received(path: Path, rows: int, timeout_s: float = 30.0) -> dict[str, pa.Table]:
+    """The recording a viewer is writing at ``path``, once every window series has ``rows`` rows."""
+    deadline = time.monotonic() + timeout_s
+    tables: dict[str, pa.Table] = {}
+    while time.monotonic() < deadline:
+        try:
+            tables = read_recording(path)
+        except (ValueError, OSError):  # not created yet, or cut mid-record while being written
+            tables = {}
+        if all(s.entity in tables and tables[s.entity].num_rows >= rows for s in WINDOW_SERIES):
+            break
+        time.sleep(0.2)
+    return tables
+
+
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")  # a stream saved by the viewer has none
+def test_spawn_streams_to_the_viewer_listening_on_its_port(tmp_path: Path, monkeypatch, make_windows) -> None:
+    """``rr.spawn`` connects to a viewer already on the port instead of starting one: here that viewer
+    is ``rerun --port P --save FILE`` (headless), and FILE gets every series of the dashboard."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    path = tmp_path / "viewer.rrd"
+    command = [rerun_executable(), "--port", str(port), "--save", str(path)]
+    viewer = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        _listening(port)
+        monkeypatch.setenv("DISPLAY", ":99")  # has_display(); the stand-in opens no window
+        with Dashboard("spawn", grpc_port=port) as dashboard:
+            dashboard.log_windows(make_windows(10))
+        tables = _received(path, 10)
+    finally:
+        viewer.send_signal(signal.SIGINT)
+        viewer.wait(30)
+    for series in WINDOW_SERIES:
+        assert tables[series.entity].num_rows == 10, series.entity
