@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import sys
 from collections.abc import Callable
+from pathlib import Path
 
 import can
 import pytest
@@ -11,6 +13,10 @@ import pytest
 from bridge.publisher import Publisher
 from bridge.rig import Rig
 from model.scenario import load_scenario
+
+# tests/reliability/reliability_harness.py (fuzzers and the cantools reference classification) is
+# shared by the reliability and decoder tests and by bench/reliability_campaign.py
+sys.path.insert(0, str(Path(__file__).resolve().parent / "reliability"))
 
 #: simulated time zero of the captured runs (as ``lgp30 run`` in fast mode)
 EPOCH_NS = 1_230_768_000 * 10**9

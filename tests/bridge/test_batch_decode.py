@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from reliability_harness import reference_decode
 
 from bridge.batch_decode import REJECT_REASONS, STATUS, BatchDecoder
 from bridge.frames import frames_from_messages
@@ -34,20 +35,8 @@ def _batch(rows: list[tuple[int, bool, bool, bool, int, bytes]]) -> FrameBatch:
 def _reference(db, row) -> tuple[str, dict[str, float] | None]:
     """Per-frame classification and values with cantools, written independently of the decoder."""
     frame_id, extended, remote, error, dlc, data = row
-    if extended or remote or error or dlc > 8:
-        return "malformed", None
-    try:
-        message = db.get_message_by_frame_id(frame_id)
-    except KeyError:
-        return "unknown_id", None
-    if dlc != message.length:
-        return "wrong_dlc", None
-    values = message.decode(data[:dlc], decode_choices=False, scaling=True)
-    for s in message.signals:
-        tolerance = abs(s.conversion.scale) * 1e-6
-        if not s.minimum - tolerance <= values[s.name] <= s.maximum + tolerance:
-            return "out_of_range", None
-    return "decoded", values
+    kind, _, values = reference_decode(db, frame_id, extended, remote, error, dlc, data)
+    return kind, values
 
 
 def _valid_frame(codec, message_values):

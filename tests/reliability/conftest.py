@@ -3,12 +3,9 @@
 from __future__ import annotations
 
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # reliability_harness, shared with the campaign
 
 from daq.cli._setup import calibration_for, comparison_for, site_of
 from daq.pipeline import Pipeline

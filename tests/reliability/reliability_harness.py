@@ -172,7 +172,7 @@ class CanFuzzer:
         return _words_to_bytes(_pack(layouts, raws))
 
 
-def reference_class(
+def reference_decode(
     db: Database,
     arbitration_id: int,
     is_extended: bool,
@@ -180,22 +180,29 @@ def reference_class(
     is_error: bool,
     dlc: int,
     data: bytes,
-) -> tuple[str, str | None]:
-    """(class, message name or None) of one frame, from the DBC with cantools (see the module docstring)."""
+) -> tuple[str, str | None, dict[str, float] | None]:
+    """(class, message name, physical values) of one frame, from the DBC with cantools (see the
+    module docstring); name and values are None unless the class is ``decoded``."""
     if is_remote or is_error or is_extended or dlc > 8:
-        return "malformed", None
+        return "malformed", None, None
     try:
         message = db.get_message_by_frame_id(arbitration_id)
     except KeyError:
-        return "unknown_id", None
+        return "unknown_id", None, None
     if dlc != message.length:
-        return "wrong_dlc", None
+        return "wrong_dlc", None, None
     values = message.decode(data[:dlc], decode_choices=False, scaling=True)
     for s in message.signals:
         span = max(abs(float(s.maximum)), abs(float(s.minimum)), 1.0) * _RANGE_TOLERANCE
         if not float(s.minimum) - span <= float(values[s.name]) <= float(s.maximum) + span:
-            return "out_of_range", None
-    return DECODED, message.name
+            return "out_of_range", None, None
+    return DECODED, message.name, values
+
+
+def reference_class(db: Database, *frame: object) -> tuple[str, str | None]:
+    """(class, message name or None) of one frame: :func:`reference_decode` without the values."""
+    kind, name, _ = reference_decode(db, *frame)  # type: ignore[arg-type]
+    return kind, name
 
 
 def reference_counts(db: Database, frames: FrameBatch) -> tuple[Counter[str], Counter[str]]:
