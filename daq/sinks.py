@@ -18,16 +18,22 @@ if TYPE_CHECKING:
     from daq.mcapio import Recorder
 
 _BITS_PER_DLC = np.array([frame_bits(d) for d in range(9)], np.int64)
+#: entity of the raw 1 kHz bridge signal
+BRIDGE_SIGNAL = "/signals/bridge_counts"
 
 
 class DashboardSink:
     """Feeds a :class:`Dashboard`: windows, the 1 kHz bridge signal, bus statistics and bus load.
 
-    Times on the dashboard's ``sim_time`` timeline start at the run's first frame.
+    Times on the dashboard's ``sim_time`` timeline start at the run's first frame. The bridge signal
+    is sent in pieces of at least ``signal_batch_ns`` of frame time (and whatever is left when the
+    bus goes quiet or the sink closes): one Rerun call per piece, not one per small live batch.
     """
 
-    def __init__(self, dashboard: Dashboard) -> None:
+    def __init__(self, dashboard: Dashboard, signal_batch_ns: int = 100_000_000) -> None:
         self.dashboard = dashboard
+        self.signal_batch_ns = signal_batch_ns
+        self._signal: list[tuple[np.ndarray, np.ndarray]] = []
         self._t0: int | None = None
         self._bits = 0
         self._last_stats_t: int | None = None
@@ -42,9 +48,16 @@ class DashboardSink:
         self._bits += int(_BITS_PER_DLC[np.minimum(frames.dlc, 8)].sum())
         bridge = decoded.messages.get("TorqueBridge")
         if bridge is not None and len(bridge):
-            self.dashboard.log_signal(
-                "/signals/bridge_counts", self._rel(bridge.t_ns), bridge.signals["BridgeCounts"]
-            )
+            self._signal.append((bridge.t_ns, bridge.signals["BridgeCounts"]))
+            if int(bridge.t_ns[-1]) - int(self._signal[0][0][0]) >= self.signal_batch_ns:
+                self._send_signal()
+
+    def _send_signal(self) -> None:
+        if self._signal:
+            t_ns = np.concatenate([t for t, _ in self._signal])
+            counts = np.concatenate([c for _, c in self._signal])
+            self._signal = []
+            self.dashboard.log_signal(BRIDGE_SIGNAL, self._rel(t_ns), counts)
 
     def write_windows(self, windows: WindowBatch) -> None:
         self.dashboard.log_windows(dataclasses.replace(windows, t_ns=self._rel(windows.t_ns)))
@@ -61,9 +74,11 @@ class DashboardSink:
         self.dashboard.log_event(int(self._rel(np.int64(t_ns))), text, level)
 
     def poll(self) -> None:
-        """Nothing to flush: the dashboard streams."""
+        """The bus is quiet: send the rest of the bridge signal."""
+        self._send_signal()
 
     def close(self) -> None:
+        self._send_signal()
         self.dashboard.close()
 
 
