@@ -11,6 +11,7 @@ import struct
 import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cache
 
 MAGIC = b"\x89MCAP0\r\n"
 HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX, CHUNK_INDEX = range(1, 9)
@@ -142,6 +143,12 @@ class Statistics:
         return record(STATISTICS, content + struct.pack("<I", len(counts)) + counts)
 
 
+@cache
+def _struct(fmt: str) -> struct.Struct:
+    """The little-endian layout ``fmt``, compiled once."""
+    return struct.Struct("<" + fmt)
+
+
 class Cursor:
     """Bounded little-endian reads from one record's content."""
 
@@ -159,7 +166,7 @@ class Cursor:
         return out
 
     def unpack(self, fmt: str) -> tuple:
-        spec = struct.Struct("<" + fmt)
+        spec = _struct(fmt)
         return spec.unpack(self.take(spec.size))
 
     def u(self, fmt: str) -> int:
@@ -228,14 +235,18 @@ def parse_chunk(content: memoryview) -> ChunkHeader:
     return ChunkHeader(start, end, size, crc, compression, cur.take(cur.u("Q")))
 
 
+_INDEX_ENTRY = struct.Struct("<HQ")
+
+
 def parse_chunk_index(content: memoryview) -> ChunkIndex:
     cur = Cursor(content)
     start, end, offset, length = cur.unpack("QQQQ")
-    entries = Cursor(cur.take(cur.u("I")))
-    offsets = {}
-    while entries.offset < len(entries.data):
-        key, value = entries.unpack("HQ")
-        offsets[key] = value
+    entries = cur.take(cur.u("I"))
+    if len(entries) % _INDEX_ENTRY.size:
+        raise DamagedRecordError(
+            f"chunk index: message index map of {len(entries)} bytes is not whole (channel, offset) pairs"
+        )
+    offsets = dict(_INDEX_ENTRY.iter_unpack(entries))
     index_length = cur.u("Q")
     compression = cur.string()
     compressed, uncompressed = cur.unpack("QQ")
