@@ -13,6 +13,19 @@ from model.scenario import Scenario, load_scenario
 from model.tyre import tyre_contact
 
 
+def add_pace_arguments(parser: argparse.ArgumentParser, *, realtime: bool) -> None:
+    """``--realtime`` or ``--fast`` (one of them), into ``args.realtime``; ``realtime`` is the default."""
+    pace = parser.add_mutually_exclusive_group()
+    marks = {True: " (default)", False: ""}
+    pace.add_argument(
+        "--realtime", dest="realtime", action="store_true", help="paced in real time" + marks[realtime]
+    )
+    pace.add_argument(
+        "--fast", dest="realtime", action="store_false", help="as fast as possible" + marks[not realtime]
+    )
+    parser.set_defaults(realtime=realtime)
+
+
 def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     """``--scenario``, ``--seed``, ``--distance``, ``--calibration``."""
     parser.add_argument(

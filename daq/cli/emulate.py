@@ -17,7 +17,7 @@ from contextlib import contextmanager
 from bridge.publisher import Publisher
 from bridge.rig import Rig
 from daq.cli._bus import add_bus_arguments, bus_from_args
-from daq.cli._setup import add_scenario_arguments, scenario_from_args
+from daq.cli._setup import add_pace_arguments, add_scenario_arguments, scenario_from_args
 from daq.live import stop_on_signals
 from model.errors import ParameterError
 from sensors.k3gn import load_config
@@ -30,10 +30,7 @@ HELP = "run the emulated rig alone onto a bus (real time by default)"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_bus_arguments(parser)
     add_scenario_arguments(parser)
-    pace = parser.add_mutually_exclusive_group()
-    pace.add_argument("--realtime", dest="realtime", action="store_true", help="paced in real time (default)")
-    pace.add_argument("--fast", dest="realtime", action="store_false", help="as fast as possible")
-    parser.set_defaults(realtime=True)
+    add_pace_arguments(parser, realtime=True)
     parser.add_argument(
         "--duration", type=float, default=None, metavar="S", help="stop after S simulated seconds"
     )

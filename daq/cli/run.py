@@ -11,6 +11,7 @@ from bridge.bus import open_bus
 from bridge.publisher import Publisher
 from bridge.rig import Rig, TruthWindows
 from daq.cli._setup import (
+    add_pace_arguments,
     add_scenario_arguments,
     calibration_for,
     comparison_for,
@@ -35,10 +36,7 @@ FAST_EPOCH_NS = 1_230_768_000 * 10**9
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scenario_arguments(parser)
-    pace = parser.add_mutually_exclusive_group()
-    pace.add_argument("--fast", dest="realtime", action="store_false", help="as fast as possible (default)")
-    pace.add_argument("--realtime", dest="realtime", action="store_true", help="paced in real time")
-    parser.set_defaults(realtime=False)
+    add_pace_arguments(parser, realtime=False)
     parser.add_argument(
         "--protocol", choices=("compoway", "modbus"), default="compoway", help="K3GN protocol"
     )
