@@ -154,4 +154,6 @@ class Pipeline:
             finally:  # a failed sink (disk full) must not leave the others open
                 for sink in self.sinks:
                     sink.close()
-        return self.summary.as_dict(self.stats, self.comparison.variability_pct, recording)
+        return self.summary.as_dict(
+            self.stats, self.comparison.variability_pct, recording, frames_late=self.windows.late
+        )

@@ -101,8 +101,13 @@ class SummaryAccumulator:
         known = {k: v for k, v in self.verdicts.items() if k != "unknown" and v}
         return max(known, key=lambda k: known[k]) if known else "unknown"
 
-    def as_dict(self, stats: BusStatistics, variability_pct: float, recording: str | None) -> dict:
-        """The summary as the JSON object of ``lgp30 run --json`` (without ``truth``)."""
+    def as_dict(
+        self, stats: BusStatistics, variability_pct: float, recording: str | None, frames_late: int = 0
+    ) -> dict:
+        """The summary as the JSON object of ``lgp30 run --json`` (without ``truth``).
+
+        ``frames_late``: frames decoded after the windows they fall in had closed (not in those windows).
+        """
         duration = 0.0 if self.first_t_ns is None else (self.last_t_ns - self.first_t_ns) / 1e9
         n_force, n_slip = len(self.force_windows), len(self.slip_windows)
         return {
@@ -114,6 +119,7 @@ class SummaryAccumulator:
             "lost_by_message": dict(stats.lost),
             "error_frames": stats.error_frames,
             "queue_overflow": stats.queue_overflow,
+            "frames_late": frames_late,
             "distance_m": round(self.distance_m, 3),
             "duration_s": round(duration, 3),
             "tractive_force_kn_mean": _round(self.force_sum_n / n_force / 1e3 if n_force else math.nan, 4),

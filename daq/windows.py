@@ -146,6 +146,9 @@ class WindowAccumulator:
         self._latest_t: int | None = None
         self._history: Columns | None = None  # per-window end readings of the last G windows
         self._first_radar_count: float | None = None
+        #: frames stamped inside windows already emitted (out of order by more than the window):
+        #: recorded and counted as decoded, but those windows are not reopened for them
+        self.late = 0
 
     def add(self, message: str, columns: Columns) -> None:
         """Queue decoded columns of ``message``; other messages are ignored."""
@@ -164,6 +167,8 @@ class WindowAccumulator:
         first = int(t.min()) // self.cal.period_ns
         if self._history is None:  # frames late for a window already emitted do not reopen it
             self._next_window = first if self._next_window is None else min(self._next_window, first)
+        elif self._next_window is not None and first < self._next_window:
+            self.late += int(np.count_nonzero(t < self._next_window * self.cal.period_ns))
         self._latest_t = int(t.max()) if self._latest_t is None else max(self._latest_t, int(t.max()))
 
     def _hub_torque(self, c: Columns) -> np.ndarray:

@@ -57,3 +57,15 @@ def test_silence_marks_windows_stale(frames):
     inside = (t > t0 + 2_100_000_000) & (t <= t0 + 3_000_000_000)
     assert stale[inside].all()
     assert not stale[(t > t0 + 3_300_000_000)].any()
+
+
+def test_frames_delayed_past_their_window_are_counted_late(frames):
+    t0 = frames.t_ns[0]
+    delayed = (frames.t_ns > t0 + 4_000_000_000) & (frames.t_ns <= t0 + 4_200_000_000)
+    reordered = select(frames, np.concatenate((np.flatnonzero(~delayed), np.flatnonzero(delayed))))
+    site = site_of(load_scenario("26kn-15pct-12kmh", distance_m=12))
+    batches = [reordered.slice(i, min(i + 1000, len(reordered))) for i in range(0, len(reordered), 1000)]
+    summary = analyze(iter(batches), calibration_for(site, None), site).summary
+    assert summary["frames_received"] == summary["frames_decoded"] == len(frames)
+    assert summary["frames_late"] == int(delayed.sum()) > 200  # 0.2 s of frames, behind the whole run
+    assert run(frames)[0]["frames_late"] == 0

@@ -66,8 +66,8 @@ def feed(
     return {"RadarSpeed": radar, "WheelPickup": pickup, "TorqueBridge": torque}
 
 
-def run(messages: dict, cuts: list[float] | None = None) -> dict:
-    acc = WindowAccumulator(CAL)
+def run(messages: dict, cuts: list[float] | None = None, acc: WindowAccumulator | None = None) -> dict:
+    acc = WindowAccumulator(CAL) if acc is None else acc
     outputs = []
     edges = [0.0, *(cuts or []), 1.0]
     for lo, hi in itertools.pairwise(edges):
@@ -155,3 +155,23 @@ def test_calibration_rejects_impossible_values():
         dataclasses.replace(CAL, rolling_radius_m=-1.0)
     with pytest.raises(ParameterError, match="gate_s"):
         dataclasses.replace(CAL, gate_s=0.25)
+
+
+def test_frames_for_windows_already_closed_are_counted_late():
+    msgs = feed(WindowAccumulator(CAL), 2.4, 3.1)
+    acc = WindowAccumulator(CAL)
+    radar = msgs["RadarSpeed"]
+    held = (radar["t_ns"] > EPOCH + 1_000_000_000) & (radar["t_ns"] <= EPOCH + 1_300_000_000)
+    for name, cols in msgs.items():
+        keep = ~held if name == "RadarSpeed" else slice(None)
+        acc.add(name, {k: v[keep] for k, v in cols.items()})
+    assert acc.emit() is not None and acc.late == 0
+    acc.add("RadarSpeed", {k: v[held] for k, v in radar.items()})  # 30 frames, over 1.7 s late
+    assert acc.late == int(held.sum()) == 30
+    assert acc.emit() is None  # no window reopened
+
+
+def test_frames_in_order_are_never_late():
+    acc = WindowAccumulator(CAL)
+    rows = run(feed(WindowAccumulator(CAL), 2.4, 3.1), [0.1, 0.35, 0.5, 0.9], acc)
+    assert rows["t_ns"].size == 31 and acc.late == 0  # 3 s of frames: windows ending 0.1 .. 3.1 s
