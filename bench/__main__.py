@@ -94,7 +94,7 @@ def _p2(r: dict) -> list[Row]:
 
 
 def _p3(r: dict) -> list[Row]:
-    j, v, n = r["jitter"], r["fast_virtual"], r["fast_null"]
+    j, v, n, b = r["jitter"], r["fast_virtual"], r["fast_null"], r["bounds"]
     return [
         (
             "P3",
@@ -112,6 +112,16 @@ def _p3(r: dict) -> list[Row]:
             f"({r['step_us_null_cpu']:.0f} us CPU a step)",
             ">= 200 k frames/s",
             v["frames_per_s"] >= 200e3,
+        ),
+        (
+            "P3",
+            "bounds of fast mode: `VirtualBus.send` alone; plant + driver alone",
+            f"{b['send_us']:.1f} us a frame (at most {1e3 / b['send_us']:.0f} k frames/s); "
+            f"{b['plant_step_us']:.1f} us a step (at most "
+            f"{r['frames_per_step'] * 1e3 / b['plant_step_us']:.0f} k frames/s at "
+            f"{r['frames_per_step']:.2f} frames a step)",
+            "(why 200 k is out of reach)",
+            None,
         ),
     ]
 

@@ -9,6 +9,9 @@
 - fast mode: ``Rig.step()`` in a loop with a fast publisher, onto a virtual bus with a listener
   (as ``lgp30 run``) and onto a null bus (no bus cost), frames/s of each; and where the time of a
   step goes (cProfile, cumulative per part).
+- bounds of fast mode: python-can's ``VirtualBus.send`` alone per frame (a prepared message onto a
+  bus with a listener), and the plant with its driver alone per physics step (no instruments, no
+  frames); each caps the frames/s whatever the rest costs.
 
 Run: ``.venv/bin/python -m bench.bench_emulator [--quick]``.
 """
@@ -29,6 +32,7 @@ from bridge.bus import open_bus
 from bridge.dbc import load_database
 from bridge.publisher import Publisher
 from bridge.rig import Rig
+from model.plant import FieldRun
 from model.scenario import load_scenario
 
 SCENARIO = "26kn-15pct-12kmh"
@@ -128,6 +132,33 @@ def fast_rate(steps: int, repeats: int, virtual: bool) -> dict:
     }
 
 
+def bounds(frames: int, steps: int) -> dict[str, float]:
+    """CPU [us] of ``VirtualBus.send`` per frame and of the plant + driver per step (best of 3)."""
+    channel = f"bench-send-{time.monotonic_ns()}"
+    sender, listener = open_bus("virtual", channel), open_bus("virtual", channel)
+    message = can.Message(arbitration_id=0x100, data=bytes(8), is_extended_id=False)
+    send_s = []
+    try:
+        for _ in range(3):
+            start = time.process_time()
+            for _ in range(frames):
+                sender.send(message)
+            send_s.append(time.process_time() - start)
+            while listener.recv(timeout=0) is not None:
+                pass
+    finally:
+        sender.shutdown()
+        listener.shutdown()
+    plant_s = []
+    for _ in range(3):
+        run = FieldRun(load_scenario(SCENARIO))
+        start = time.process_time()
+        for _ in range(steps):
+            run.step(run.driver.command(run.t_ns, 3.6 * run.speed_mps))  # display = true speed
+        plant_s.append(time.process_time() - start)
+    return {"send_us": 1e6 * min(send_s) / frames, "plant_step_us": 1e6 * min(plant_s) / steps}
+
+
 def step_profile(steps: int) -> dict[str, float]:
     """Share of a fast-mode step's time in each of :data:`STEP_PARTS` (cProfile cumulative)."""
     bus = NullBus()
@@ -157,6 +188,8 @@ def run(quick: bool = False) -> dict:
         "fast_virtual": virtual,
         "fast_null": null,
         "step_us_null_cpu": 1e6 / null["steps_per_cpu_s"],
+        "frames_per_step": null["frames"] / steps,
+        "bounds": bounds(50_000 if quick else 200_000, steps),
         "profile_share": step_profile(steps // 2),
     }
 
