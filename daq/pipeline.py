@@ -23,7 +23,11 @@ from daq.windows import WindowAccumulator
 
 
 class Sink(Protocol):
-    """Where the pipeline's output goes (an MCAP recorder, a dashboard ...)."""
+    """Where the pipeline's output goes (an MCAP recorder, a dashboard ...).
+
+    ``write_frames`` gets each batch with the pipeline's own decode of it (decoded once, shared by
+    every sink); ``poll`` is called while no frames arrive, ``close`` once at the end.
+    """
 
     def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None: ...
     def write_windows(self, windows: WindowBatch) -> None: ...
