@@ -140,8 +140,12 @@ def candump_frames(path: Path) -> list[tuple[float, int, bytes]]:
 
 
 def settle(logger: Cli, expected: int, timeout_s: float = 30.0) -> None:
-    """Give the logger time to take ``expected`` frames off its socket (it processes them on SIGINT)."""
-    time.sleep(min(timeout_s, 1.0 + expected / 5000))
+    """Give the logger time to take ``expected`` frames off its socket (it processes them on SIGINT).
+
+    A logger under TCG reads a few thousand frames a second; 1 ms a frame leaves it a wide margin,
+    and at SIGINT it still takes what is left in the socket (``Receiver`` salvage).
+    """
+    time.sleep(min(timeout_s, 1.0 + expected / 1000))
 
 
 @pytest.fixture(scope="module")
