@@ -40,10 +40,10 @@ def source() -> tuple[FrameBatch, object, object]:
     return damaged, calibration, site
 
 
-def _record(path: Path, source, batch: int) -> bytes:
+def _record(path: Path, source, batch: int, aligned: bool = True) -> bytes:
     frames, calibration, site = source
     recorder = Recorder(path, dbc_path=DBC_FILE, clock=lambda: 0)
-    pipeline = Pipeline(calibration, ModelComparison(site), [RecorderSink(recorder, aligned=True)])
+    pipeline = Pipeline(calibration, ModelComparison(site), [RecorderSink(recorder, aligned=aligned)])
     for start in range(0, len(frames), batch):
         pipeline.process(frames.slice(start, min(start + batch, len(frames))))
     pipeline.finish(str(path))
@@ -54,10 +54,11 @@ def test_batching_does_not_change_the_file(tmp_path, source):
     assert _record(tmp_path / "a.mcap", source, 333) == _record(tmp_path / "b.mcap", source, 4096)
 
 
-def test_decoded_channels_equal_one_decode_of_all_frames(tmp_path, source):
+@pytest.mark.parametrize("aligned", [True, False], ids=["aligned", "live"])
+def test_decoded_channels_equal_one_decode_of_all_frames(tmp_path, source, aligned):
     frames = source[0]
     path = tmp_path / "rec.mcap"
-    _record(path, source, 777)
+    _record(path, source, 777, aligned)
     whole = BatchDecoder().decode(frames)
     assert whole.rejected["wrong_dlc"] > 0 and whole.rejected["unknown_id"] > 0
     with RecordingReader(path) as reader:
