@@ -1,8 +1,8 @@
 """The recorder writes the decoded messages the pipeline decoded: one decode per frame, same records.
 
 A recording's frames, with some made unreadable (wrong DLC, unknown ID) so that the decoded rows
-skip frames, go through the pipeline in different batchings into the aligned MCAP sink; the files
-are identical and their ``/decoded/*`` channels equal one decode of all the frames at once.
+skip frames, go through the pipeline in different batchings into the MCAP sink: aligned, the files
+are identical; aligned or live, their ``/decoded/*`` channels equal one decode of all the frames.
 """
 
 from __future__ import annotations
