@@ -104,6 +104,8 @@ class Receiver:
         clock_ns: Callable[[], int] = time.time_ns,
         salvage_s: float = 0.5,
     ) -> None:
+        if not salvage_s >= 0:
+            raise ParameterError(f"receiver: salvage_s = {salvage_s} (expected >= 0 s)")
         self.bus = bus
         self.queue: queue.Queue[can.Message] = queue.Queue(maxsize=capacity)
         self.overflow = 0

@@ -261,3 +261,8 @@ def test_frames_still_in_the_bus_at_the_stop_are_taken():
     receiver.start().stop()
     assert [m.arbitration_id for m in receiver.drain(wait_s=0.0)] == [0x100, 0x101, 0x102]
     assert not receiver.alive
+
+
+def test_a_negative_salvage_time_is_a_parameter_error():
+    with pytest.raises(ParameterError, match="salvage_s = -1"):
+        Receiver(ScriptedBus([], fails=False), salvage_s=-1)
