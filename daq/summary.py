@@ -138,8 +138,12 @@ def _round(x: float, digits: int) -> float | None:
     return None if not math.isfinite(x) else round(x, digits)
 
 
+#: counters the table shows only when something happened: summary key -> label
+_IF_ANY = {"error_frames": "error frames", "queue_overflow": "queue overflow", "frames_late": "frames late"}
+
+
 def format_table(summary: dict) -> str:
-    """A human-readable table of the summary."""
+    """A human-readable table of the summary (error frames, overflow and late frames when any)."""
 
     def fmt(v: object, unit: str = "") -> str:
         return "n/a" if v is None else f"{v}{unit}"
@@ -150,6 +154,7 @@ def format_table(summary: dict) -> str:
         ("frames received", fmt(summary["frames_received"])),
         ("frames lost", fmt(summary["frames_lost"])),
         ("frames rejected", fmt(summary["frames_rejected"])),
+        *[(label, fmt(summary[key])) for key, label in _IF_ANY.items() if summary.get(key)],
         ("mean tractive force", fmt(summary["tractive_force_kn_mean"], " kN")),
         (
             "mean slip",
