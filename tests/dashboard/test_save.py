@@ -154,13 +154,14 @@ def _listening(port: int, timeout_s: float = 30.0) -> None:
 
 
 def _received(path: Path, rows: int, timeout_s: float = 30.0) -> dict[str, pa.Table]:
-    """The recording a viewer is writing at ``path``, once every window series has ``rows`` rows."""
+    """The recording a viewer is writing at ``path``, once every window series has ``rows`` rows
+    (the last read if that never happens); a read of a file cut mid-record is retried."""
     deadline = time.monotonic() + timeout_s
     tables: dict[str, pa.Table] = {}
     while time.monotonic() < deadline:
         try:
             tables = read_recording(path)
-        except (ValueError, OSError):  # not created yet, or cut mid-record while being written
+        except (ValueError, OSError, RuntimeError):  # not created yet, or cut mid-record while written
             tables = {}
         if all(s.entity in tables and tables[s.entity].num_rows >= rows for s in WINDOW_SERIES):
             break
