@@ -64,17 +64,19 @@ def _drain(bus) -> list[can.Message]:
     return received
 
 
-def test_fast_mode_cycle_times_equal_the_dbc(db, codec):
+def test_fast_mode_cycle_times_equal_the_dbc(db, codec, monkeypatch):
+    def no_waiting(*args):
+        raise AssertionError("fast mode waited for a deadline")
+
+    monkeypatch.setattr("bridge.publisher.wait_until", no_waiting)  # fast mode never waits
     sender, receiver = open_bus(channel="pub-fast"), open_bus(channel="pub-fast")
     try:
-        start = time.perf_counter()
         publisher = _publish_one_second(codec, sender)
-        elapsed = time.perf_counter() - start
         received = _drain(receiver)
     finally:
         sender.shutdown()
         receiver.shutdown()
-    assert elapsed < 1.0  # fast mode does not wait for simulated time
+    assert publisher.max_late_ns == 0
     by_id = defaultdict(list)
     for message in received:
         by_id[message.arbitration_id].append(message)
