@@ -154,6 +154,23 @@ def expected_messages(batch: FrameBatch) -> list[tuple]:
     ]
 
 
+def as_messages(batch: FrameBatch, **extra: object) -> list[can.Message]:
+    """The frames of ``batch`` as python-can messages (:func:`expected_messages`, plus ``extra``)."""
+    return [
+        can.Message(
+            timestamp=t,
+            arbitration_id=i,
+            is_extended_id=x,
+            is_remote_frame=r,
+            is_error_frame=e,
+            dlc=d,
+            data=data,
+            **extra,
+        )
+        for t, i, x, r, e, d, data in expected_messages(batch)
+    ]
+
+
 def as_tuples(messages: list[can.Message]) -> list[tuple]:
     return [
         (
@@ -179,6 +196,7 @@ def build() -> SimpleNamespace:
         write_recording=write_recording,
         write_two_topics=write_two_topics,
         expected=expected_messages,
+        as_messages=as_messages,
         as_tuples=as_tuples,
         T0_NS=T0_NS,
         FIXTURES=FIXTURES,

@@ -42,18 +42,7 @@ def _messages(build, seconds: float = 0.05) -> list[can.Message]:
     batch = build.concat(
         build.rig_like(seconds), build.odd_frames(build.T0_NS + round(seconds * 1e9) + 1_000_000)
     )
-    return [
-        can.Message(
-            timestamp=t,
-            arbitration_id=i,
-            is_extended_id=x,
-            is_remote_frame=r,
-            is_error_frame=e,
-            dlc=d,
-            data=data,
-        )
-        for t, i, x, r, e, d, data in build.expected(batch)
-    ]
+    return build.as_messages(batch)
 
 
 def test_writer_records_what_our_reader_reads(tmp_path, build):

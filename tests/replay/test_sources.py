@@ -11,20 +11,8 @@ from model.errors import ParameterError
 
 
 def _frames_by_format(batch, build) -> list[can.Message]:
-    return [
-        can.Message(
-            timestamp=t,
-            arbitration_id=i,
-            is_extended_id=x,
-            is_remote_frame=r,
-            is_error_frame=e,
-            dlc=d,
-            data=data,
-            channel=0,
-        )
-        for t, i, x, r, e, d, data in build.expected(batch)
-        if not e  # error frames carry no ID or data in every format; checked separately
-    ]
+    # error frames carry no ID or data in every format; checked separately
+    return [m for m in build.as_messages(batch, channel=0) if not m.is_error_frame]
 
 
 @pytest.mark.parametrize(
