@@ -136,10 +136,7 @@ class WindowAccumulator:
 
     def __init__(self, calibration: Calibration) -> None:
         self.cal = calibration
-        self._pending = {
-            name: _Pending()
-            for name in ("TorqueBridge", "TorqueAmpConfig", "RadarSpeed", "WheelPickup", "K3GNDisplay")
-        }
+        self._pending = {name: _Pending() for name in _MESSAGES}
         self._radar_unwrap = _Unwrapper()
         self._pickup_unwrap = _Unwrapper()
         self._next_window: int | None = None
@@ -240,8 +237,7 @@ class WindowAccumulator:
         """Per-window end readings (cumulative counters, edge instants) and in-window sums/flags."""
         out: Columns = {"t_ns": ends}
         for name, key in (("RadarSpeed", "radar"), ("WheelPickup", "pickup")):
-            c = self._pending[name].columns
-            t = c.get("t_ns", np.zeros(0, np.int64))
+            c, t = self._pending[name].columns, self._pending[name].t()
             idx = _last_before(t, ends)
             has = (idx >= 0) & (idx < t.size)
             fresh = has & (t[np.clip(idx, 0, None)] >= starts) if t.size else has
@@ -256,8 +252,7 @@ class WindowAccumulator:
             out[f"{key}_bad"] = (
                 _window_any(t, np.asarray(c[flag_name]) < 0.5, starts, ends) if t.size else ~fresh
             )
-        c = self._pending["TorqueBridge"].columns
-        t = c.get("t_ns", np.zeros(0, np.int64))
+        c, t = self._pending["TorqueBridge"].columns, self._pending["TorqueBridge"].t()
         if t.size:
             out["torque_sum"], out["torque_n"] = _window_sum(t, self._hub_torque(c), starts, ends)
             for flag, sig in _BRIDGE_FLAGS:
@@ -266,8 +261,7 @@ class WindowAccumulator:
             out["torque_sum"], out["torque_n"] = np.zeros(ends.size), np.zeros(ends.size, np.int64)
             for flag, _ in _BRIDGE_FLAGS:
                 out[flag] = np.zeros(ends.size, bool)
-        c = self._pending["K3GNDisplay"].columns
-        t = c.get("t_ns", np.zeros(0, np.int64))
+        c, t = self._pending["K3GNDisplay"].columns, self._pending["K3GNDisplay"].t()
         idx = _last_before(t, ends)
         has = idx >= 0
         safe = np.clip(idx, 0, max(t.size - 1, 0))
@@ -278,7 +272,7 @@ class WindowAccumulator:
             )
             ok = np.asarray(c["CommsStatus"]) == 0
             out["k3gn_display"] = np.where(has, display[safe], np.nan)
-            out["k3gn_ok"] = has & ok[safe] & (t[safe] >= starts - 5 * self.cal.period_ns)
+            out["k3gn_ok"] = has & ok[safe] & (t[safe] >= starts - _K3GN_FRESH_WINDOWS * self.cal.period_ns)
         else:
             out["k3gn_display"], out["k3gn_ok"] = np.full(ends.size, np.nan), np.zeros(ends.size, bool)
         return out
@@ -314,9 +308,7 @@ class WindowAccumulator:
 
         t_sum = np.zeros(n_new)
         t_n = np.zeros(n_new, np.int64)
-        flags = {
-            k: np.zeros(n_new, bool) for k in ("bridge_overrange", "bridge_excitation", "bridge_shunt_cal")
-        }
+        flags = {k: np.zeros(n_new, bool) for k, _ in _BRIDGE_FLAGS}
         for j in range(g):
             idx = sel - j
             ok = idx >= 0
@@ -325,11 +317,7 @@ class WindowAccumulator:
             t_n += np.where(ok, full["torque_n"][ii], 0)
             for k in flags:
                 flags[k] |= ok & full[k][ii]
-        force_valid = (
-            (t_n > 0)
-            & has_back
-            & ~(flags["bridge_overrange"] | flags["bridge_excitation"] | flags["bridge_shunt_cal"])
-        )
+        force_valid = (t_n > 0) & has_back & ~np.logical_or.reduce(list(flags.values()))
         with np.errstate(invalid="ignore", divide="ignore"):
             torque = np.where(force_valid, t_sum / np.maximum(t_n, 1), np.nan)
         force = torque * cal.driven_wheels / cal.rolling_radius_m
