@@ -52,6 +52,9 @@ def _signal_names(reading_type: type) -> tuple[tuple[str, str], ...]:
     return tuple((name, "".join(part.capitalize() for part in name.split("_"))) for name in names)
 
 
+_FORCE, _SLIP, _STEPS = range(3)  # columns of a TruthWindows row
+
+
 @dataclass
 class TruthWindows:
     """Truth averaged per logger window (for the run summary's ``truth``; never sent on the bus)."""
@@ -61,25 +64,30 @@ class TruthWindows:
     sums: dict[int, list[float]]
 
     def add(self, truth: Truth) -> None:
+        """Fold one physics step into the window it ends in (a Rig ``on_truth`` callback)."""
         end = ((self.epoch_ns + truth.t_ns) // self.period_ns + 1) * self.period_ns
-        row = self.sums.setdefault(end, [0.0, 0.0, 0.0, 0])
-        row[0] += truth.tractive_force_n
-        row[1] += truth.speed_true_mps
-        row[2] += truth.slip if np.isfinite(truth.slip) else 0.0
-        row[3] += 1
+        row = self.sums.setdefault(end, [0.0, 0.0, 0])
+        row[_FORCE] += truth.tractive_force_n
+        row[_SLIP] += truth.slip if np.isfinite(truth.slip) else 0.0
+        row[_STEPS] += 1
 
-    def means(self, window_ends: list[int], gate: int) -> tuple[float, float]:
-        """Mean truth tractive force [N] and slip over the gates ending at ``window_ends``."""
+    def mean_force_n(self, window_ends: list[int], gate: int) -> float:
+        """Mean truth tractive force [N] over the gates ending at ``window_ends``."""
+        return self._mean(window_ends, gate, _FORCE)
+
+    def mean_slip(self, window_ends: list[int], gate: int) -> float:
+        """Mean truth slip [-] over the gates ending at ``window_ends``."""
+        return self._mean(window_ends, gate, _SLIP)
+
+    def _mean(self, window_ends: list[int], gate: int, column: int) -> float:
         if not window_ends:
-            return float("nan"), float("nan")
-        forces, slips = [], []
+            return float("nan")
+        means = []
         for end in window_ends:
             rows = [self.sums.get(end - j * self.period_ns) for j in range(gate)]
             rows = [r for r in rows if r]
-            n = sum(r[3] for r in rows)
-            forces.append(sum(r[0] for r in rows) / n)
-            slips.append(sum(r[2] for r in rows) / n)
-        return float(np.mean(forces)), float(np.mean(slips))
+            means.append(sum(r[column] for r in rows) / sum(r[_STEPS] for r in rows))
+        return float(np.mean(means))
 
 
 class Rig:
@@ -96,7 +104,6 @@ class Rig:
         publisher: Publisher,
         *,
         protocol: str = "compoway",
-        truth_windows: TruthWindows | None = None,
         on_truth: Callable[[Truth], None] | None = None,
         serve_gateway: bool = True,
     ) -> None:
@@ -119,7 +126,6 @@ class Rig:
             cycles = {k: v for k, v in schedule.cycle_ns.items() if k not in GATEWAY_MESSAGES}
             schedule = Schedule(cycles, schedule.step_ns)
         self.schedule = schedule
-        self.truth_windows = truth_windows
         self.on_truth = on_truth
         self._instruments = {"torque": self.torque, "radar": self.radar, "pickup": self.pickup}
         self._faults = self._fault_timeline()
@@ -171,8 +177,6 @@ class Rig:
             instrument.update(t, truth)
         self.conditioner.update(t, self.radar.frequency_hz)
         self.meter.update(t, self.conditioner.output)
-        if self.truth_windows is not None:
-            self.truth_windows.add(truth)
         if self.on_truth is not None:
             self.on_truth(truth)
         for name in self.schedule.due(t):

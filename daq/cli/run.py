@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     truth = TruthWindows(calibration.period_ns, epoch_ns, {})
     try:  # the rig checks the scenario's faults before a recording is opened
         publisher = Publisher(sender, realtime=args.realtime, epoch_ns=epoch_ns)
-        rig = Rig(scenario, publisher, protocol=args.protocol, truth_windows=truth)
+        rig = Rig(scenario, publisher, protocol=args.protocol, on_truth=truth.add)
         metadata = recording_metadata(calibration, site, scenario)
         sinks = open_sinks(
             args, record_path, metadata, scenario_toml(scenario), channel="virtual", live=False
@@ -94,8 +94,8 @@ def run(args: argparse.Namespace) -> int:
             receiver_bus.shutdown()
     if failure:
         raise failure[0]
-    force_n, _ = truth.means(pipeline.summary.force_windows, calibration.gate_windows)
-    _, slip = truth.means(pipeline.summary.slip_windows, calibration.gate_windows)
+    force_n = truth.mean_force_n(pipeline.summary.force_windows, calibration.gate_windows)
+    slip = truth.mean_slip(pipeline.summary.slip_windows, calibration.gate_windows)
     summary["truth"] = {
         "tractive_force_kn_mean": round(force_n / 1e3, 4),
         "slip_mean": round(slip, 5),
