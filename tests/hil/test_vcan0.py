@@ -148,18 +148,16 @@ def settle(logger: Cli, expected: int, timeout_s: float = 30.0) -> None:
     time.sleep(min(timeout_s, 1.0 + expected / 1000))
 
 
-@pytest.fixture(scope="module")
-def fast_run(tmp_path_factory):
-    """The emulator with --fast for 2 simulated s into a logger and ``candump -L``."""
-    folder = tmp_path_factory.mktemp("fast")
-    dump_path = SHM / "lgp30-hil-fast.log"
+def emulate_into_logger_and_candump(folder: Path, dump_path: Path, pace: str) -> tuple[int, dict, Cli]:
+    """``lgp30 emulate PACE --duration 2`` on vcan0 into a logger and ``candump -L`` (to ``dump_path``);
+    returns the frames the emulator sent, the logger's summary and the emulator."""
     logger = start_logger(folder)
     with open(dump_path, "w") as dump_file:
         dump = subprocess.Popen(["candump", "-L", "-r", str(32 << 20), CHANNEL], stdout=dump_file)
         try:
             time.sleep(0.5)
             emulator = Cli(
-                folder, "emulate", "emulate", "-i", "socketcan", "-c", CHANNEL, "--fast", "--duration", "2"
+                folder, "emulate", "emulate", "-i", "socketcan", "-c", CHANNEL, pace, "--duration", "2"
             )
             assert emulator.wait(120) == 0, emulator.stderr()
             sent = frames_sent(emulator)
@@ -167,7 +165,14 @@ def fast_run(tmp_path_factory):
         finally:
             dump.send_signal(signal.SIGINT)
             dump.wait(10)
-    summary = logger_summary(logger)
+    return sent, logger_summary(logger), emulator
+
+
+@pytest.fixture(scope="module")
+def fast_run(tmp_path_factory):
+    """The emulator with --fast for 2 simulated s into a logger and ``candump -L``."""
+    dump_path = SHM / "lgp30-hil-fast.log"
+    sent, summary, _ = emulate_into_logger_and_candump(tmp_path_factory.mktemp("fast"), dump_path, "--fast")
     yield sent, summary, dump_path
     dump_path.unlink()
 
@@ -356,30 +361,7 @@ def test_realtime_cycle_times_reported(tmp_path, capsys):
     The cycle-time errors are reported, not asserted: under TCG the rig cannot keep real time.
     """
     dump_path = SHM / "lgp30-hil-rt.log"
-    logger = start_logger(tmp_path)
-    with open(dump_path, "w") as dump_file:
-        dump = subprocess.Popen(["candump", "-L", "-r", str(32 << 20), CHANNEL], stdout=dump_file)
-        try:
-            time.sleep(0.5)
-            emulator = Cli(
-                tmp_path,
-                "emulate",
-                "emulate",
-                "-i",
-                "socketcan",
-                "-c",
-                CHANNEL,
-                "--realtime",
-                "--duration",
-                "2",
-            )
-            assert emulator.wait(120) == 0, emulator.stderr()
-        finally:
-            dump.send_signal(signal.SIGINT)
-            dump.wait(10)
-    sent = frames_sent(emulator)
-    settle(logger, sent)
-    summary = logger_summary(logger)
+    sent, summary, emulator = emulate_into_logger_and_candump(tmp_path, dump_path, "--realtime")
     assert summary["frames_received"] == sent
     frames = candump_frames(dump_path)
     dump_path.unlink()
