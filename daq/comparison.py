@@ -63,7 +63,6 @@ class ModelComparison:
         self.site = site
         self.reading = reading or Reading()
         tyre = tyre_contact(site.inflation_reduction, site.load_n / 4.0)
-        self.tyre = tyre
         self.contact: Contact = contact_geometry(site.load_n, tyre.deflection_m, tyre.width_m, self.reading)
         self.profile = TerrainProfile.draw(site.condition, site.survey_seed, length_m=site.path_length_m)
         self.critical_sinkage_m = critical_sinkage_m

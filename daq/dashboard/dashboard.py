@@ -22,8 +22,6 @@ from daq.records import FAULT_BITS, VERDICTS, BusStatistics, WindowBatch
 from model import parameters
 from model.errors import ParameterError
 
-#: Modes of :class:`Dashboard` (and of the ``--rerun`` option).
-
 #: Levels accepted by :meth:`Dashboard.log_event` (those of ``rr.TextLogLevel``).
 LEVELS = ("TRACE", "DEBUG", "INFO", "WARN", "ERROR", "CRITICAL")
 

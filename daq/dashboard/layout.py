@@ -29,7 +29,6 @@ FAULTS = "/faults"
 BUS_RATE = "/bus/rate"
 BUS_LOAD = "/bus/load"
 EVENTS = "/events"
-SIGNALS = "/signals"
 
 Rgb = tuple[int, int, int]
 

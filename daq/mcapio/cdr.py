@@ -34,7 +34,6 @@ MESSAGE_PREFIX = 31
 #: where the CDR body starts in a Message record
 BODY_START = MESSAGE_PREFIX + 4
 CDR_LE = (0, 1, 0, 0)
-CDR_BE = (0, 0, 0, 0)
 #: suffix of the pseudo-field holding a string's length
 LENGTH_SUFFIX = "#length"
 

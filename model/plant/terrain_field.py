@@ -79,7 +79,6 @@ class TerrainField:
         seed: int,
     ) -> None:
         f = spec.terrain_field
-        self.profile = profile
         self.cell_m = f.cell_m
         self.x0_m = -f.margin_m
         n = math.ceil((length_m + 2.0 * f.margin_m) / f.cell_m) + 1

@@ -2,7 +2,8 @@
 
 End codes (2 characters, frame level), detection priority on the K3HB:
 ``FRAMING > PARITY > OVERRUN > FRAME_TOO_LONG > BCC > SUB_ADDRESS > FORMAT > COMMAND``.
-Response codes (4 characters, service level), priority in :data:`RESPONSE_PRIORITY`.
+Response codes (4 characters, service level): their detection priority (instruments.md 1.9) is the
+order of the checks in :class:`sensors.k3gn.core.K3GNServices`.
 """
 
 from __future__ import annotations
@@ -43,19 +44,3 @@ class ResponseCode(StrEnum):
     PARAMETER = "1100"
     READ_ONLY = "3003"
     OPERATION = "2203"
-
-
-#: response codes in error-detection priority (first detected wins)
-RESPONSE_PRIORITY = (
-    ResponseCode.UNSUPPORTED,
-    ResponseCode.TOO_LONG,
-    ResponseCode.TOO_SHORT,
-    ResponseCode.AREA_TYPE,
-    ResponseCode.START_ADDRESS,
-    ResponseCode.END_ADDRESS,
-    ResponseCode.COUNT_MISMATCH,
-    ResponseCode.RESPONSE_TOO_LONG,
-    ResponseCode.PARAMETER,
-    ResponseCode.READ_ONLY,
-    ResponseCode.OPERATION,
-)
