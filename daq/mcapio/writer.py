@@ -131,7 +131,6 @@ class Recorder:
         self._channel_records: list[bytes] = []
         self._streams: dict[tuple[str, tuple[bytes, ...]], _Stream] = {}
         self._channel_ids: dict[str, int] = {}
-        self._sequences: dict[int, int] = {}
         self._stats = rec.Statistics()
         self._chunk_indexes: list[rec.ChunkIndex] = []
         self._attachment_indexes: list[bytes] = []
@@ -356,9 +355,9 @@ class Recorder:
         n = len(t_ns)
         if n == 0:
             return
-        first = self._sequences.get(stream.channel_id, 0)
+        counts = self._stats.channel_message_counts
+        first = counts.get(stream.channel_id, 0)
         sequence = (first + np.arange(n, dtype=np.uint64)) & np.uint64(0xFFFFFFFF)
-        self._sequences[stream.channel_id] = first + n
         block = encode_records(stream.leaves, columns, stream.strings, stream.channel_id, sequence, t_ns)
         chunk = self._open[stream.lane]
         if not chunk.blocks:
@@ -370,8 +369,7 @@ class Recorder:
         chunk.size += block.size
         chunk.start = min(chunk.start, int(t_ns.min()))
         chunk.end = max(chunk.end, int(t_ns.max()))
-        counts = self._stats.channel_message_counts
-        counts[stream.channel_id] = counts.get(stream.channel_id, 0) + n
+        counts[stream.channel_id] = first + n
 
     def _append_decoded(
         self,
