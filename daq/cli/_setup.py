@@ -6,7 +6,6 @@ import argparse
 import json
 from pathlib import Path
 
-from daq import __version__
 from daq.calibration import Calibration, load_calibration
 from daq.comparison import ModelComparison, SiteSetup
 from model.scenario import Scenario, load_scenario
@@ -64,12 +63,8 @@ def comparison_for(site: SiteSetup) -> ModelComparison:
 
 
 def recording_metadata(calibration: Calibration, site: SiteSetup, scenario: Scenario | None) -> dict:
-    """Metadata records of a recording: calibration, site, scenario and software."""
-    meta = {
-        "calibration": calibration.as_metadata(),
-        "site": site.as_metadata(),
-        "lgp30": {"version": __version__},
-    }
+    """Metadata records of a recording: calibration, site and scenario (the Recorder adds the software)."""
+    meta = {"calibration": calibration.as_metadata(), "site": site.as_metadata()}
     if scenario is not None:
         meta["scenario"] = {"name": scenario.name, "seed": str(scenario.seed)}
     return meta
