@@ -12,6 +12,7 @@ rig encodes and sends them.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import termios
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -174,16 +175,7 @@ class K3GNGateway:
         self._failures += 1
         if self._failures >= self.stale_after_polls:
             status = CommsStatus.STALE
-        held = self._last
-        return K3GNReading(
-            held.present_value,
-            held.decimal_point,
-            held.comp_h,
-            held.comp_pass,
-            held.comp_l,
-            int(status),
-            held.meter_status,
-        )
+        return dataclasses.replace(self._last, comms_status=int(status))
 
     def _read_meter(self) -> K3GNReading:
         if self._decimal_point is None:
