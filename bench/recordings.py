@@ -48,24 +48,21 @@ def source_recording() -> Path:
     return path
 
 
-def _concat(batches: list, kind: type) -> FrameBatch | WindowBatch:
-    names = kind.__dataclass_fields__
-    return kind(**{n: np.concatenate([getattr(b, n) for b in batches]) for n in names})
-
-
 def load_source(path: Path) -> SourceRun:
     """Read the whole source recording into memory (it is small: ~10^5 frames)."""
     with RecordingReader(path) as reader:
-        frames = _concat(list(reader.iter_frames()), FrameBatch)
-        windows = _concat(list(reader.iter_windows()), WindowBatch)
+        frames = FrameBatch.concat(list(reader.iter_frames()))
+        windows = WindowBatch.concat(list(reader.iter_windows()))
         metadata = {k: v for k, v in reader.metadata.items() if k != "lgp30"}
     span = int(frames.t_ns[-1] - frames.t_ns[0]) + NS_PER_S // 1000
     return SourceRun(frames, windows, metadata, span)
 
 
-def _shifted(batch: FrameBatch | WindowBatch, rows: slice, offset_ns: int) -> FrameBatch | WindowBatch:
-    parts = {name: getattr(batch, name)[rows] for name in type(batch).__dataclass_fields__}
-    return replace(batch, **{**parts, "t_ns": parts["t_ns"] + np.int64(offset_ns)})
+def _shifted(
+    batch: FrameBatch | WindowBatch, start: int, stop: int, offset_ns: int
+) -> FrameBatch | WindowBatch:
+    part = batch.slice(start, stop)
+    return replace(part, t_ns=part.t_ns + np.int64(offset_ns))
 
 
 def tiled_recording(source: SourceRun, n_frames: int) -> Path:
@@ -83,8 +80,8 @@ def tiled_recording(source: SourceRun, n_frames: int) -> Path:
         for tile in range(-(-n_frames // len(frames))):
             offset = tile * source.span_ns
             for f0, f1, w0, w1 in seconds:
-                recorder.write_frames(_shifted(frames, slice(f0, f1), offset))
+                recorder.write_frames(_shifted(frames, f0, f1, offset))
                 if w1 > w0:
-                    recorder.write_windows(_shifted(windows, slice(w0, w1), offset))
+                    recorder.write_windows(_shifted(windows, w0, w1, offset))
     partial.rename(path)
     return path
