@@ -113,9 +113,18 @@ class RecordingReader:
 
     @property
     def channels(self) -> list[str]:
-        """The raw ``/can/*`` topics (``can_msgs/msg/Frame``)."""
+        """The raw ``/can/*`` topics (``can_msgs/msg/Frame``).
+
+        Taken from the top-level Schema and Channel records (ours are all there) without reading a
+        chunk; only a file with no Frame channel at top level gets a full pass that reads every chunk.
+        """
         if not self._channels:
-            self.report  # noqa: B018 - a pass registers the channels found in the file
+            report = ReadReport()
+            for opcode, offset, content in self._top_level(report, {rec.SCHEMA, rec.CHANNEL}):
+                if content is not None:
+                    self._register(opcode, content, offset, report)
+        if not any(self._is_frame(c.id) for c in self._channels.values()):
+            self.report  # noqa: B018 - a pass registers the channels found inside chunks
         return [c.topic for c in self._channels.values() if self._is_frame(c.id)]
 
     @property
