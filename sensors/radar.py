@@ -93,6 +93,7 @@ class DopplerRadar:
 
     def __init__(self, params: RadarParams, rng: np.random.Generator) -> None:
         self.params = params
+        self._scale = params.scale  # fixed for the run; update() needs it every step
         noise_rng, jitter_rng, self._dropout_rng = rng.spawn(3)
         self._speed_error = OrnsteinUhlenbeck(
             params.speed_noise_rms, params.speed_noise_correlation_time_s, NormalStream(noise_rng)
@@ -122,14 +123,14 @@ class DopplerRadar:
             self._dropout_end_ns = t_ns
             step_start_ns = t_ns
             dphase = 0.0
-            factor = p.scale * (1.0 + self._speed_error.value)
+            factor = self._scale * (1.0 + self._speed_error.value)
         else:
             if t_ns <= self._last_ns:
                 raise ParameterError(
                     f"radar update t_ns = {t_ns}: not after the previous step {self._last_ns}"
                 )
             step_start_ns = self._last_ns
-            factor = p.scale * (1.0 + self._speed_error.step((t_ns - self._last_ns) * 1e-9))
+            factor = self._scale * (1.0 + self._speed_error.step((t_ns - self._last_ns) * 1e-9))
             dphase = abs(truth.position_m - self._last_position_m) * p.pulses_per_m * factor
         speed = abs(truth.speed_true_mps)
         self._locked = (

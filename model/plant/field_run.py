@@ -128,7 +128,7 @@ class FieldRun:
         radius = float(self.contact.rolling_radius_m)
         weight = self.scenario.load_n
         v, omega = self.speed_mps, self.omega_radps
-        cell = terrain.index(self.position_m)
+        cell = self._cell
 
         target = soil.sinkage_target(terrain.z_static[cell], v, self._slip, spec.soil)
         rate = 1.0 / spec.soil.sinkage_time_s + abs(v) / spec.soil.sinkage_relax_length_m
@@ -191,7 +191,8 @@ class FieldRun:
         )
 
     def _leave_cell(self, cell: int) -> None:
-        new_cell = self.terrain.index(self.position_m)
+        """Move to the cell of the new position; the rut left behind keeps the deepest sinkage."""
+        new_cell = self._cell = self.terrain.index(self.position_m)
         if new_cell != cell:
             rut = self.terrain.rut
             rut[cell] = max(rut[cell], self.sinkage_m)
