@@ -19,6 +19,7 @@ import numpy as np
 
 from model.errors import ParameterError
 from sensors.config import bounded, check_bounds, load_params
+from sensors.faults import switch_fault
 from sensors.noise import NormalStream
 from sensors.pulses import PhaseEdges, PulseInput
 
@@ -105,9 +106,7 @@ class WheelPickup:
 
     def inject(self, fault: str, active: bool) -> None:
         """Switch ``fault`` (one of :data:`FAULTS`) on or off."""
-        if fault not in FAULTS:
-            raise ParameterError(f"pickup fault {fault!r}: unknown (expected one of {', '.join(FAULTS)})")
-        (self._faults.add if active else self._faults.discard)(fault)
+        switch_fault(self._faults, fault, active, FAULTS, "pickup")
 
     def update(self, t_ns: int, truth: Truth) -> None:
         """Advance to ``t_ns``: comparator state from the amplitude, then the tooth edges passed."""

@@ -27,6 +27,7 @@ import numpy as np
 
 from model.errors import ParameterError
 from sensors.config import bounded, check_bounds, load_params
+from sensors.faults import switch_fault
 from sensors.noise import NormalStream, OrnsteinUhlenbeck
 
 if TYPE_CHECKING:
@@ -243,9 +244,7 @@ class TorqueTransducer:
 
     def inject(self, fault: str, active: bool) -> None:
         """Switch ``fault`` (one of :data:`FAULTS`) on or off."""
-        if fault not in FAULTS:
-            raise ParameterError(f"torque fault {fault!r}: unknown (expected one of {', '.join(FAULTS)})")
-        (self._faults.add if active else self._faults.discard)(fault)
+        switch_fault(self._faults, fault, active, FAULTS, "torque")
 
     def shunt_cal(self, active: bool) -> None:
         """Switch the shunt-calibration resistor across one bridge arm (Vout/Vex += R / (2R + 4Rs))."""

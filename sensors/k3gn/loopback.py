@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 import serial
 
-from model.errors import ParameterError
+from sensors.faults import switch_fault
 from sensors.k3gn.codes import EndCode
 from sensors.k3gn.core import ProtocolServer
 
@@ -39,12 +39,7 @@ class LoopbackPort:
 
     def inject(self, fault: str, active: bool) -> None:
         """Switch a fault on or off (see the module docstring)."""
-        if fault not in FAULTS:
-            raise ParameterError(f"loopback: fault = {fault!r} (expected one of {', '.join(FAULTS)})")
-        if active:
-            self._faults.add(fault)
-        else:
-            self._faults.discard(fault)
+        switch_fault(self._faults, fault, active, FAULTS, "k3gn port")
 
     def _check(self) -> None:
         if "vanish" in self._faults:

@@ -21,6 +21,7 @@ import math
 from typing import NamedTuple
 
 from model.errors import ParameterError
+from sensors.faults import switch_fault
 from sensors.k3gn.config import K3GNConfig
 
 FAULTS = ("offline", "input_open")
@@ -140,12 +141,7 @@ class K3GNMeter:
     # --- faults ---------------------------------------------------------------------------------
     def inject(self, fault: str, active: bool) -> None:
         """Switch a fault on or off: ``"offline"`` or ``"input_open"``."""
-        if fault not in FAULTS:
-            raise ParameterError(f"k3gn meter: fault = {fault!r} (expected one of {', '.join(FAULTS)})")
-        if active:
-            self._faults.add(fault)
-        else:
-            self._faults.discard(fault)
+        switch_fault(self._faults, fault, active, FAULTS, "k3gn meter")
 
     @property
     def online(self) -> bool:
