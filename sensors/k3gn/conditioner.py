@@ -43,19 +43,19 @@ class FrequencyConditioner:
 
         The first call starts the output settled at ``frequency_hz``.
         """
+        dt_s = 0.0
         if self._last_t_ns is not None:
             dt_s = (t_ns - self._last_t_ns) * 1e-9
             if dt_s < 0:
                 raise ParameterError(f"conditioner: t_ns = {t_ns} is before the previous {self._last_t_ns}")
-            tau = self.config.time_constant_s
-            weight = 1.0 if tau == 0.0 else -math.expm1(-dt_s / tau)
-            self._output += (self._target - self._output) * weight
-        else:
-            self._output = self.static_output(frequency_hz)
+        target = self.static_output(frequency_hz)
+        tau = self.config.time_constant_s
+        if self._last_t_ns is None or tau == 0.0:  # settled at once
+            self._output = target
+        else:  # first-order lag towards the frequency held since the previous call
+            self._output += (self._target - self._output) * -math.expm1(-dt_s / tau)
         self._last_t_ns = t_ns
-        self._target = self.static_output(frequency_hz)
-        if self.config.time_constant_s == 0.0:
-            self._output = self._target
+        self._target = target
 
     @property
     def output(self) -> float:
