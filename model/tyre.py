@@ -22,7 +22,7 @@ from functools import cache
 
 import numpy as np
 
-from model import parameters
+from model import kinematics, parameters
 from model.errors import ParameterError
 from model.tomlfile import read_packaged_toml
 
@@ -67,9 +67,8 @@ def _out(value: np.ndarray) -> np.ndarray | float:
 
 
 def contact_length(deflection_m: np.ndarray | float, diameter_m: float) -> np.ndarray | float:
-    """P2 Eq 11: H = 2 sqrt(delta (D - delta)) [m] for deflection delta [m] and diameter D [m]."""
-    delta = np.asarray(deflection_m, dtype=float)
-    return _out(2.0 * np.sqrt(delta * (diameter_m - delta)))
+    """P2 Eq 11 (:func:`model.kinematics.contact_length`), a float for a scalar deflection [m]."""
+    return _out(kinematics.contact_length(deflection_m, diameter_m))
 
 
 def tyre_pressure(inflation_reduction: np.ndarray | float, law: TyreLaw | None = None) -> np.ndarray | float:
