@@ -19,6 +19,12 @@ G_N_PER_KG = 9.80665
 TERRAIN_CONDITIONS = ("undrained", "drained")
 
 
+def json_value(value: np.ndarray | float) -> float | list[float]:
+    """A scalar or an array as a JSON value: a float, or a (nested) list of floats."""
+    arr = np.asarray(value, dtype=float)
+    return float(arr) if arr.ndim == 0 else arr.tolist()
+
+
 @dataclass(frozen=True)
 class TerrainProperties:
     """Peat properties at one or more points (scalars or equal-shape arrays), SI units.
@@ -38,17 +44,13 @@ class TerrainProperties:
     def as_dict(self) -> dict[str, float | list[float]]:
         """The properties with unit-suffixed names (for JSON output)."""
 
-        def out(v: np.ndarray | float) -> float | list[float]:
-            arr = np.asarray(v, dtype=float)
-            return float(arr) if arr.ndim == 0 else arr.tolist()
-
         return {
-            "k_p_n_m3": out(self.k_p),
-            "m_m_n_m3": out(self.m_m),
-            "c_pa": out(self.c),
-            "phi_rad": out(self.phi),
-            "K_w_m": out(self.K_w),
-            "gamma_n_m3": out(self.gamma),
+            "k_p_n_m3": json_value(self.k_p),
+            "m_m_n_m3": json_value(self.m_m),
+            "c_pa": json_value(self.c),
+            "phi_rad": json_value(self.phi),
+            "K_w_m": json_value(self.K_w),
+            "gamma_n_m3": json_value(self.gamma),
         }
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from model.parameters import TerrainProperties, limits, terrain_statistics
+from model.parameters import TerrainProperties, json_value, limits, terrain_statistics
 from model.predict import Contact, Prediction, contact_geometry, mobility, predict
 from model.reading import PRIMARY, Reading
 from model.terrain import TerrainProfile
@@ -28,21 +28,18 @@ SCALAR_RESULTS = (
 )
 
 
-def _out(a: np.ndarray) -> float | list[float]:
-    a = np.asarray(a, dtype=float)
-    return float(a) if a.ndim == 0 else a.tolist()
-
-
 def evaluate(slips: np.ndarray, terrain: TerrainProperties, contact: Contact, reading: Reading) -> dict:
     """Results at each slip (first axis) and terrain point (remaining axes), JSON-ready."""
     slips = np.asarray(slips, dtype=float)
     grid = slips.reshape(slips.shape + (1,) * np.ndim(terrain.k_p))
     pred: Prediction = predict(grid, terrain, contact, reading)
     verdicts = mobility(pred, pred.kinematic_slip, limits(), reading.critical_sinkage_m)
-    results = {name: _out(getattr(pred, name)[0]) for name in SCALAR_RESULTS}
-    results["tractive_force_n"] = {f"{s:g}": _out(pred.tractive_force_n[k]) for k, s in enumerate(slips)}
+    results = {name: json_value(getattr(pred, name)[0]) for name in SCALAR_RESULTS}
+    results["tractive_force_n"] = {
+        f"{s:g}": json_value(pred.tractive_force_n[k]) for k, s in enumerate(slips)
+    }
     results["tractive_force_pct_weight"] = {
-        f"{s:g}": _out(100.0 * pred.tractive_force_n[k] / contact.load_n) for k, s in enumerate(slips)
+        f"{s:g}": json_value(100.0 * pred.tractive_force_n[k] / contact.load_n) for k, s in enumerate(slips)
     }
     results["verdict"] = {f"{s:g}": verdicts.verdict[k].tolist() for k, s in enumerate(slips)}
     results["checks"] = {
