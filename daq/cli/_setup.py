@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 from daq.calibration import Calibration, load_calibration
@@ -56,6 +57,33 @@ def calibration_for(site: SiteSetup, path: str | None) -> Calibration:
     """The calibration file, with the rolling radius from the tyre setting when the file leaves it 0."""
     radius = tyre_contact(site.inflation_reduction, site.load_n / 4.0).rolling_radius_m
     return load_calibration(path, rolling_radius_m=float(radius))
+
+
+@dataclass(frozen=True)
+class RunSetup:
+    """What ``run`` and ``log`` set the logger up with: the scenario, what the logger is told of it,
+    the calibration, and where to record (None: ``--no-record``)."""
+
+    scenario: Scenario
+    site: SiteSetup
+    calibration: Calibration
+    record_path: Path | None
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace, record_prefix: str = "") -> RunSetup:
+        """From the scenario, calibration and record options; the default recording is
+        ``runs/<record_prefix><scenario>-<time>.mcap``."""
+        scenario = scenario_from_args(args)
+        site = site_of(scenario)
+        record = args.record or default_record_path(record_prefix + scenario.name)
+        return cls(
+            scenario, site, calibration_for(site, args.calibration), None if args.no_record else record
+        )
+
+    @property
+    def recording(self) -> str | None:
+        """The recording's path for the summary."""
+        return None if self.record_path is None else str(self.record_path)
 
 
 def comparison_for(site: SiteSetup) -> ModelComparison:

@@ -7,9 +7,10 @@ import time
 from pathlib import Path
 
 import bridge.dbc
+from daq.cli._setup import RunSetup, comparison_for, recording_metadata, scenario_toml
 from daq.dashboard import dashboard_from_args, parse_rerun_option
 from daq.mcapio import Recorder
-from daq.pipeline import Sink
+from daq.pipeline import Pipeline, Sink
 from daq.sinks import DashboardSink, RecorderSink
 
 DBC_FILE = Path(bridge.dbc.__file__).with_name(bridge.dbc.DBC_RESOURCE)
@@ -58,3 +59,13 @@ def open_sinks(
     if mode != "off":  # no dashboard, no rerun import
         sinks.append(DashboardSink(dashboard_from_args(args, default_rrd)))
     return sinks
+
+
+def open_pipeline(args: argparse.Namespace, setup: RunSetup, *, channel: str, live: bool) -> Pipeline:
+    """The logger of ``run`` and ``log``: the sinks of :func:`open_sinks` (the recording with the
+    calibration, site and scenario) and the model comparison for the scenario's site."""
+    metadata = recording_metadata(setup.calibration, setup.site, setup.scenario)
+    sinks = open_sinks(
+        args, setup.record_path, metadata, scenario_toml(setup.scenario), channel=channel, live=live
+    )
+    return Pipeline(setup.calibration, comparison_for(setup.site), sinks)

@@ -16,20 +16,13 @@ import can
 from bridge.bus import bus_error
 from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.cli._setup import (
+    RunSetup,
     add_scenario_arguments,
-    calibration_for,
-    comparison_for,
-    default_record_path,
     print_summary,
-    recording_metadata,
-    scenario_from_args,
-    scenario_toml,
-    site_of,
 )
-from daq.cli._sinks import add_record_arguments, open_sinks
+from daq.cli._sinks import add_record_arguments, open_pipeline
 from daq.dashboard import add_rerun_arguments
 from daq.live import checked_bus, log_bus, reconnect_summary, stop_on_signals
-from daq.pipeline import Pipeline
 from model.errors import ParameterError
 
 NAME = "log"
@@ -63,21 +56,14 @@ def _event(line: str) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.duration is not None and not args.duration > 0:
         raise ParameterError(f"--duration must be > 0 s, got {args.duration}")
-    scenario = scenario_from_args(args)
-    site = site_of(scenario)
-    calibration = calibration_for(site, args.calibration)
-    record_path = None if args.no_record else (args.record or default_record_path(f"log-{scenario.name}"))
+    setup = RunSetup.from_args(args, record_prefix="log-")
     bus = _open(args)
     interface = _interface(args)
     channel = str(args.channel or interface)
-    metadata = recording_metadata(calibration, site, scenario)
     stop = threading.Event()
     try:
         with stop_on_signals(stop):  # from here a SIGINT/SIGTERM stops cleanly, even during set-up
-            sinks = open_sinks(
-                args, record_path, metadata, scenario_toml(scenario), channel=channel, live=True
-            )
-            pipeline = Pipeline(calibration, comparison_for(site), sinks)
+            pipeline = open_pipeline(args, setup, channel=channel, live=True)
             _event(f"logging {interface} channel {channel!r}")  # ready: the receive loop starts now
             try:
                 receiver = log_bus(
@@ -90,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
                 )
                 bus = receiver.bus
             finally:
-                summary = pipeline.finish(None if record_path is None else str(record_path))
+                summary = pipeline.finish(setup.recording)
     finally:
         bus.shutdown()
     summary.update(reconnect_summary(receiver))

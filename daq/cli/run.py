@@ -11,21 +11,14 @@ from bridge.bus import open_bus
 from bridge.publisher import Publisher
 from bridge.rig import Rig, TruthWindows
 from daq.cli._setup import (
+    RunSetup,
     add_pace_arguments,
     add_scenario_arguments,
-    calibration_for,
-    comparison_for,
-    default_record_path,
     print_summary,
-    recording_metadata,
-    scenario_from_args,
-    scenario_toml,
-    site_of,
 )
-from daq.cli._sinks import add_record_arguments, open_sinks
+from daq.cli._sinks import add_record_arguments, open_pipeline
 from daq.dashboard import add_rerun_arguments
 from daq.live import log_bus, stop_on_signals
-from daq.pipeline import Pipeline
 
 NAME = "run"
 HELP = "run the emulated rig and the logger together on the embedded virtual bus (the main job)"
@@ -46,26 +39,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = scenario_from_args(args)
-    site = site_of(scenario)
-    calibration = calibration_for(site, args.calibration)
-    record_path = None if args.no_record else (args.record or default_record_path(scenario.name))
+    setup = RunSetup.from_args(args)
+    calibration = setup.calibration
     channel = f"lgp30-run-{os.getpid()}-{time.monotonic_ns()}"
     epoch_ns = time.time_ns() // 10**9 * 10**9 if args.realtime else FAST_EPOCH_NS
     sender, receiver_bus = open_bus("virtual", channel), open_bus("virtual", channel)
     truth = TruthWindows(calibration.period_ns, epoch_ns, {})
     try:  # the rig checks the scenario's faults before a recording is opened
         publisher = Publisher(sender, realtime=args.realtime, epoch_ns=epoch_ns)
-        rig = Rig(scenario, publisher, protocol=args.protocol, on_truth=truth.add)
-        metadata = recording_metadata(calibration, site, scenario)
-        sinks = open_sinks(
-            args, record_path, metadata, scenario_toml(scenario), channel="virtual", live=False
-        )
+        rig = Rig(setup.scenario, publisher, protocol=args.protocol, on_truth=truth.add)
+        pipeline = open_pipeline(args, setup, channel="virtual", live=False)
     except BaseException:
         sender.shutdown()
         receiver_bus.shutdown()
         raise
-    pipeline = Pipeline(calibration, comparison_for(site), sinks)
     stop, sent = threading.Event(), {}
     failure: list[BaseException] = []
 
@@ -88,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
         if thread.is_alive():
             thread.join()
         try:
-            summary = pipeline.finish(None if record_path is None else str(record_path))
+            summary = pipeline.finish(setup.recording)
         finally:
             sender.shutdown()
             receiver_bus.shutdown()
