@@ -18,7 +18,8 @@ from pathlib import Path
 from bench import bench_analyze, bench_emulator, bench_live, bench_model, bench_replay
 from bench.measure import machine
 
-README = Path(__file__).with_name("README.md")
+#: the files whose table (between the markers) ``--write-readme`` replaces
+READMES = (Path(__file__).with_name("README.md"), Path(__file__).parents[1] / "README.md")
 BEGIN, END = "<!-- bench:table:begin -->", "<!-- bench:table:end -->"
 
 Row = tuple[str, str, str, str, bool | None]  # id, what, measured, target, met
@@ -177,20 +178,24 @@ def table(rows: list[Row]) -> str:
     return "\n".join(lines)
 
 
-def write_readme(text: str) -> None:
-    """Replace the table between the markers of ``bench/README.md``."""
-    readme = README.read_text()
+def write_readme(text: str, path: Path) -> None:
+    """Replace the table between the markers of ``path``."""
+    readme = path.read_text()
     if BEGIN not in readme or END not in readme:
-        raise SystemExit(f"{README}: markers {BEGIN} / {END} not found")
+        raise SystemExit(f"{path}: markers {BEGIN} / {END} not found")
     head, rest = readme.split(BEGIN, 1)
-    README.write_text(f"{head}{BEGIN}\n{text}\n{END}{rest.split(END, 1)[1]}")
+    path.write_text(f"{head}{BEGIN}\n{text}\n{END}{rest.split(END, 1)[1]}")
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller inputs, fewer repeats (~2 min)")
     parser.add_argument("--only", default=",".join(BENCHES), help="benchmarks to run, e.g. P1,P3")
-    parser.add_argument("--write-readme", action="store_true", help="put the table into bench/README.md")
+    parser.add_argument(
+        "--write-readme",
+        action="store_true",
+        help="put the table into bench/README.md and README.md",
+    )
     parser.add_argument("--json", type=Path, default=None, metavar="FILE", help="write every figure here")
     args = parser.parse_args(argv)
     chosen = [name.strip().upper() for name in args.only.split(",") if name.strip()]
@@ -218,7 +223,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.json is not None:
         args.json.write_text(json.dumps({"machine": host, "results": results}, indent=1, default=str))
     if args.write_readme:
-        write_readme(text)
+        for path in READMES:
+            write_readme(text, path)
     return 0
 
 
