@@ -10,17 +10,18 @@ site survey (scenario metadata), never the plant's truth.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from daq.mobility import RunMobility
 from daq.records import VERDICTS
 from model.errors import ParameterError
 from model.parameters import limits
 from model.predict import Contact, contact_geometry, mobility, predict
 from model.reading import Reading
 from model.terrain import TerrainProfile
-from model.tyre import tyre_contact
+from model.tyre import TyreContact, tyre_contact
 
 VERDICT_CODE = {name: code for code, name in enumerate(VERDICTS)}
 
@@ -56,19 +57,47 @@ class SiteSetup:
             raise ParameterError(f"site metadata: {exc}") from None
 
 
-class ModelComparison:
-    """Model prediction, residual, running variability and verdict for windows of measurements."""
+def tyre_setting(site: SiteSetup, reading: Reading) -> TyreContact:
+    """The tyre of the live comparison: the tyre law (``model/tyre.py``, ``docs/plant.md``) at the
+    site's inflation reduction under the load of one patch, W / ``reading.n_share``."""
+    return tyre_contact(site.inflation_reduction, site.load_n / reading.n_share)
 
-    def __init__(self, site: SiteSetup, reading: Reading | None = None, critical_sinkage_m: float = 0.10):
+
+@dataclass
+class _ModelTotals:
+    """Run totals of the model's checks over the windows that have a verdict."""
+
+    windows: int = 0
+    failed: dict[str, int] = field(default_factory=lambda: dict.fromkeys(_CHECKS, 0))
+    verdicts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(VERDICTS, 0))
+    max_sinkage_m: float = float("nan")
+    max_slip: float = float("nan")
+    worst_deficit_n: float = float("nan")
+
+
+_CHECKS = ("pressure_ok", "sinkage_ok", "clearance_ok", "slip_ok", "traction_ok")
+
+
+class ModelComparison:
+    """Model prediction, residual, running variability and verdict for windows of measurements.
+
+    The model is set up as ``lgp30 model`` sets it up, from one :class:`~model.reading.Reading`: the
+    load per patch is W / ``n_share``, the critical sinkage the reading's, the contact patch
+    :func:`~model.predict.contact_geometry` of the tyre law's deflection and width
+    (:func:`tyre_setting`).
+    """
+
+    def __init__(self, site: SiteSetup, reading: Reading | None = None):
         self.site = site
         self.reading = reading or Reading()
-        tyre = tyre_contact(site.inflation_reduction, site.load_n / 4.0)
+        tyre = tyre_setting(site, self.reading)
         self.contact: Contact = contact_geometry(site.load_n, tyre.deflection_m, tyre.width_m, self.reading)
         self.profile = TerrainProfile.draw(site.condition, site.survey_seed, length_m=site.path_length_m)
-        self.critical_sinkage_m = critical_sinkage_m
+        self.critical_sinkage_m = self.reading.critical_sinkage_m
         self.limits = limits()
         self._abs_residual_sum = 0.0
         self._measured_sum = 0.0
+        self._totals = _ModelTotals()
 
     def compare(self, rows: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Model columns for measured ``rows`` (``slip``, ``tractive_force_n``, ``distance_m`` ...)."""
@@ -93,6 +122,7 @@ class ModelComparison:
             np.uint8,
         )
         verdict = np.where(usable, verdict, VERDICT_CODE["unknown"]).astype(np.uint8)
+        self._fold(usable, slip, pred, mob, verdict)
         return {
             "model_force_n": model_force,
             "residual_n": residual,
@@ -105,6 +135,74 @@ class ModelComparison:
             "pressure_ok": np.broadcast_to(mob.pressure_ok, (n,)).astype(bool),
             "slip_ok": np.where(usable, np.broadcast_to(mob.slip_ok, (n,)), False),
             "verdict": verdict,
+        }
+
+    def _fold(self, usable: np.ndarray, slip: np.ndarray, pred, mob, verdict: np.ndarray) -> None:
+        """Add the usable windows to the run totals of the checks."""
+        t = self._totals
+        if not usable.any():
+            return
+        t.windows += int(usable.sum())
+        for name in _CHECKS:
+            t.failed[name] += int(
+                np.count_nonzero(usable & ~np.broadcast_to(getattr(mob, name), usable.shape))
+            )
+        for code in verdict[usable]:
+            t.verdicts[VERDICTS[int(code)]] += 1
+        z0 = np.broadcast_to(pred.sinkage_m, usable.shape)[usable]
+        deficit = np.broadcast_to(pred.total_resistance_n - pred.tractive_force_n, usable.shape)[usable]
+        t.max_sinkage_m = float(np.fmax(t.max_sinkage_m, z0.max()))
+        t.max_slip = float(np.fmax(t.max_slip, slip[usable].max()))
+        t.worst_deficit_n = float(np.fmax(t.worst_deficit_n, deficit.max()))
+
+    def run_mobility(self) -> RunMobility:
+        """The model's verdict of the run (its most frequent window verdict) and which checks failed,
+        by how much and in how many of the windows."""
+        t = self._totals
+        known = {k: v for k, v in t.verdicts.items() if v and k != "unknown"}
+        if not known:
+            return RunMobility("unknown", ["no window with a valid slip"])
+
+        def share(name: str) -> str:
+            return f"in {100 * t.failed[name] / t.windows:.0f} % of the windows"
+
+        lim, reasons = self.limits, []
+        if t.failed["pressure_ok"]:
+            reasons.append(
+                f"ground pressure {self.contact.contact_pressure_pa / 1e3:.1f} kPa "
+                f"> {lim.critical_pressure_pa / 1e3:.0f} kPa"
+            )
+        if t.failed["sinkage_ok"]:
+            reasons.append(
+                f"sinkage {t.max_sinkage_m:.3f} m > {self.critical_sinkage_m:.2f} m critical "
+                f"{share('sinkage_ok')}"
+            )
+        if t.failed["clearance_ok"]:
+            reasons.append(
+                f"sinkage {t.max_sinkage_m:.3f} m >= ground clearance {lim.ground_clearance_m:.2f} m "
+                f"{share('clearance_ok')}"
+            )
+        if t.failed["slip_ok"]:
+            reasons.append(
+                f"slip {100 * t.max_slip:.0f} % > {100 * lim.critical_slip:.0f} % critical {share('slip_ok')}"
+            )
+        if t.failed["traction_ok"]:
+            reasons.append(
+                f"traction short of the motion resistance by up to {t.worst_deficit_n / 1e3:.1f} kN "
+                f"{share('traction_ok')}"
+            )
+        return RunMobility(max(known, key=lambda k: known[k]), reasons or ["every check passed"])
+
+    def setup(self) -> dict[str, float | int]:
+        """The model set-up of the comparison, for the summary: load per patch, the tyre law's
+        deflection and width (:func:`tyre_setting`), the contact length (Eq 11), critical sinkage."""
+        return {
+            "load_per_patch_n": self.contact.load_per_patch_n,
+            "n_patches": self.contact.n_patches,
+            "deflection_m": round(self.contact.delta, 5),
+            "width_m": round(self.contact.B, 5),
+            "contact_length_m": round(self.contact.H, 5),
+            "critical_sinkage_m": self.critical_sinkage_m,
         }
 
     @property

@@ -17,6 +17,7 @@ from bridge.counters import COUNTER_SIGNAL, CounterTracker
 from daq.busstats import BusSnapshots
 from daq.calibration import Calibration
 from daq.comparison import ModelComparison
+from daq.mobility import MeasuredMobility
 from daq.records import FAULT_BITS, BusStatistics, FrameBatch, WindowBatch
 from daq.summary import SummaryAccumulator
 from daq.windows import WindowAccumulator
@@ -76,6 +77,7 @@ class Pipeline:
         self.counters = CounterTracker.from_database()
         self.windows = WindowAccumulator(calibration)
         self.summary = SummaryAccumulator(calibration.period_s)
+        self.mobility = MeasuredMobility(calibration.period_s, comparison.site.path_length_m)
         self._events: dict[str, list[np.ndarray]] = {"error_frames": [], "frames_lost": []}
         self._snapshots = BusSnapshots()
         self._last_window_end: int | None = None
@@ -110,6 +112,7 @@ class Pipeline:
         batch = WindowBatch(
             **{k: rows[k] for k in WindowBatch.column_names() if k in rows},
             **model,
+            measured_verdict=self.mobility.classify(rows),
             faults=faults,
         )
         self.summary.add(batch)
@@ -158,6 +161,12 @@ class Pipeline:
             finally:  # a failed sink (disk full) must not leave the others open
                 for sink in self.sinks:
                     sink.close()
-        return self.summary.as_dict(
-            self.stats, self.comparison.variability_pct, recording, frames_late=self.windows.late
+        summary = self.summary.as_dict(
+            self.stats,
+            self.comparison.variability_pct,
+            recording,
+            self.mobility,
+            self.comparison.run_mobility(),
+            frames_late=self.windows.late,
         )
+        return {**summary, "model_setup": self.comparison.setup()}

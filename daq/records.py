@@ -16,7 +16,7 @@ from bridge.frames import BusStatistics, FrameBatch
 __all__ = ["FAULT_BITS", "VERDICTS", "BusStatistics", "FrameBatch", "WindowBatch"]
 
 
-#: Verdict codes of :attr:`WindowBatch.verdict`.
+#: Verdict codes of :attr:`WindowBatch.verdict` and :attr:`WindowBatch.measured_verdict`.
 VERDICTS = ("mobile", "at_risk", "immobile", "unknown")
 
 
@@ -26,7 +26,8 @@ class WindowBatch:
 
     ``*_valid`` flags are False where the value is undefined (speed below threshold, a sensor fault,
     a dropout); the value is then NaN, never a plausible number. ``faults`` is a bit set of
-    :data:`FAULT_BITS`.
+    :data:`FAULT_BITS`. ``verdict`` is the model's mobility verdict, ``measured_verdict`` the one
+    from the measurement alone (:mod:`daq.mobility`); both index :data:`VERDICTS`.
     """
 
     t_ns: np.ndarray
@@ -50,11 +51,17 @@ class WindowBatch:
     clearance_ok: np.ndarray
     pressure_ok: np.ndarray
     slip_ok: np.ndarray
-    verdict: np.ndarray  # uint8 index into VERDICTS
+    verdict: np.ndarray  # uint8 index into VERDICTS: the model's
+    measured_verdict: np.ndarray  # uint8 index into VERDICTS: the measurement's
     faults: np.ndarray  # uint32 bit set
 
     def __len__(self) -> int:
         return int(self.t_ns.shape[0])
+
+    @property
+    def agree(self) -> np.ndarray:
+        """Whether the measured and the model's verdicts are the same known verdict, per window."""
+        return (self.verdict == self.measured_verdict) & (self.verdict != VERDICTS.index("unknown"))
 
     def slice(self, start: int, stop: int) -> WindowBatch:
         """Rows ``start:stop``."""

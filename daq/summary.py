@@ -8,28 +8,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from daq.mobility import MeasuredMobility, RunMobility
 from daq.records import VERDICTS, BusStatistics, WindowBatch
 
-#: Below this true speed, with the wheel turning, a window counts as spinning in place [m/s].
-STUCK_SPEED_MPS = 0.1
-#: Spinning in place for at least this long, after the vehicle has moved, is a stuck event [s].
-STUCK_MIN_S = 1.0
-#: Without radar lock, a window counts as standing only if the last ground speed was below this [m/s].
-STUCK_APPROACH_MPS = 1.0
-#: Windows are "mobile" (counted in the means) from this true speed on [m/s].
-MOBILE_SPEED_MPS = 0.3
+#: Windows count in the means of force and slip from this true speed on [m/s].
+MOVING_SPEED_MPS = 0.3
+
+_IMMOBILE = VERDICTS.index("immobile")
 
 
 @dataclass
 class SummaryAccumulator:
     """Running totals of the windows; identical for a live run and its offline analysis.
 
-    Means of tractive force and slip are over *mobile* windows (true speed >= 0.3 m/s, not stuck,
-    value valid), as the papers exclude starting, stopping and stuck time. A stuck event is at least
-    1 s, after the vehicle first moved, of the wheel turning (theoretical speed >= 0.3 m/s) while the
-    ground speed is below 0.1 m/s, or the radar has no lock after the vehicle had slowed below 1 m/s;
-    its windows from the first second on are stuck time.
-    The verdict is the most frequent model verdict over the windows that have one.
+    Means of tractive force and slip are over the windows that move (true speed >= 0.3 m/s), are
+    not in a stand (measured verdict ``immobile``, :mod:`daq.mobility`) and have a valid value, as
+    the papers exclude starting, stopping and stuck time. Both verdicts are counted per window.
     """
 
     period_s: float
@@ -41,12 +35,8 @@ class SummaryAccumulator:
     #: end times [ns] of the windows counted in the means (compact: 8 bytes a window)
     force_windows: array = field(default_factory=lambda: array("q"))
     slip_windows: array = field(default_factory=lambda: array("q"))
-    stuck_events: int = 0
-    stuck_windows: int = 0
-    _moved: bool = False
-    _spin_windows: int = 0
-    _last_speed: float = 0.0
     verdicts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(VERDICTS, 0))
+    measured_verdicts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(VERDICTS, 0))
 
     def add(self, w: WindowBatch) -> None:
         """Fold a batch of windows into the totals."""
@@ -58,56 +48,36 @@ class SummaryAccumulator:
         finite = w.distance_m[np.isfinite(w.distance_m)]
         if finite.size:
             self.distance_m = max(self.distance_m, float(finite.max()))
+        stuck = w.measured_verdict == _IMMOBILE
         with np.errstate(invalid="ignore"):
-            mobile = w.v_true_mps >= MOBILE_SPEED_MPS
-        stuck = self._stuck(w.v_true_mps, w.v_theoretical_mps)
-        mobile &= ~stuck
-        force_ok = mobile & w.force_valid
-        slip_ok = mobile & w.slip_valid
+            moving = (w.v_true_mps >= MOVING_SPEED_MPS) & ~stuck
+        force_ok = moving & w.force_valid
+        slip_ok = moving & w.slip_valid
         self.force_sum_n += float(w.tractive_force_n[force_ok].sum())
         self.slip_sum += float(w.slip[slip_ok].sum())
         self.force_windows.extend(t[force_ok].tolist())
         self.slip_windows.extend(t[slip_ok].tolist())
-        self.stuck_windows += int(stuck.sum())
-        codes, counts = np.unique(w.verdict, return_counts=True)
-        for code, count in zip(codes, counts, strict=True):
-            self.verdicts[VERDICTS[int(code)]] += int(count)
-
-    def _stuck(self, v_true: np.ndarray, v_wheel: np.ndarray) -> np.ndarray:
-        """Windows inside a spell of spinning in place long enough to be a stuck event (counted).
-
-        Spinning: the wheel turns while the ground speed is below 0.1 m/s, or the radar has no lock
-        after the vehicle had slowed below 1 m/s (the radar loses lock below about 0.5 km/h; a dropout
-        at speed is not a stand).
-        """
-        need = max(round(STUCK_MIN_S / self.period_s), 1)
-        stuck = np.zeros(v_true.size, bool)
-        for i, (v, wheel) in enumerate(zip(v_true.tolist(), v_wheel.tolist(), strict=True)):
-            if v == v:  # a valid ground speed
-                self._moved |= v >= MOBILE_SPEED_MPS
-                self._last_speed = v
-                standing = v < STUCK_SPEED_MPS
-            else:
-                standing = self._last_speed < STUCK_APPROACH_MPS
-            spinning = standing and wheel >= MOBILE_SPEED_MPS and self._moved
-            self._spin_windows = self._spin_windows + 1 if spinning else 0
-            if self._spin_windows == need:
-                self.stuck_events += 1
-            stuck[i] = self._spin_windows >= need
-        return stuck
-
-    @property
-    def verdict(self) -> str:
-        known = {k: v for k, v in self.verdicts.items() if k != "unknown" and v}
-        return max(known, key=lambda k: known[k]) if known else "unknown"
+        for column, counts in ((w.verdict, self.verdicts), (w.measured_verdict, self.measured_verdicts)):
+            codes, n = np.unique(column, return_counts=True)
+            for code, count in zip(codes, n, strict=True):
+                counts[VERDICTS[int(code)]] += int(count)
 
     def as_dict(
-        self, stats: BusStatistics, variability_pct: float, recording: str | None, frames_late: int = 0
+        self,
+        stats: BusStatistics,
+        variability_pct: float,
+        recording: str | None,
+        measured: MeasuredMobility,
+        model: RunMobility,
+        frames_late: int = 0,
     ) -> dict:
         """The summary as the JSON object of ``lgp30 run --json`` (without ``truth``).
 
-        ``frames_late``: frames decoded after the windows they fall in had closed (not in those windows).
+        ``measured``: the run's measured mobility (its stands are the stuck events); ``model``: the
+        model's run verdict; ``frames_late``: frames decoded after the windows they fall in had closed
+        (not in those windows).
         """
+        run = measured.run()
         duration = 0.0 if self.first_t_ns is None else (self.last_t_ns - self.first_t_ns) / 1e9
         n_force, n_slip = len(self.force_windows), len(self.slip_windows)
         return {
@@ -125,11 +95,17 @@ class SummaryAccumulator:
             "tractive_force_kn_mean": _round(self.force_sum_n / n_force / 1e3 if n_force else math.nan, 4),
             "slip_mean": _round(self.slip_sum / n_slip if n_slip else math.nan, 5),
             "model_variability_pct": _round(variability_pct, 3),
-            "stuck_events": self.stuck_events,
-            "stuck_time_s": round(self.stuck_windows * self.period_s, 3),
-            "windows_mobile": n_force,
-            "verdict": self.verdict,
-            "verdict_windows": dict(self.verdicts),
+            "stuck_events": measured.stuck_events,
+            "stuck_time_s": round(measured.stuck_windows * self.period_s, 3),
+            "windows_with_force": n_force,
+            "windows_with_slip": n_slip,
+            "mobility": {
+                "measured": run.verdict,
+                "model": model.verdict,
+                "agree": run.verdict == model.verdict != "unknown",
+                "reasons": {"measured": run.reasons, "model": model.reasons},
+                "windows": {"measured": dict(self.measured_verdicts), "model": dict(self.verdicts)},
+            },
             "recording": recording,
         }
 
@@ -140,6 +116,32 @@ def _round(x: float, digits: int) -> float | None:
 
 #: counters the table shows only when something happened: summary key -> label
 _IF_ANY = {"error_frames": "error frames", "queue_overflow": "queue overflow", "frames_late": "frames late"}
+
+
+def _mobility_rows(mobility: dict) -> list[tuple[str, str]]:
+    """Measured and model mobility with their reasons, and whether they agree."""
+    if "measured" not in mobility:
+        return []
+    rows = []
+    for key, label in (("measured", "mobility (measured)"), ("model", "mobility (model)")):
+        reasons = "; ".join(mobility["reasons"][key])
+        rows.append((label, f"{mobility[key]}: {reasons}" if reasons else mobility[key]))
+    rows.append(("mobility agree", "yes" if mobility["agree"] else "no"))
+    return rows
+
+
+def _setup_rows(setup: dict | None) -> list[tuple[str, str]]:
+    """The model set-up the live comparison used: load per patch, tyre geometry, critical sinkage."""
+    if not setup:
+        return []
+    return [
+        (
+            "model set-up",
+            f"W/{setup['n_patches']} = {setup['load_per_patch_n'] / 1e3:.2f} kN per patch, "
+            f"deflection {setup['deflection_m']} m, width {setup['width_m']} m, "
+            f"contact length {setup['contact_length_m']} m, critical sinkage {setup['critical_sinkage_m']} m",
+        )
+    ]
 
 
 def format_table(summary: dict) -> str:
@@ -162,7 +164,8 @@ def format_table(summary: dict) -> str:
         ),
         ("model variability", fmt(summary["model_variability_pct"], " %")),
         ("stuck events", fmt(summary["stuck_events"])),
-        ("verdict", fmt(summary["verdict"])),
+        *_mobility_rows(summary.get("mobility", {})),
+        *_setup_rows(summary.get("model_setup")),
         ("recording", fmt(summary["recording"])),
     ]
     truth = summary.get("truth")

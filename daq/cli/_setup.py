@@ -8,9 +8,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from daq.calibration import Calibration, load_calibration
-from daq.comparison import ModelComparison, SiteSetup
+from daq.comparison import ModelComparison, SiteSetup, tyre_setting
+from model.reading import PRIMARY
 from model.scenario import Scenario, load_scenario
-from model.tyre import tyre_contact
 
 
 def add_pace_arguments(parser: argparse.ArgumentParser, *, realtime: bool) -> None:
@@ -54,8 +54,9 @@ def site_of(scenario: Scenario) -> SiteSetup:
 
 
 def calibration_for(site: SiteSetup, path: str | None) -> Calibration:
-    """The calibration file, with the rolling radius from the tyre setting when the file leaves it 0."""
-    radius = tyre_contact(site.inflation_reduction, site.load_n / 4.0).rolling_radius_m
+    """The calibration file, with the rolling radius of the comparison's tyre setting
+    (:func:`daq.comparison.tyre_setting`, primary reading) when the file leaves it 0."""
+    radius = tyre_setting(site, PRIMARY).rolling_radius_m
     return load_calibration(path, rolling_radius_m=float(radius))
 
 

@@ -521,10 +521,11 @@ def _window_batch(columns: dict[str, list[dict[str, np.ndarray]]]) -> WindowBatc
         for key, value in table.items():
             if key != "log_time" and not key.startswith("stamp."):
                 values[key] = value[rows]
-    values["verdict"] = np.array(
-        [VERDICTS.index(v) if v in VERDICTS else VERDICTS.index("unknown") for v in values["verdict"]],
-        np.uint8,
-    )
+    for name in ("verdict", "measured_verdict"):
+        values[name] = np.array(
+            [VERDICTS.index(v) if v in VERDICTS else VERDICTS.index("unknown") for v in values[name]],
+            np.uint8,
+        )
     for name in WindowBatch.column_names():
         if name.endswith(("_ok", "_valid")):
             values[name] = values[name].astype(bool)

@@ -211,24 +211,27 @@ class Recorder:
         self._close_if_due()
 
     def write_windows(self, batch: WindowBatch) -> None:
-        """Record the derived channels (tractive state, speeds, verdict) of logger windows."""
+        """Record the derived channels (tractive state, speeds, verdicts) of logger windows."""
         n = len(batch)
         if n == 0:
             return
         t_ns = self._checked_times(batch.t_ns, "WindowBatch.t_ns")
-        verdict = np.asarray(batch.verdict)
-        if int(verdict.max()) >= len(VERDICTS):
-            raise ParameterError(f"WindowBatch.verdict has code {int(verdict.max())}; known: {VERDICTS}")
+        for name in ("verdict", "measured_verdict"):
+            top = int(np.asarray(getattr(batch, name)).max())
+            if top >= len(VERDICTS):
+                raise ParameterError(f"WindowBatch.{name} has code {top}; known: {VERDICTS}")
         for start, stop in self._pieces(t_ns, {_DERIVED: WINDOW_ROW_BYTES}):
             part = slice(start, stop)
             t = t_ns[part]
             for topic, type_name in DERIVED_TOPICS.items():
                 leaves = self._registry.leaves(type_name)
-                if any(leaf.type_name == STRING for leaf in leaves):
-                    codes = verdict[part]
-                    for code in np.unique(codes):
-                        rows = codes == code
-                        stream = self._stream(topic, type_name, (VERDICTS[code].encode(),))
+                verdict_leaves = [leaf.path for leaf in leaves if leaf.type_name == STRING]
+                if verdict_leaves:  # one stream per combination of the verdict strings
+                    codes = np.stack([np.asarray(getattr(batch, p))[part] for p in verdict_leaves], axis=1)
+                    for combination in np.unique(codes, axis=0):
+                        rows = (codes == combination).all(axis=1)
+                        strings = tuple(VERDICTS[c].encode() for c in combination)
+                        stream = self._stream(topic, type_name, strings)
                         self._append(stream, self._window_columns(batch, part, leaves, rows, t), t[rows])
                 else:
                     stream = self._stream(topic, type_name, ())

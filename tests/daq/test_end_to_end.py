@@ -63,7 +63,8 @@ def test_summary_keys_and_zero_loss(live_run):
         "slip_mean",
         "model_variability_pct",
         "stuck_events",
-        "verdict",
+        "mobility",
+        "model_setup",
         "recording",
         "truth",
     ]

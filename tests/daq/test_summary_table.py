@@ -17,7 +17,23 @@ CLEAN = {
     "slip_mean": 0.13593,
     "model_variability_pct": 42.504,
     "stuck_events": 0,
-    "verdict": "at_risk",
+    "mobility": {
+        "measured": "mobile",
+        "model": "at_risk",
+        "agree": False,
+        "reasons": {
+            "measured": ["covered 197 m of the 200 m path in 66 s", "never stood"],
+            "model": ["ground pressure 40.2 kPa > 17 kPa"],
+        },
+    },
+    "model_setup": {
+        "load_per_patch_n": 6500.0,
+        "n_patches": 4,
+        "deflection_m": 0.0199,
+        "width_m": 0.4431,
+        "contact_length_m": 0.3071,
+        "critical_sinkage_m": 0.1,
+    },
     "recording": None,
 }
 
@@ -31,7 +47,11 @@ mean tractive force  9.1158 kN
 mean slip            13.59 %
 model variability    42.504 %
 stuck events         0
-verdict              at_risk
+mobility (measured)  mobile: covered 197 m of the 200 m path in 66 s; never stood
+mobility (model)     at_risk: ground pressure 40.2 kPa > 17 kPa
+mobility agree       no
+model set-up         W/4 = 6.50 kN per patch, deflection 0.0199 m, width 0.4431 m, contact length \
+0.3071 m, critical sinkage 0.1 m
 recording            n/a"""
 
 

@@ -63,6 +63,7 @@ def build_windows(
         pressure_ok=np.zeros(n, dtype=bool),
         slip_ok=np.ones(n, dtype=bool),
         verdict=np.asarray(codes, dtype=np.uint8),
+        measured_verdict=np.asarray(codes, dtype=np.uint8),
         faults=bits,
     )
 

@@ -57,7 +57,7 @@ def bus_frames(n: int, period_ns: int = 819_000, seed: int = 7) -> FrameBatch:
 
 
 def windows(n: int, seed: int = 3) -> WindowBatch:
-    """``n`` windows 100 ms apart with every verdict and NaN where invalid."""
+    """``n`` windows 100 ms apart with every pair of verdicts (n >= 16) and NaN where invalid."""
     rng = np.random.default_rng(seed)
     columns = {}
     for name in WindowBatch.column_names():
@@ -68,6 +68,7 @@ def windows(n: int, seed: int = 3) -> WindowBatch:
     columns["t_ns"] = np.arange(n, dtype=np.int64) * 100_000_000
     columns["slip"][~columns["slip_valid"]] = np.nan
     columns["verdict"] = (np.arange(n) % len(VERDICTS)).astype(np.uint8)
+    columns["measured_verdict"] = (np.arange(n) // len(VERDICTS) % len(VERDICTS)).astype(np.uint8)
     columns["faults"] = rng.integers(0, 512, n).astype(np.uint32)
     return WindowBatch(**columns)
 

@@ -94,11 +94,16 @@ def test_windows_round_trip_through_the_derived_channels(tmp_path, batches):
         np.testing.assert_array_equal(joined, getattr(batch, name), err_msg=name)
     with open(path, "rb") as f:
         verdicts = [
-            d.verdict
+            (d.verdict, d.measured_verdict, d.agree)
             for _, c, _, d in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()
             if c.topic == "/derived/Verdict"
         ]
-    assert verdicts == [VERDICTS[v] for v in batch.verdict]
+    expected = [
+        (VERDICTS[m], VERDICTS[w], m == w != VERDICTS.index("unknown"))
+        for m, w in zip(batch.verdict, batch.measured_verdict, strict=True)
+    ]
+    assert verdicts == expected
+    assert {agree for _, _, agree in verdicts} == {True, False}
 
 
 def test_bus_statistics_round_trip(tmp_path):
