@@ -93,7 +93,6 @@ class ModelComparison:
         tyre = tyre_setting(site, self.reading)
         self.contact: Contact = contact_geometry(site.load_n, tyre.deflection_m, tyre.width_m, self.reading)
         self.profile = TerrainProfile.draw(site.condition, site.survey_seed, length_m=site.path_length_m)
-        self.critical_sinkage_m = self.reading.critical_sinkage_m
         self.limits = limits()
         self._abs_residual_sum = 0.0
         self._measured_sum = 0.0
@@ -108,7 +107,7 @@ class ModelComparison:
         terrain = self.profile.at(x)
         safe_slip = np.where(usable, slip, 0.5)
         pred = predict(safe_slip, terrain, self.contact, self.reading)
-        mob = mobility(pred, safe_slip, self.limits, self.critical_sinkage_m)
+        mob = mobility(pred, safe_slip, self.limits, self.reading)
         model_force = np.where(usable, pred.tractive_force_n, np.nan)
         both = usable & rows["force_valid"]
         residual = np.where(both, rows["tractive_force_n"] - model_force, np.nan)
@@ -174,7 +173,7 @@ class ModelComparison:
             )
         if t.failed["sinkage_ok"]:
             reasons.append(
-                f"sinkage {t.max_sinkage_m:.3f} m > {self.critical_sinkage_m:.2f} m critical "
+                f"sinkage {t.max_sinkage_m:.3f} m > {self.reading.critical_sinkage_m:.2f} m critical "
                 f"{share('sinkage_ok')}"
             )
         if t.failed["clearance_ok"]:
@@ -202,7 +201,7 @@ class ModelComparison:
             "deflection_m": round(self.contact.delta, 5),
             "width_m": round(self.contact.B, 5),
             "contact_length_m": round(self.contact.H, 5),
-            "critical_sinkage_m": self.critical_sinkage_m,
+            "critical_sinkage_m": self.reading.critical_sinkage_m,
         }
 
     @property

@@ -55,10 +55,10 @@ class RunMobility:
 class MeasuredMobility:
     """Per-window measured verdicts, streamed, and the run's verdict; see the module docstring."""
 
-    def __init__(self, period_s: float, path_length_m: float, critical_slip: float | None = None) -> None:
+    def __init__(self, period_s: float, path_length_m: float) -> None:
         self.period_s = period_s
         self.path_length_m = path_length_m
-        self.critical_slip = limits().critical_slip if critical_slip is None else critical_slip
+        self.critical_slip = limits().critical_slip
         self._horizon = max(round(HORIZON_S / period_s), 1)
         self._need = max(round(STUCK_MIN_S / period_s), 1)
         self._moved = False
@@ -154,10 +154,13 @@ class MeasuredMobility:
         path = f"covered {self.distance_m:.0f} m of the {self.path_length_m:.0f} m path in {duration:.0f} s"
         reasons = [
             path if covered else path + " before the run ended",
-            f"stood {self.stuck_events} times" if self.stuck_events else "never stood",
-            f"slip > {crit} % critical (5 s trailing; peak {100 * self.peak_slip:.0f} %) "
-            f"for {100 * share:.0f} % of the path",
+            _stood(self.stuck_events),
         ]
+        if np.isfinite(self.peak_slip):
+            reasons.append(
+                f"slip > {crit} % critical (5 s trailing; peak {100 * self.peak_slip:.0f} %) "
+                f"for {100 * share:.0f} % of the path"
+            )
         if not covered and self.stuck_events:
             verdict = "immobile"
         elif self.stuck_events or not covered or share >= SLIP_PATH_SHARE:
@@ -165,3 +168,7 @@ class MeasuredMobility:
         else:
             verdict = "mobile"
         return RunMobility(verdict, reasons)
+
+
+def _stood(events: int) -> str:
+    return {0: "never stood", 1: "stood once"}.get(events, f"stood {events} times")

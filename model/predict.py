@@ -240,8 +240,9 @@ class Mobility:
 
     Rule: ``"immobile"`` if the sinkage reaches the ground clearance or the tractive force does not
     exceed the total motion resistance; else ``"at_risk"`` if the sinkage reaches the critical
-    sinkage, the contact pressure exceeds the critical pressure (17 kPa) or the slip exceeds the
-    critical slip (40 %); else ``"mobile"``. NaN inputs fail their check.
+    sinkage (``Reading.critical_sinkage_m``), the contact pressure exceeds the critical pressure
+    (17 kPa) or the slip exceeds the critical slip (40 %); else ``"mobile"``. NaN inputs fail
+    their check.
     """
 
     sinkage_ok: np.ndarray
@@ -253,13 +254,14 @@ class Mobility:
 
 
 def mobility(
-    prediction: Prediction, slip: ArrayLike, limits: Limits | None = None, critical_sinkage_m: float = 0.10
+    prediction: Prediction, slip: ArrayLike, limits: Limits | None = None, reading: Reading = PRIMARY
 ) -> Mobility:
-    """Mobility verdict of ``prediction`` at the operating ``slip`` against ``limits`` (the papers')."""
+    """Mobility verdict of ``prediction`` at the operating ``slip`` against ``limits`` (the papers')
+    and the critical sinkage of ``reading`` (the one the prediction was made with)."""
     limits = default_limits() if limits is None else limits
     z0 = prediction.sinkage_m
     s = np.broadcast_to(np.asarray(slip, dtype=float), z0.shape)
-    sinkage_ok = z0 < critical_sinkage_m
+    sinkage_ok = z0 < reading.critical_sinkage_m
     clearance_ok = z0 < limits.ground_clearance_m
     pressure_ok = prediction.contact_pressure_pa <= limits.critical_pressure_pa
     slip_ok = s <= limits.critical_slip

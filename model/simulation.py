@@ -33,7 +33,7 @@ def evaluate(slips: np.ndarray, terrain: TerrainProperties, contact: Contact, re
     slips = np.asarray(slips, dtype=float)
     grid = slips.reshape(slips.shape + (1,) * np.ndim(terrain.k_p))
     pred: Prediction = predict(grid, terrain, contact, reading)
-    verdicts = mobility(pred, pred.kinematic_slip, limits(), reading.critical_sinkage_m)
+    verdicts = mobility(pred, pred.kinematic_slip, limits(), reading)
     results = {name: json_value(getattr(pred, name)[0]) for name in SCALAR_RESULTS}
     results["tractive_force_n"] = {
         f"{s:g}": json_value(pred.tractive_force_n[k]) for k, s in enumerate(slips)

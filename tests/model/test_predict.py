@@ -201,6 +201,12 @@ def test_mobility_rule():
     assert not real.pressure_ok and not real.sinkage_ok and str(real.verdict) == "at_risk"
 
 
+def test_mobility_takes_the_critical_sinkage_of_the_reading():
+    p = replace(predict(0.2, UNDR, CONTACT), sinkage_m=np.array([0.11]))
+    assert not mobility(p, 0.2).sinkage_ok  # primary reading: 0.10 m
+    assert mobility(p, 0.2, reading=Reading(critical_sinkage_m=0.12)).sinkage_ok
+
+
 def test_variability():
     assert variability_pct([10.0, 10.0], [12.0, 7.0]) == pytest.approx(25.0)
     assert variability_pct([10.0, np.nan, 10.0], [12.0, 3.0, np.nan]) == pytest.approx(20.0)
