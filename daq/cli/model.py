@@ -45,7 +45,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--json", action="store_true", help="print the cases as JSON")
     parser.add_argument(
-        "--validate", action="store_true", help="write the validation table against the papers"
+        "--validate",
+        action="store_true",
+        help="write the validation table against the papers (with the reading, deflection and seed given)",
     )
     parser.add_argument(
         "-o", "--output", default="docs/validation.md", help="file for --validate (default %(default)s)"
@@ -172,10 +174,14 @@ def text_report(all_cases: list[dict]) -> str:
 def run(args: argparse.Namespace) -> int:
     """Print the tables (or JSON), or write the validation file."""
     if args.validate:
-        reading_from(args)  # validate the options even though the validation uses its own readings
+        if args.width_m is not None:
+            raise ParameterError(
+                f"width-m: --validate uses the tyre's nominal width (and the papers' +35 %), "
+                f"got {args.width_m}"
+            )
         from model.validation import validation_markdown  # scipy.optimize: imported only when asked
 
-        text = validation_markdown(seed=args.seed, deflection_m=args.deflection_m)
+        text = validation_markdown(seed=args.seed, deflection_m=args.deflection_m, reading=reading_from(args))
         Path(args.output).write_text(text, encoding="utf-8")
         print(f"wrote {args.output}")
         return 0

@@ -1,6 +1,7 @@
 """``lgp30 model``: JSON cases recompute from their echoed inputs, errors are one line, --validate."""
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -139,3 +140,29 @@ def test_validate_writes_the_table(tmp_path):
     ):
         assert figure in text
     assert text == (ROOT / "docs" / "validation.md").read_text(), "docs/validation.md is stale: regenerate it"
+
+
+def test_validate_quotes_only_the_papers_words():
+    from model.validation import QUOTES
+
+    text = (ROOT / "docs" / "validation.md").read_text()
+    quoted = re.findall(r'"([^"]+)"', text)
+    assert quoted and set(quoted) == set(QUOTES.values())
+
+
+def test_validate_honours_the_reading_options(tmp_path):
+    primary, other = tmp_path / "primary.md", tmp_path / "other.md"
+    assert main(["model", "--validate", "-o", str(primary)]) == 0
+    assert (
+        main(["model", "--validate", "--n-share", "2", "--critical-sinkage-m", "0.12", "-o", str(other)]) == 0
+    )
+    head = other.read_text().splitlines()[2]
+    assert "n_share = 2, critical_sinkage_m = 0.12" in head and "n_share = 2, delta = 0.03 m" in head
+    assert "primary (n_share = 4" in primary.read_text().splitlines()[2]
+    assert other.read_text() != primary.read_text()
+
+
+def test_validate_refuses_a_width_it_would_not_use(tmp_path, capsys):
+    assert main(["model", "--validate", "--width-m", "0.5", "-o", str(tmp_path / "v.md")]) == 2
+    assert "width-m: --validate uses the tyre's nominal width" in capsys.readouterr().err
+    assert not (tmp_path / "v.md").exists()
