@@ -8,7 +8,7 @@ Per window
     speed is below 0.1 m/s (or the radar has lost lock after the vehicle slowed below 1 m/s), for
     at least 1 s, after the vehicle first moved; ``at_risk`` while spinning in place for less than
     that, or when the slip over the trailing 5 s, ``1 - sum v_true / sum v_theoretical`` over its
-    windows with both speeds valid, exceeds the critical slip (40 %, P2); ``mobile`` when that
+    windows with a valid slip, exceeds the critical slip (40 %, P2); ``mobile`` when that
     trailing slip is at most 40 %; ``unknown`` otherwise (not driven yet, no valid speeds).
 Per run
     ``immobile`` when the run ended short of its path (radar distance below 95 % of the path
@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from daq.records import VERDICTS
 from model.parameters import limits
@@ -65,8 +66,8 @@ class MeasuredMobility:
         self._spin_windows = 0
         self._last_speed = 0.0
         self._last_distance = 0.0
-        self._true_tail = np.zeros(0)
-        self._theo_tail = np.zeros(0)
+        self._true_tail = np.zeros(self._horizon - 1)  # the windows before the first: not driven
+        self._theo_tail = np.zeros(self._horizon - 1)
         self.stuck_events = 0
         self.stuck_windows = 0
         self.distance_m = 0.0
@@ -111,20 +112,15 @@ class MeasuredMobility:
         return stuck, spinning
 
     def _trailing_slip(self, v_true: np.ndarray, v_theo: np.ndarray) -> np.ndarray:
-        """1 - sum v_true / sum v_theo over the trailing horizon (NaN where not driven)."""
+        """1 - sum v_true / sum v_theo over the trailing horizon (NaN where not driven). Each sum
+        adds the same values in the same order however the windows are batched."""
         true = np.concatenate((self._true_tail, v_true))
         theo = np.concatenate((self._theo_tail, v_theo))
         keep = self._horizon - 1
         self._true_tail, self._theo_tail = true[true.size - keep :], theo[theo.size - keep :]
-        n_prev = true.size - v_true.size
-
-        def trailing(x: np.ndarray) -> np.ndarray:
-            c = np.concatenate(([0.0], np.cumsum(x)))
-            ends = np.arange(n_prev + 1, x.size + 1)
-            return c[ends] - c[np.maximum(ends - self._horizon, 0)]
-
-        s_true, s_theo = trailing(true), trailing(theo)
-        driven = s_theo >= MOVING_SPEED_MPS * self._horizon / 2  # driven over half the horizon
+        s_true = sliding_window_view(true, self._horizon).sum(axis=1)
+        s_theo = sliding_window_view(theo, self._horizon).sum(axis=1)
+        driven = s_theo >= MOVING_SPEED_MPS * self._horizon / 2  # mean wheel speed of half 0.3 m/s
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.where(driven, 1.0 - s_true / s_theo, np.nan)
 
