@@ -15,14 +15,14 @@ COLUMNS = ("file", "size", "frames", "distance (radar)", "duration", "mean F (tr
            "stuck events (truth)", "mobility measured", "mobility model", "agree",
            "P2's field result")  # fmt: skip
 
-#: P2 Sect 3.2's own words on its field runs, by (load, inflation reduction) of the recording's name
+#: P2 Sect 3.2's own words on its field runs (all at 12 km/h), by load and inflation reduction
 PAPER = {
-    ("26kn", "0pct"): '"stuck frequently"',
-    ("26kn", "5pct"): '"very rarely" stuck',
-    ("26kn", "15pct"): '"traversed effectively"',
-    ("34.5kn", "0pct"): '"stuck almost all the times"',
-    ("34.5kn", "5pct"): 'stuck "very frequently"',
-    ("34.5kn", "15pct"): '"not traversed effectively"',
+    "26kn-0pct-12kmh": '"stuck frequently"',
+    "26kn-5pct-12kmh": '"very rarely" stuck',
+    "26kn-15pct-12kmh": '"traversed effectively"',
+    "34.5kn-0pct-12kmh": '"stuck almost all the times"',
+    "34.5kn-5pct-12kmh": 'stuck "very frequently"',
+    "34.5kn-15pct-12kmh": '"not traversed effectively"',
 }
 
 
@@ -41,7 +41,7 @@ def row(summary_path: Path) -> str:
         s["mobility"]["measured"],
         s["mobility"]["model"],
         "yes" if s["mobility"]["agree"] else "no",
-        PAPER.get(tuple(mcap.stem.split("-")[:2]), "not stated"),
+        PAPER.get(mcap.stem.removesuffix("-150s"), "not stated"),
     )
     return "| " + " | ".join(cells) + " |"
 
