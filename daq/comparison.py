@@ -146,8 +146,8 @@ class ModelComparison:
             t.failed[name] += int(
                 np.count_nonzero(usable & ~np.broadcast_to(getattr(mob, name), usable.shape))
             )
-        for code in verdict[usable]:
-            t.verdicts[VERDICTS[int(code)]] += 1
+        for code, count in enumerate(np.bincount(verdict[usable], minlength=len(VERDICTS))):
+            t.verdicts[VERDICTS[code]] += int(count)
         z0 = np.broadcast_to(pred.sinkage_m, usable.shape)[usable]
         deficit = np.broadcast_to(pred.total_resistance_n - pred.tractive_force_n, usable.shape)[usable]
         t.max_sinkage_m = float(np.fmax(t.max_sinkage_m, z0.max()))
