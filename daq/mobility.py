@@ -154,7 +154,7 @@ class MeasuredMobility:
         ]
         if np.isfinite(self.peak_slip):
             reasons.append(
-                f"slip > {crit} % critical (5 s trailing; peak {100 * self.peak_slip:.0f} %) "
+                f"slip > {crit} % critical ({HORIZON_S:g} s trailing; peak {100 * self.peak_slip:.0f} %) "
                 f"for {100 * share:.0f} % of the path"
             )
         if not covered and self.stuck_events:

@@ -8,11 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from daq.mobility import MeasuredMobility, RunMobility
+from daq.mobility import MOVING_SPEED_MPS, MeasuredMobility, RunMobility
 from daq.records import VERDICTS, BusStatistics, WindowBatch
-
-#: Windows count in the means of force and slip from this true speed on [m/s].
-MOVING_SPEED_MPS = 0.3
 
 _IMMOBILE = VERDICTS.index("immobile")
 
