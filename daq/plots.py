@@ -18,6 +18,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from daq.outputs import atomic
 from daq.records import WindowBatch
 from model import parameters
 from model.errors import ParameterError
@@ -243,9 +244,15 @@ def plot_run(
     title: str = "LGP-30 traction run",
     size_in: tuple[float, float] = (12.0, 8.0),
     dpi: int = 150,
+    force: bool = False,
 ) -> Path:
-    """Write the run's figure to ``out_png`` (``size_in * dpi`` pixels); returns its path."""
+    """Write the run's figure to ``out_png`` (``size_in * dpi`` pixels); returns its path.
+
+    The file is written whole or not at all, and an existing one is replaced only with ``force``
+    (:func:`daq.outputs.atomic`).
+    """
     fig = run_figure(windows, model_curve=model_curve, limits=limits, title=title, size_in=size_in)
     path = Path(out_png)
-    fig.savefig(path, dpi=dpi, format="png")
+    with atomic(path, force=force) as out:
+        fig.savefig(out, dpi=dpi, format="png")
     return path

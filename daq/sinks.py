@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -11,6 +12,7 @@ from bridge.batch_decode import DecodedBatch, DecodedMessage
 from bridge.busload import frame_bits
 from bridge.dbc import bitrate
 from bridge.frames import BusStatistics, FrameBatch
+from daq.mcapio.errors import RecordingError
 from daq.records import WindowBatch
 
 if TYPE_CHECKING:
@@ -89,6 +91,9 @@ class RecorderSink:
     in groups of whole seconds of frame time, always in the same order, so that the file's bytes
     depend only on the frames, not on how they were batched. Live recording passes everything
     straight through (its chunks close by wall clock anyway).
+
+    A failed write (disk full) stops the recording, not the logger: the error is kept in
+    :attr:`failure` (what was written stays readable) and the run goes on to its summary.
     """
 
     def __init__(self, recorder: Recorder, *, aligned: bool = False, period_ns: int = 1_000_000_000) -> None:
@@ -99,19 +104,30 @@ class RecorderSink:
         self._windows: list[WindowBatch] = []
         self._stats: list[tuple[int, BusStatistics]] = []
         self._boundary: int | None = None
+        #: the error that stopped the recording, None while it records
+        self.failure: RecordingError | None = None
+
+    def _record(self, write: Callable[..., None], *args: object) -> None:
+        """``write(*args)`` unless the recording has stopped; a RecordingError stops it."""
+        if self.failure is None:
+            try:
+                write(*args)
+            except RecordingError as exc:
+                self.failure = exc
+                self._frames, self._windows, self._stats = [], [], []
 
     def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None:
         """Frames and the pipeline's decoded messages (the recorder does not decode them again)."""
         if not self.aligned:
-            self.recorder.write_frames(frames, decoded.messages)
-        elif len(frames):
+            self._record(self.recorder.write_frames, frames, decoded.messages)
+        elif len(frames) and self.failure is None:
             self._frames.append(_DecodedFrames(frames, decoded.messages))
             if self._boundary is None:
                 self._boundary = (int(frames.t_ns[0]) // self.period_ns + 1) * self.period_ns
 
     def write_windows(self, windows: WindowBatch) -> None:
         if not self.aligned:
-            self.recorder.write_windows(windows)
+            self._record(self.recorder.write_windows, windows)
             return
         self._windows.append(windows)
         while self._boundary is not None and len(windows) and int(windows.t_ns[-1]) >= self._boundary:
@@ -122,33 +138,36 @@ class RecorderSink:
         if self.aligned:
             self._stats.append((t_ns, stats))
         else:
-            self.recorder.write_bus_statistics(t_ns, stats)
+            self._record(self.recorder.write_bus_statistics, t_ns, stats)
 
     def write_event(self, t_ns: int, level: str, text: str) -> None:
         """Events (live only: bus gaps) go straight to the recorder."""
-        self.recorder.write_event(t_ns, level, text)
+        self._record(self.recorder.write_event, t_ns, level, text)
 
     def _write_group(self, boundary: int | None) -> None:
         """Frames before ``boundary``, windows ending at or before it, then the statistics (None: all)."""
         frames, self._frames = _split(self._frames, boundary, "left")
         if frames:  # one call per group: the decoded records' order then depends on the frames only
             group = _DecodedFrames.concat(frames)
-            self.recorder.write_frames(group.frames, group.messages)
+            self._record(self.recorder.write_frames, group.frames, group.messages)
         windows, self._windows = _split(self._windows, boundary, "right")
         if windows:
-            self.recorder.write_windows(WindowBatch.concat(windows))
+            self._record(self.recorder.write_windows, WindowBatch.concat(windows))
         due = [s for s in self._stats if boundary is None or s[0] <= boundary]
         self._stats = self._stats[len(due) :]
         for t_ns, stats in due:
-            self.recorder.write_bus_statistics(t_ns, stats)
+            self._record(self.recorder.write_bus_statistics, t_ns, stats)
 
     def poll(self) -> None:
-        self.recorder.poll()
+        self._record(self.recorder.poll)
 
     def close(self) -> None:
         if self.aligned:
             self._write_group(None)
-        self.recorder.close()
+        if self.failure is None:
+            self._record(self.recorder.close)
+        else:
+            self.recorder.close()  # after a failure: closes the file, writes nothing
 
 
 @dataclasses.dataclass(frozen=True)

@@ -2,9 +2,10 @@
 
 Each subcommand is a module of this package that defines ``NAME``, ``HELP``,
 ``add_arguments(parser)`` and ``run(args) -> int``; modules are found at start-up,
-so adding a subcommand is adding a file. Errors a user can cause are
-:class:`model.errors.Lgp30Error` and end as one line on stderr with the error's
-exit status; interrupts end with status 130.
+so adding a subcommand is adding a file. A module that writes files sets
+``WRITES_FILES = True`` and gets the shared ``--force`` option (:mod:`daq.outputs`).
+Errors a user can cause are :class:`model.errors.Lgp30Error` and end as one line on
+stderr with the error's exit status; interrupts end with status 130.
 """
 
 from __future__ import annotations
@@ -39,6 +40,10 @@ def build_parser() -> argparse.ArgumentParser:
     for module in _subcommands():
         child = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
         module.add_arguments(child)
+        if getattr(module, "WRITES_FILES", False):
+            child.add_argument(
+                "--force", action="store_true", help="overwrite existing output files (never through a link)"
+            )
         child.set_defaults(_run=module.run, _parser=child)
     return parser
 

@@ -106,11 +106,13 @@ def print_summary(summary: dict, as_json: bool) -> None:
 
 
 def default_record_path(scenario_name: str) -> Path:
-    """``runs/<scenario>-<UTC time>.mcap``."""
+    """``runs/<scenario>-<UTC time>.mcap``, the name made safe (``../../x`` stays in ``runs/``)."""
     import time
 
+    from daq.outputs import safe_name
+
     stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
-    return Path("runs") / f"{scenario_name}-{stamp}.mcap"
+    return Path("runs") / f"{safe_name(scenario_name)}-{stamp}.mcap"
 
 
 def scenario_toml(scenario: Scenario) -> str:

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import bridge.dbc
-from daq.cli._setup import RunSetup, comparison_for, recording_metadata, scenario_toml
+from daq.cli._setup import RunSetup, comparison_for, print_summary, recording_metadata, scenario_toml
 from daq.dashboard import dashboard_from_args, parse_rerun_option
 from daq.mcapio import Recorder
+from daq.outputs import claim
 from daq.pipeline import Pipeline, Sink
 from daq.sinks import DashboardSink, RecorderSink
 
@@ -39,11 +41,21 @@ def open_sinks(
     *,
     channel: str,
     live: bool,
+    inputs: Sequence[Path] = (),
 ) -> list[Sink]:
-    """The recorder (unless ``record_path`` is None) and the dashboard ``--rerun`` asks for."""
+    """The recorder (unless ``record_path`` is None) and the dashboard ``--rerun`` asks for.
+
+    Both outputs are claimed first (:func:`daq.outputs.claim`: not an input, no link, not an
+    existing file without ``--force``); the default ``runs/`` folder is created (and said).
+    """
     sinks: list[Sink] = []
+    force = getattr(args, "force", False)
+    default_rrd = None if record_path is None else record_path.with_suffix(".rrd")
+    mode, rrd = parse_rerun_option(args.rerun, default_rrd)
+    if mode == "save":
+        claim(rrd, force=force, inputs=inputs, make_parent=getattr(args, "record", None) is None)
     if record_path is not None:
-        record_path.parent.mkdir(parents=True, exist_ok=True)
+        claim(record_path, force=force, inputs=inputs, make_parent=getattr(args, "record", None) is None)
         recorder = Recorder(
             record_path,
             can_channel=channel,
@@ -52,13 +64,26 @@ def open_sinks(
             metadata=metadata,
             clock=time.monotonic_ns if live else None,
             decoded=getattr(args, "record_decoded", True),
+            overwrite=force,
         )
         sinks.append(RecorderSink(recorder, aligned=not live))
-    default_rrd = None if record_path is None else record_path.with_suffix(".rrd")
-    mode, _ = parse_rerun_option(args.rerun, default_rrd)
     if mode != "off":  # no dashboard, no rerun import
         sinks.append(DashboardSink(dashboard_from_args(args, default_rrd)))
     return sinks
+
+
+def print_outcome(summary: dict, sinks: Sequence[Sink], as_json: bool) -> None:
+    """Print the summary, then raise the error that stopped a recording (disk full), if any.
+
+    The summary says it too (``recording_error``); what was written before the failure stays
+    readable (:class:`~daq.sinks.RecorderSink`).
+    """
+    failure = next((s.failure for s in sinks if isinstance(s, RecorderSink) and s.failure), None)
+    if failure is not None:
+        summary["recording_error"] = str(failure)
+    print_summary(summary, as_json)
+    if failure is not None:
+        raise failure
 
 
 def open_pipeline(args: argparse.Namespace, setup: RunSetup, *, channel: str, live: bool) -> Pipeline:

@@ -11,11 +11,12 @@ from tqdm import tqdm
 
 from daq.analyze import NothingReadableError, analyze, frames_of, recorded_setup
 from daq.calibration import Calibration
-from daq.cli._setup import calibration_for, print_summary, recording_metadata, scenario_from_args, site_of
-from daq.cli._sinks import open_sinks
+from daq.cli._setup import calibration_for, recording_metadata, scenario_from_args, site_of
+from daq.cli._sinks import open_sinks, print_outcome
 from daq.comparison import ModelComparison, SiteSetup
 from daq.dashboard import add_rerun_arguments
 from daq.mcapio import RecordingReader
+from daq.outputs import claim
 from daq.records import WindowBatch
 from model.errors import ParameterError
 from model.parameters import limits, terrain_statistics
@@ -23,6 +24,7 @@ from model.predict import traction_curve
 
 NAME = "analyze"
 HELP = "analyse a recording (MCAP, ASC, BLF, candump .log) offline through the logger pipeline"
+WRITES_FILES = True
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -73,11 +75,12 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"{path}: no such file")
     if path.is_dir():
         raise ParameterError(f"{path}: is a directory, not a recording")
+    if args.plot is not None:  # every output is claimed before the work, not after it
+        claim(args.plot, force=args.force, inputs=[path])
     frames, reader = frames_of(path, topics=args.topic)
     calibration, site = _setup(args, reader)
-    sinks = open_sinks(
-        args, args.record, recording_metadata(calibration, site, None), None, channel="analyze", live=False
-    )
+    metadata = recording_metadata(calibration, site, None)
+    sinks = open_sinks(args, args.record, metadata, None, channel="analyze", live=False, inputs=[path])
     if sys.stderr.isatty():
         frames = tqdm(frames, desc=path.name, unit=" batches", file=sys.stderr)
     result = analyze(
@@ -111,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
             model_curve=_model_curve(site),
             limits=limits(),
             title=path.stem,
+            force=args.force,
         )
-    print_summary(result.summary, args.json)
+    print_outcome(result.summary, sinks, args.json)
     return 0

@@ -10,9 +10,11 @@ from cantools.database.can import Database, Message, Signal
 
 from bridge.busload import BusLoad, bus_load
 from bridge.dbc import cycle_time_ns, dbc_text, load_database
+from daq.outputs import claim, write_atomic
 
 NAME = "dbc"
 HELP = "print the DBC (the bus contract), write it with -o, or show the message catalogue with --table"
+WRITES_FILES = True
 
 #: bus-load budget shown next to the figure [fraction of the bit rate]
 LOAD_BUDGET = 0.5
@@ -30,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     if args.output is None:
         sys.stdout.write(text)
     else:
-        args.output.write_text(text, encoding="utf-8")
+        write_atomic(claim(args.output, force=args.force), text.encode("utf-8"), force=args.force)
     return 0
 
 

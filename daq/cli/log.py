@@ -18,15 +18,15 @@ from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.cli._setup import (
     RunSetup,
     add_scenario_arguments,
-    print_summary,
 )
-from daq.cli._sinks import add_record_arguments, open_pipeline
+from daq.cli._sinks import add_record_arguments, open_pipeline, print_outcome
 from daq.dashboard import add_rerun_arguments
 from daq.live import checked_bus, log_bus, reconnect_summary, stop_on_signals
 from model.errors import ParameterError
 
 NAME = "log"
 HELP = "log a bus: decode, convert, compare with the model, record MCAP, drive Rerun"
+WRITES_FILES = True
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -83,5 +83,5 @@ def run(args: argparse.Namespace) -> int:
     if receiver.error is not None:
         summary["bus_error"] = str(bus_error(receiver.error, interface, args.channel, "receive on"))
         _event(f"error: {summary['bus_error']}")
-    print_summary(summary, args.json)
+    print_outcome(summary, pipeline.sinks, args.json)
     return 1 if receiver.error is not None else 0

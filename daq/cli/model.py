@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 from collections import Counter
-from pathlib import Path
 
+from daq.outputs import claim, write_atomic
 from model.errors import ParameterError
 from model.parameters import TERRAIN_CONDITIONS
 from model.predict import check_slip, model_constants
@@ -15,6 +15,7 @@ from model.simulation import mean_case, path_case, spread
 
 NAME = "model"
 HELP = "print the papers' model for both loads x both terrains, or write docs/validation.md"
+WRITES_FILES = True
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -173,10 +174,11 @@ def run(args: argparse.Namespace) -> int:
     """Print the tables (or JSON), or write the validation file."""
     if args.validate:
         reading_from(args)  # validate the options even though the validation uses its own readings
+        output = claim(args.output, force=args.force)  # before the minutes of work, not after
         from model.validation import validation_markdown  # scipy.optimize: imported only when asked
 
         text = validation_markdown(seed=args.seed, deflection_m=args.deflection_m)
-        Path(args.output).write_text(text, encoding="utf-8")
+        write_atomic(output, text.encode("utf-8"), force=args.force)
         print(f"wrote {args.output}")
         return 0
     all_cases = cases(args)

@@ -14,14 +14,14 @@ from daq.cli._setup import (
     RunSetup,
     add_pace_arguments,
     add_scenario_arguments,
-    print_summary,
 )
-from daq.cli._sinks import add_record_arguments, open_pipeline
+from daq.cli._sinks import add_record_arguments, open_pipeline, print_outcome
 from daq.dashboard import add_rerun_arguments
 from daq.live import log_bus, stop_on_signals
 
 NAME = "run"
 HELP = "run the emulated rig and the logger together on the embedded virtual bus (the main job)"
+WRITES_FILES = True
 
 #: simulated time zero of fast runs: 2009-01-01T00:00:00Z, fixed so that runs are reproducible
 FAST_EPOCH_NS = 1_230_768_000 * 10**9
@@ -89,5 +89,5 @@ def run(args: argparse.Namespace) -> int:
         "frames_sent": publisher.frames_sent,
         "stuck_events": sum(1 for _, kind, _ in rig.run.events if kind == "stuck"),
     }
-    print_summary(summary, args.json)
+    print_outcome(summary, pipeline.sinks, args.json)
     return 0

@@ -33,6 +33,7 @@ from daq.mcapio.cdr import encode_records, record_dtype
 from daq.mcapio.dbc_channels import DecodedType, decoded_types
 from daq.mcapio.errors import RecordingError
 from daq.mcapio.msgdef import STRING, Leaf, MessageRegistry
+from daq.outputs import open_stream
 from daq.records import VERDICTS, BusStatistics, FrameBatch, WindowBatch
 from model.errors import ParameterError
 
@@ -100,6 +101,8 @@ class Recorder:
     clock : wall clock [ns] (e.g. ``time.monotonic_ns``) for the interval in live mode; without it
         the interval is measured in message time.
     compression_level : zstd level.
+    overwrite : replace an existing file at the path ``target`` (never through a symbolic link:
+        :func:`daq.outputs.open_stream`); without it an existing file is an error.
     """
 
     def __init__(
@@ -115,6 +118,7 @@ class Recorder:
         clock: Callable[[], int] | None = None,
         compression_level: int = 1,
         decoded: bool = True,
+        overwrite: bool = False,
     ) -> None:
         if not flush_interval_s > 0:
             raise ParameterError(f"flush_interval_s must be > 0 s, got {flush_interval_s!r}")
@@ -142,7 +146,7 @@ class Recorder:
         self._decoded_row_bytes = 0
         if isinstance(target, (str, os.PathLike)):
             self._name = os.fspath(target)
-            self._file: BinaryIO = open(self._name, "wb")  # noqa: SIM115 - closed by close()
+            self._file: BinaryIO = open_stream(self._name, force=overwrite)
             self._owns_file = True
         else:
             self._name = getattr(target, "name", "<stream>")
