@@ -1,9 +1,13 @@
 """Read recordings chunk by chunk with flat memory: frames, windows, any fixed-layout channel.
 
 The data section is walked record by record from the start (so a file without summary, cut by a
-crash, reads up to its last complete chunk); a valid summary only lets the walk jump over damage
-to the next indexed chunk, and lets a pass that wants some channels skip the chunks that hold
-none of them (by the chunk index's channels, without reading them). Every length read from the
+crash, reads up to its last complete chunk); a valid summary lets the walk jump over damage to
+the next indexed record, gives the Schema and Channel records when those of the data section are
+damaged (a broken Header record), and lets a pass that wants some channels skip the chunks that
+hold none of them (by the chunk index's channels, without reading them). Chunks are decoded in
+time order (by their message start time, which the chunk index confirms or, where it disagrees,
+the chunk's messages give), whatever their order in the file, and frames come out merged in log
+time; chunks found out of order are counted in the report. Every length read from the
 file is checked against the bytes left and against ``max_record_bytes`` before anything is
 allocated. Message records are decoded in runs (:mod:`daq.mcapio.scan`) through numpy structured
 views (:mod:`daq.mcapio.cdr`); any writer's ``can_msgs/msg/Frame`` (other frame_id lengths,
@@ -13,6 +17,8 @@ big-endian CDR, unchunked files) takes the same path. What could not be read is 
 
 from __future__ import annotations
 
+import functools
+import itertools
 import os
 import struct
 import zlib
@@ -52,6 +58,12 @@ class ReadReport:
     bytes_unreadable: int = 0
     messages_read: int = 0
     last_good_t_ns: int | None = None
+    #: chunks that hold a channel's messages earlier than a chunk before them in the file (they
+    #: are decoded in time order)
+    chunks_out_of_order: int = 0
+    #: frames still earlier than frames already delivered after the chunks were put in time order
+    #: (a chunk whose start time lies, in a file without summary): dropped, not delivered
+    frames_out_of_order: int = 0
     reason: str = ""
     damage: list[tuple[int, int, str]] = field(default_factory=list)
 
@@ -66,12 +78,33 @@ class ReadReport:
 
 @dataclass
 class _Summary:
-    chunk_offsets: list[int]
     metadata_offsets: list[int]
     attachment_offsets: list[int]
     data_end: int
-    #: chunk offset -> the channel ids it holds (from the Message Index offsets of its ChunkIndex)
-    chunk_channels: dict[int, frozenset[int]] = field(default_factory=dict)
+    #: chunk offset -> its ChunkIndex (its channels are the keys of ``message_index_offsets``)
+    chunk_index: dict[int, rec.ChunkIndex] = field(default_factory=dict)
+    #: (opcode, content) of the summary's Schema and Channel records
+    definitions: list[tuple[int, bytes]] = field(default_factory=list)
+
+    @property
+    def record_offsets(self) -> list[int]:
+        """Offsets of the indexed records of the data section, in file order (where a walk resumes)."""
+        return sorted({*self.chunk_index, *self.metadata_offsets, *self.attachment_offsets})
+
+
+@dataclass(frozen=True)
+class _Region:
+    """A part of the data section decoded as one: a Chunk, or consecutive top-level Message records.
+
+    ``start``: earliest log time of its messages (a chunk's, as confirmed), 0 for Message records;
+    ``indexed``: the summary's chunk index agrees with the chunk's own header (its channels hold).
+    """
+
+    opcode: int
+    offset: int
+    length: int
+    start: int = 0
+    indexed: bool = False
 
 
 class RecordingReader:
@@ -95,6 +128,8 @@ class RecordingReader:
         #: Schema and Channel records registered so far (what a channel means may change with each)
         self._registrations = 0
         self._report: ReadReport | None = None
+        for opcode, content in self._summary.definitions if self._summary else ():
+            self._register(opcode, memoryview(content), self._summary.data_end, ReadReport())
 
     # -- public API -------------------------------------------------------------------------
 
@@ -120,7 +155,7 @@ class RecordingReader:
         """
         if not self._channels:
             report = ReadReport()
-            for opcode, offset, content in self._top_level(report, {rec.SCHEMA, rec.CHANNEL}):
+            for opcode, offset, _, content in self._top_level(report, {rec.SCHEMA, rec.CHANNEL}):
                 if content is not None:
                     self._register(opcode, content, offset, report)
         if not any(self._is_frame(c.id) for c in self._channels.values()):
@@ -147,21 +182,28 @@ class RecordingReader:
         wanted = None if topics is None else set(topics)
         pending: list[dict[str, np.ndarray]] = []
         pending_rows = 0
-        for columns in self._chunks({FRAME_TYPE: set(_FRAME_FIELDS)}, wanted):
+        merge = _TimeMerge()
+        regions = self._chunks({FRAME_TYPE: set(_FRAME_FIELDS)}, wanted)
+        for columns, bound in itertools.chain(regions, [({}, None)]):  # the end releases every frame
             for part in columns.get(FRAME_TYPE, []):
-                pending.append(part)
-                pending_rows += part["log_time"].size
+                merge.add(part)
+            released = merge.release(bound)
+            if released is not None:
+                pending.append(released)
+                pending_rows += released["log_time"].size
             while pending_rows >= batch_frames:
                 batch, pending = _frame_batch(pending, batch_frames)
                 pending_rows -= batch_frames
                 yield batch
+        assert self._report is not None  # the pass is over
+        self._report.frames_out_of_order = merge.dropped
         if pending_rows:
             yield _frame_batch(pending, pending_rows)[0]
 
     def iter_windows(self) -> Iterator[WindowBatch]:
         """The logger's windows, one batch per chunk that holds any."""
         wanted_types = {type_name: None for type_name in DERIVED_TOPICS.values()}
-        for columns in self._chunks(wanted_types, set(DERIVED_TOPICS)):
+        for columns, _ in self._chunks(wanted_types, set(DERIVED_TOPICS)):
             batch = _window_batch(columns)
             if batch is not None:
                 yield batch
@@ -169,12 +211,14 @@ class RecordingReader:
     def read_topic(self, topic: str) -> dict[str, np.ndarray]:
         """Every message of ``topic`` as columns (leaf paths, strings as str) plus ``log_time``."""
         parts: list[dict[str, np.ndarray]] = []
-        for columns in self._chunks(None, {topic}):
+        for columns, _ in self._chunks(None, {topic}):
             for type_parts in columns.values():
                 parts.extend(type_parts)
         if not parts:
             return {}
-        return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+        table = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+        order = np.argsort(table["log_time"], kind="stable")
+        return {key: value[order] for key, value in table.items()}
 
     def close(self) -> None:
         """Close the file."""
@@ -206,7 +250,7 @@ class RecordingReader:
         summary = self._read(start, self._size - tail - start)
         if crc and crc != zlib.crc32(footer[: rec.FOOTER_SIZE - 4], zlib.crc32(summary)):
             return None
-        found = _Summary([], [], [], start)
+        found = _Summary([], [], start)
         try:
             cursor = rec.Cursor(summary)
             while cursor.offset < len(summary):
@@ -214,8 +258,9 @@ class RecordingReader:
                 content = cursor.take(length)
                 if opcode == rec.CHUNK_INDEX:
                     index = rec.parse_chunk_index(content)
-                    found.chunk_offsets.append(index.offset)
-                    found.chunk_channels[index.offset] = frozenset(index.message_index_offsets)
+                    found.chunk_index[index.offset] = index
+                elif opcode in (rec.SCHEMA, rec.CHANNEL):
+                    found.definitions.append((opcode, bytes(content)))
                 elif opcode in (rec.METADATA_INDEX, rec.ATTACHMENT_INDEX):
                     offset = struct.unpack_from("<Q", content)[0]
                     kind = (
@@ -228,15 +273,15 @@ class RecordingReader:
 
     def _top_level(
         self, report: ReadReport, keep: set[int], skip: Callable[[int], bool] | None = None
-    ) -> Iterator[tuple[int, int, memoryview | None]]:
-        """(opcode, offset, content) of each top-level record.
+    ) -> Iterator[tuple[int, int, int, memoryview | None]]:
+        """(opcode, offset, length, content) of each top-level record.
 
         ``content`` is None (the bytes not read) if the opcode is not in ``keep``, or for a Chunk at
         an offset where ``skip(offset)`` is true.
         """
         end = self._summary.data_end if self._summary else self._size
         position = len(rec.MAGIC)
-        resume = sorted(self._summary.chunk_offsets) if self._summary else []
+        resume = self._summary.record_offsets if self._summary else []
         while position < end:
             problem = None
             prefix = self._read(position, 9)
@@ -260,7 +305,7 @@ class RecordingReader:
                 break
             wanted = opcode in keep and not (opcode == rec.CHUNK and skip is not None and skip(position))
             content = memoryview(self._read(position + 9, length)) if wanted else None
-            yield opcode, position, content
+            yield opcode, position, length, content
             position += 9 + length
         if not self._summary:
             report.complete = False
@@ -282,7 +327,7 @@ class RecordingReader:
                         except rec.DamagedRecordError:
                             continue
             return
-        for _, _, content in self._top_level(ReadReport(), {opcode}):
+        for _, _, _, content in self._top_level(ReadReport(), {opcode}):
             if content is not None:
                 try:
                     yield parse(content)
@@ -295,22 +340,24 @@ class RecordingReader:
         topics: set[str] | None = None,
         *,
         skip_unwanted: bool = True,
-    ) -> Iterator[dict[str, list[dict[str, np.ndarray]]]]:
-        """Decoded columns per chunk (or block of top-level messages): type -> column parts.
+    ) -> Iterator[tuple[dict[str, list[dict[str, np.ndarray]]], int | None]]:
+        """Decoded columns per chunk (or block of top-level messages), in time order.
 
-        ``types`` maps a message type to the leaf paths wanted (None: all); None takes every type.
+        Yields (type -> column parts, bound): no message of a region still to come is earlier than
+        ``bound`` [ns] (None: unknown, top-level messages are decoded in file order). ``types``
+        maps a message type to the leaf paths wanted (None: all); None takes every type.
         ``topics`` restricts the channels. With ``skip_unwanted``, chunks that the summary says hold
         only known channels, none of them wanted, are not read (nor checked: their damage is not
         reported). Each pass replaces :attr:`report`.
         """
         report = ReadReport()
-        block = bytearray()
+        regions = self._plan(report)
         verdicts: dict[tuple[frozenset[int], int], bool] = {}
 
-        def unwanted(offset: int) -> bool:
-            held = self._summary.chunk_channels.get(offset) if self._summary else None
-            if held is None:
+        def unwanted(region: _Region) -> bool:
+            if not region.indexed:
                 return False
+            held = frozenset(self._summary.chunk_index[region.offset].message_index_offsets)
             key = (held, self._registrations)
             if key not in verdicts:
                 verdicts[key] = held <= self._channels.keys() and not any(
@@ -318,32 +365,88 @@ class RecordingReader:
                 )
             return verdicts[key]
 
-        for opcode, offset, content in self._top_level(
-            report, {rec.CHUNK, rec.SCHEMA, rec.CHANNEL, rec.MESSAGE}, unwanted if skip_unwanted else None
-        ):
-            if opcode == rec.MESSAGE:
-                block += rec.RECORD_PREFIX.pack(opcode, len(content)) + content
-                if len(block) < UNCHUNKED_BLOCK_BYTES:
-                    continue
-            if block:
-                yield self._decode_region(
-                    np.frombuffer(bytes(block), np.uint8), offset, types, topics, report
-                )
-                block = bytearray()
-            if opcode == rec.CHUNK and content is None:
+        ordered = all(region.opcode == rec.CHUNK for region in regions)
+        placed: dict[int, int] = {}  # channel id -> file offset of the last region that held it
+        for i, region in enumerate(regions):
+            bound = regions[i + 1].start if ordered and i + 1 < len(regions) else None
+            if region.opcode == rec.MESSAGE:
+                records = np.frombuffer(self._read(region.offset, region.length), np.uint8)
+            elif skip_unwanted and unwanted(region):
                 report.chunks_skipped += 1
-            elif opcode == rec.CHUNK:
-                records = self._decompress(content, offset, report)
-                if records is not None:
-                    report.chunks_read += 1
-                    yield self._decode_region(records, offset, types, topics, report)
-            elif opcode in (rec.SCHEMA, rec.CHANNEL):
-                self._register(opcode, content, offset, report)
-        if block:
-            yield self._decode_region(
-                np.frombuffer(bytes(block), np.uint8), self._size, types, topics, report
-            )
+                continue
+            else:
+                content = memoryview(self._read(region.offset + 9, region.length))
+                records = self._decompress(content, region.offset, report)
+                if records is None:
+                    continue
+                report.chunks_read += 1
+            yield self._decode_region(records, region.offset, types, topics, report, placed), bound
         self._report = report
+
+    def _plan(self, report: ReadReport) -> list[_Region]:
+        """The regions of the data section to decode, in time order (registering the definitions).
+
+        Chunks are ordered by the start time of their messages: the chunk's header, where the
+        summary's index agrees with it, else the messages themselves. A file with top-level
+        Message records keeps its file order.
+        """
+        regions: list[_Region] = []
+        unchunked = False
+        for opcode, offset, length, content in self._top_level(report, {rec.SCHEMA, rec.CHANNEL}):
+            if opcode in (rec.SCHEMA, rec.CHANNEL):
+                self._register(opcode, content, offset, report)
+            elif opcode == rec.MESSAGE:
+                unchunked = True
+                last = regions[-1] if regions else None
+                if (
+                    last is not None
+                    and last.opcode == rec.MESSAGE
+                    and last.offset + last.length == offset
+                    and last.length + 9 + length <= UNCHUNKED_BLOCK_BYTES
+                ):
+                    regions[-1] = _Region(rec.MESSAGE, last.offset, last.length + 9 + length)
+                else:
+                    regions.append(_Region(rec.MESSAGE, offset, 9 + length))
+            elif opcode == rec.CHUNK and length >= 16:
+                region = self._chunk_region(offset, length, report)
+                if region is not None:
+                    regions.append(region)
+        if self._summary is not None:
+            regions += self._missed_chunks({r.offset for r in regions}, report)
+            for opcode, content in self._summary.definitions:  # what the summary says wins
+                self._register(opcode, memoryview(content), self._summary.data_end, report)
+        return regions if unchunked else sorted(regions, key=lambda r: (r.start, r.offset))
+
+    def _missed_chunks(self, seen: set[int], report: ReadReport) -> list[_Region]:
+        """Indexed chunks the walk did not find (a damaged length made it step over them)."""
+        found = []
+        for offset, index in self._summary.chunk_index.items() if self._summary else ():
+            if offset in seen or index.length < 9 + 16:
+                continue
+            prefix = self._read(offset, 9)
+            if len(prefix) == 9 and rec.RECORD_PREFIX.unpack(prefix) == (rec.CHUNK, index.length - 9):
+                region = self._chunk_region(offset, index.length - 9, report)
+                if region is not None:
+                    found.append(region)
+        return found
+
+    def _chunk_region(self, offset: int, length: int, report: ReadReport) -> _Region | None:
+        """The chunk at ``offset`` with its true start time; None if it is damaged (reported)."""
+        start, end = struct.unpack("<QQ", self._read(offset + 9, 16))
+        index = self._summary.chunk_index.get(offset) if self._summary else None
+        if index is None or (index.start, index.end, index.length) == (start, end, 9 + length):
+            return _Region(rec.CHUNK, offset, length, start, indexed=index is not None)
+        # the index describes another chunk here (chunks moved) or the header lies: ask the messages
+        records = self._decompress(memoryview(self._read(offset + 9, length)), offset, report)
+        if records is None:
+            return None
+        times = [
+            np.frombuffer(records, _log_time_dtype(run.stride), run.count, run.offset)["log_time"]
+            for run in runs(records, self._max_record)
+            if isinstance(run, Run) and run.opcode == rec.MESSAGE
+        ]
+        true_start = min((int(t.min()) for t in times if t.size), default=start)
+        return _Region(rec.CHUNK, offset, length, true_start)
 
     def _decompress(self, content: memoryview, offset: int, report: ReadReport) -> np.ndarray | None:
         """The records region of a Chunk, or None (and the loss reported) if it is damaged."""
@@ -437,8 +540,12 @@ class RecordingReader:
         types: dict[str, set[str] | None] | None,
         topics: set[str] | None,
         report: ReadReport,
+        placed: dict[int, int],
     ) -> dict[str, list[dict[str, np.ndarray]]]:
+        """Columns of the wanted messages of a region at ``offset``; ``placed`` (channel id -> the
+        file offset of the last region decoded with it) finds regions out of time order."""
         out: dict[str, list[dict[str, np.ndarray]]] = {}
+        misplaced = False
         for run in runs(records, self._max_record):
             if isinstance(run, Tail):
                 report.lose(offset, records.size - run.offset, f"records region damaged ({run.why})")
@@ -455,7 +562,10 @@ class RecordingReader:
                 continue
             if run.opcode != rec.MESSAGE:
                 continue
+            misplaced |= placed.get(run.channel_id, -1) > offset
+            placed[run.channel_id] = max(placed.get(run.channel_id, -1), offset)
             self._decode_run(records, run, types, topics, report, out)
+        report.chunks_out_of_order += misplaced
         return out
 
     def _decode_run(
@@ -482,6 +592,51 @@ class RecordingReader:
             last = int(columns["log_time"].max())
             report.last_good_t_ns = max(last, report.last_good_t_ns or 0)
         out.setdefault(type_name, []).append(columns)
+
+
+@functools.lru_cache(maxsize=256)
+def _log_time_dtype(stride: int) -> np.dtype:
+    """The log time of Message records ``stride`` bytes apart (after opcode, length, channel, sequence)."""
+    return np.dtype({"names": ["log_time"], "formats": ["<u8"], "offsets": [15], "itemsize": stride})
+
+
+class _TimeMerge:
+    """Frame columns from regions decoded in time order, released merged in log time.
+
+    Rows earlier than ``bound`` (no region still to come holds any) are released sorted; a row
+    earlier than one already released (a region whose start time lied) is dropped and counted.
+    """
+
+    def __init__(self) -> None:
+        self._parts: list[dict[str, np.ndarray]] = []
+        self._last: int | None = None
+        self.dropped = 0
+
+    def add(self, part: dict[str, np.ndarray]) -> None:
+        self._parts.append(part)
+
+    def release(self, bound: int | None) -> dict[str, np.ndarray] | None:
+        """The rows before ``bound`` [ns] (None: all), in log-time order; None if there are none."""
+        if not self._parts:
+            return None
+        merged = {key: np.concatenate([p[key] for p in self._parts]) for key in self._parts[0]}
+        t = merged["log_time"]
+        if t.size > 1 and not bool(np.all(t[1:] >= t[:-1])):
+            order = np.argsort(t, kind="stable")
+            merged = {key: value[order] for key, value in merged.items()}
+            t = merged["log_time"]
+        cut = t.size if bound is None else int(np.searchsorted(t, bound, side="left"))
+        out = {key: value[:cut] for key, value in merged.items()}
+        rest = {key: value[cut:] for key, value in merged.items()}
+        self._parts = [rest] if cut < t.size else []
+        if self._last is not None and cut and int(out["log_time"][0]) < self._last:
+            keep = out["log_time"] >= self._last
+            self.dropped += int(keep.size - np.count_nonzero(keep))
+            out = {key: value[keep] for key, value in out.items()}
+        if not out["log_time"].size:
+            return None
+        self._last = int(out["log_time"][-1])
+        return out
 
 
 def _frame_batch(

@@ -53,4 +53,5 @@ def test_table_through_the_installed_command():
 def test_unwritable_output_is_one_line(tmp_path, capsys):
     assert main(["dbc", "-o", str(tmp_path / "missing" / "x.dbc")]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("lgp30 dbc: error: No such file or directory") and err.count("\n") == 1
+    assert err.startswith("lgp30 dbc: error: ") and err.count("\n") == 1
+    assert "missing (parent of" in err and "does not exist" in err
