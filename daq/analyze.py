@@ -21,7 +21,10 @@ from daq.mcapio import ReadReport, RecordingReader
 from daq.pipeline import Pipeline, Sink
 from daq.records import WindowBatch
 from model.errors import Lgp30Error, ParameterError
+from model.tyre import tyre_contact
 
+#: largest relative difference between a recorded rolling radius and the tyre model's [-]
+ROLLING_RADIUS_TOLERANCE = 0.15
 #: python-can log formats read through ``can.LogReader``
 CAN_LOG_SUFFIXES = (".asc", ".blf", ".log", ".csv", ".trc", ".mf4")
 
@@ -53,6 +56,28 @@ def recorded_setup(reader: RecordingReader) -> tuple[Calibration | None, SiteSet
     calibration = Calibration.from_metadata(meta["calibration"]) if "calibration" in meta else None
     site = SiteSetup.from_metadata(meta["site"]) if "site" in meta else None
     return calibration, site
+
+
+def setup_checks(reader: RecordingReader, calibration: Calibration | None, site: SiteSetup | None) -> dict:
+    """How far the recorded set-up can be trusted: each Metadata record's checksum status
+    (``verified``, ``unverified``, ``mismatch``: :attr:`RecordingReader.metadata_status`) and the
+    physical sanity problems of the recorded calibration and site (``problems``: one line each).
+
+    The sanity check: the rolling radius lies within :data:`ROLLING_RADIUS_TOLERANCE` of the tyre
+    model's (P2 Eqs 9-11 via :func:`model.tyre.tyre_contact`) at the recorded load and inflation;
+    the calibration's own bounds are checked when it is built (:class:`daq.calibration.Calibration`).
+    """
+    checks: dict = {name: reader.metadata_status.get(name, "absent") for name in ("calibration", "site")}
+    problems = []
+    if calibration is not None and site is not None:
+        model_m = float(tyre_contact(site.inflation_reduction, site.load_n / 4.0).rolling_radius_m)
+        if abs(calibration.rolling_radius_m / model_m - 1.0) > ROLLING_RADIUS_TOLERANCE:
+            problems.append(
+                f"calibration rolling_radius_m={calibration.rolling_radius_m!r} is more than "
+                f"{ROLLING_RADIUS_TOLERANCE:.0%} from the tyre's {model_m:.4f} m at the recorded load"
+            )
+    checks["problems"] = problems
+    return checks
 
 
 def _can_log_batches(path: str | os.PathLike[str], batch_frames: int) -> Iterator[FrameBatch]:

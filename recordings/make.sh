@@ -5,7 +5,7 @@ set -euo pipefail
 LGP30=${LGP30:-.venv/bin/lgp30}
 cd "$(dirname "$0")/.."
 record() {  # record NAME SCENARIO
-  "$LGP30" run --scenario "$2" --record "recordings/$1.mcap" --no-decoded --json > "recordings/$1.json"
+  "$LGP30" run --scenario "$2" --record "recordings/$1.mcap" --force --no-decoded --json > "recordings/$1.json"
 }
 for s in 26kn-0pct-12kmh 26kn-5pct-12kmh 26kn-10pct-12kmh 26kn-15pct-12kmh \
          26kn-15pct-6kmh 26kn-15pct-10kmh 34.5kn-15pct-12kmh; do

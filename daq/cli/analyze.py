@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from daq.analyze import NothingReadableError, analyze, frames_of, recorded_setup
+from daq.analyze import NothingReadableError, analyze, frames_of, recorded_setup, setup_checks
 from daq.calibration import Calibration
 from daq.cli._setup import calibration_for, recording_metadata, scenario_from_args, site_of
 from daq.cli._sinks import open_sinks, print_outcome
@@ -48,8 +48,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
 
-def _setup(args: argparse.Namespace, reader: RecordingReader | None) -> tuple[Calibration, SiteSetup]:
+def _setup(
+    args: argparse.Namespace, reader: RecordingReader | None
+) -> tuple[Calibration, SiteSetup, dict | None]:
+    """The calibration and site to analyse with, and the checks of the recorded ones (None: a log)."""
     calibration, site = recorded_setup(reader) if reader is not None else (None, None)
+    checks = None if reader is None else setup_checks(reader, calibration, site)
+    if checks is not None:
+        _warn_setup(args.file, checks)
     if args.scenario is not None or site is None:
         if args.scenario is None:
             print(
@@ -59,7 +65,22 @@ def _setup(args: argparse.Namespace, reader: RecordingReader | None) -> tuple[Ca
         site = site_of(scenario_from_args(args))
     if args.calibration is not None or calibration is None:
         calibration = calibration_for(site, args.calibration)
-    return calibration, site
+    return calibration, site, checks
+
+
+def _warn_setup(path: Path, checks: dict) -> None:
+    """One line on stderr per recorded set-up record that is changed, unverified, or implausible."""
+    for name in ("calibration", "site"):
+        if checks[name] == "mismatch":
+            print(
+                f"lgp30 analyze: {path}: the {name} metadata does not match its checksum "
+                "(changed after recording): its values are not to be trusted",
+                file=sys.stderr,
+            )
+        elif checks[name] == "unverified":
+            print(f"lgp30 analyze: {path}: the {name} metadata has no checksum (unverified)", file=sys.stderr)
+    for problem in checks["problems"]:
+        print(f"lgp30 analyze: {path}: {problem}", file=sys.stderr)
 
 
 def _model_curve(site: SiteSetup) -> tuple[np.ndarray, np.ndarray]:
@@ -78,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None:  # every output is claimed before the work, not after it
         claim(args.plot, force=args.force, inputs=[path])
     frames, reader = frames_of(path, topics=args.topic)
-    calibration, site = _setup(args, reader)
+    calibration, site, checks = _setup(args, reader)
     metadata = recording_metadata(calibration, site, None)
     sinks = open_sinks(args, args.record, metadata, None, channel="analyze", live=False, inputs=[path])
     if sys.stderr.isatty():
@@ -96,11 +117,21 @@ def run(args: argparse.Namespace) -> int:
                 f"last good frame at {last}",
                 file=sys.stderr,
             )
+        if report.chunks_out_of_order or report.frames_out_of_order:
+            print(
+                f"lgp30 analyze: {path} has {report.chunks_out_of_order} chunks out of time order: "
+                f"analysed in time order ({report.frames_out_of_order} frames still out of order dropped)",
+                file=sys.stderr,
+            )
         result.summary["damage"] = {
             "complete": report.complete,
             "chunks_read": report.chunks_read,
             "chunks_damaged": report.chunks_damaged,
             "bytes_unreadable": report.bytes_unreadable,
+            "chunks_out_of_order": report.chunks_out_of_order,
+            "frames_out_of_order": report.frames_out_of_order,
+            "metadata": {name: checks[name] for name in ("calibration", "site")},
+            "setup_problems": checks["problems"],
         }
         reader.close()
     if result.frames == 0:

@@ -30,6 +30,7 @@ import numpy as np
 import zstandard
 
 from daq import msg
+from daq.mcapio import integrity
 from daq.mcapio import records as rec
 from daq.mcapio.cdr import BODY_START, decode_records
 from daq.mcapio.errors import RecordingError
@@ -164,8 +165,20 @@ class RecordingReader:
 
     @property
     def metadata(self) -> dict[str, dict[str, str]]:
-        """Metadata records by name."""
-        return {name: values for name, values in self._records_of(rec.METADATA, rec.parse_metadata)}
+        """Metadata records by name (without their checksum: see :attr:`metadata_status`)."""
+        return {
+            name: integrity.verified(name, values)[0]
+            for name, values in self._records_of(rec.METADATA, rec.parse_metadata)
+        }
+
+    @property
+    def metadata_status(self) -> dict[str, str]:
+        """Each Metadata record's checksum: ``verified``, ``unverified`` (none: an older recording)
+        or ``mismatch`` (a value changed after recording), by name (:mod:`daq.mcapio.integrity`)."""
+        return {
+            name: integrity.verified(name, values)[1]
+            for name, values in self._records_of(rec.METADATA, rec.parse_metadata)
+        }
 
     @property
     def attachments(self) -> dict[str, tuple[str, bytes]]:

@@ -28,6 +28,7 @@ import zstandard
 
 from bridge.batch_decode import BatchDecoder, DecodedMessage
 from daq import __version__, msg
+from daq.mcapio import integrity
 from daq.mcapio import records as rec
 from daq.mcapio.cdr import encode_records, record_dtype
 from daq.mcapio.dbc_channels import DecodedType, decoded_types
@@ -281,11 +282,14 @@ class Recorder:
         self._stats.attachment_count += 1
 
     def add_metadata(self, name: str, values: Mapping[str, str]) -> None:
-        """Add a Metadata record ``name`` of string keys and values."""
+        """Add a Metadata record ``name`` of string keys and values, sealed with its checksum
+        (:mod:`daq.mcapio.integrity`: key ``sha256``, which ``values`` must not use)."""
         bad = {k: v for k, v in values.items() if not (isinstance(k, str) and isinstance(v, str))}
         if bad:
             raise ParameterError(f"metadata {name!r} must map str to str, got {bad!r}")
-        record = rec.metadata(name, values)
+        if integrity.CHECKSUM_KEY in values:
+            raise ParameterError(f"metadata {name!r}: key {integrity.CHECKSUM_KEY!r} is the checksum's")
+        record = rec.metadata(name, integrity.sealed(name, values))
         offset = self._offset
         self._write(record)
         self._metadata_indexes.append(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+
 import cantools
 import numpy as np
 import pytest
@@ -132,7 +134,12 @@ def test_attachments_metadata_and_summary(tmp_path, batches, dbc_path):
         assert summary.statistics.message_count == 5000 * 2  # each frame and its decoded message
         assert summary.statistics.chunk_count == len(summary.chunk_indexes) >= 4  # 1 s chunks over 4.1 s
         assert {a.name for a in reader.iter_attachments()} == {"lgp30.dbc", "scenario.toml"}
-        assert {m.name: m.metadata for m in reader.iter_metadata()}["scenario"] == {"name": "sepang"}
+        # any MCAP reader sees the checksum beside the values: SHA-256 of the canonical JSON
+        canonical = b'["scenario",{"name":"sepang"}]'
+        assert {m.name: m.metadata for m in reader.iter_metadata()}["scenario"] == {
+            "name": "sepang",
+            "sha256": hashlib.sha256(canonical).hexdigest(),
+        }
 
 
 def test_chunks_close_at_the_flush_interval_in_message_time(tmp_path, batches):
