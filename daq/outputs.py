@@ -1,4 +1,4 @@
-"""Every file the command line writes goes through here: claimed safely, written whole or not at all.
+"""Every file the command line writes is claimed here, and written here unless a library writes it.
 
 The rules (docs/recording-format.md, "Outputs"): an existing file is not replaced without
 ``force``; a symbolic link is never followed (with ``force`` the link itself is replaced, not its

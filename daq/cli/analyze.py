@@ -96,8 +96,9 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"{path}: no such file")
     if path.is_dir():
         raise ParameterError(f"{path}: is a directory, not a recording")
-    if args.plot is not None:  # every output is claimed before the work, not after it
-        claim(args.plot, force=args.force, inputs=[path])
+    for output in (args.record, args.plot):  # claimed before the work (open_sinks claims again)
+        if output is not None:
+            claim(output, force=args.force, inputs=[path])
     frames, reader = frames_of(path, topics=args.topic)
     calibration, site, checks = _setup(args, reader)
     metadata = recording_metadata(calibration, site, None)

@@ -59,8 +59,8 @@ class ReadReport:
     bytes_unreadable: int = 0
     messages_read: int = 0
     last_good_t_ns: int | None = None
-    #: chunks that hold a channel's messages earlier than a chunk before them in the file (they
-    #: are decoded in time order)
+    #: chunks that lie in the file before a chunk with earlier messages of one of their channels
+    #: (all are decoded in time order)
     chunks_out_of_order: int = 0
     #: frames still earlier than frames already delivered after the chunks were put in time order
     #: (a chunk whose start time lies, in a file without summary): dropped, not delivered

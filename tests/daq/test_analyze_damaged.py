@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 
 import pytest
+from mcap.reader import make_reader
 
 from daq.cli import main
 
@@ -41,3 +43,63 @@ def test_not_a_recording_is_a_one_line_error(tmp_path, capsys):
     assert main(["analyze", str(junk)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "junk.mcap" in err
+
+
+def _frame_chunk_spans(data: bytes) -> list[tuple[int, int]]:
+    """(start, end) of each raw-frame chunk with its Message Index records, in file order."""
+    summary = make_reader(io.BytesIO(data)).get_summary()
+    frames = next(c.id for c in summary.channels.values() if c.topic.startswith("/can/"))
+    return sorted(
+        (c.chunk_start_offset, c.chunk_start_offset + c.chunk_length + c.message_index_length)
+        for c in summary.chunk_indexes
+        if frames in c.message_index_offsets
+    )
+
+
+def _analyze(tmp_path, capsys, data: bytes) -> tuple[dict, str]:
+    path = tmp_path / "damaged.mcap"
+    path.write_bytes(data)
+    assert main(["analyze", str(path), "--json"]) == 0
+    captured = capsys.readouterr()
+    return json.loads(captured.out), captured.err
+
+
+@pytest.mark.parametrize("pair", [(10, 20), (0, 59)])
+def test_swapped_chunks_give_the_run_s_numbers_and_are_reported(tmp_path, capsys, pair):
+    data = SAMPLE.read_bytes()
+    (a0, a1), (b0, b1) = (_frame_chunk_spans(data)[i] for i in pair)
+    swapped = data[:a0] + data[b0:b1] + data[a1:b0] + data[a0:a1] + data[b1:]
+    summary, err = _analyze(tmp_path, capsys, swapped)
+    full = json.loads(SAMPLE.with_suffix(".json").read_text())
+    for key in ("distance_m", "frames_received", "frames_lost", "tractive_force_kn_mean", "slip_mean"):
+        assert summary[key] == full[key], key
+    assert summary["damage"]["chunks_out_of_order"] > 0 and summary["damage"]["complete"]
+    assert err.count("\n") == 1 and "out of time order: analysed in time order" in err
+
+
+def test_a_bit_flip_in_the_header_length_still_gives_the_run_s_numbers(tmp_path, capsys):
+    data = bytearray(SAMPLE.read_bytes())
+    data[9 + 2] ^= 0x04  # the Header record's length, third byte
+    summary, err = _analyze(tmp_path, capsys, bytes(data))
+    full = json.loads(SAMPLE.with_suffix(".json").read_text())
+    for key in ("distance_m", "frames_received", "tractive_force_kn_mean", "slip_mean"):
+        assert summary[key] == full[key], key
+    assert not summary["damage"]["complete"] and "is damaged" in err
+
+
+GEAR = b"pickup_gear_ratio\x03\x00\x00\x00"  # the key, then the value's u32 length
+
+
+@pytest.mark.parametrize(("old", "new"), [(b"0.0003672806", b"0.0003672809"), (GEAR + b"1.0", GEAR + b"7.0")])
+def test_a_changed_calibration_value_is_reported(tmp_path, capsys, old, new):
+    data = SAMPLE.read_bytes()
+    assert data.count(old) == 1
+    summary, err = _analyze(tmp_path, capsys, data.replace(old, new))
+    assert summary["damage"]["metadata"] == {"calibration": "mismatch", "site": "verified"}
+    assert err.count("\n") == 1 and "calibration metadata does not match its checksum" in err
+
+
+def test_the_shipped_recording_verifies(tmp_path, capsys):
+    summary, err = _analyze(tmp_path, capsys, SAMPLE.read_bytes())
+    assert summary["damage"]["metadata"] == {"calibration": "verified", "site": "verified"}
+    assert summary["damage"]["setup_problems"] == [] and err == ""
