@@ -115,7 +115,7 @@ def open_stream(path: str | os.PathLike[str], *, force: bool = False) -> BinaryI
         if exc.errno == errno.ELOOP:
             raise OutputError(f"{target} is a symbolic link: refusing to follow it") from None
         raise io_error(target, exc) from None
-    return _RawFile(fd, os.fspath(target))
+    return _File(fd, os.fspath(target))
 
 
 def write_atomic(path: str | os.PathLike[str], data: bytes, *, force: bool = False) -> None:
@@ -135,22 +135,24 @@ def atomic(path: str | os.PathLike[str], *, force: bool = False) -> Iterator[Bin
     """
     target = Path(path)
     if force and target.exists() and not target.is_symlink() and not target.is_file():
-        with open_stream(target, force=True) as out:
-            try:
+        out = open_stream(target, force=True)
+        try:
+            with out:
                 yield out
-            except OSError as exc:
-                raise io_error(target, exc) from None
+        except OSError as exc:  # from a write, or from the flush of close
+            raise io_error(target, exc) from None
         return
     temporary = target.with_name(f".{target.name}.{os.getpid()}.part")
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NO_FOLLOW | _CLOEXEC
     try:
-        out = _RawFile(os.open(temporary, flags, 0o666), os.fspath(target))
+        out = _File(os.open(temporary, flags, 0o666), os.fspath(target))
     except OSError as exc:
         raise io_error(target, exc) from None
     try:
         with out:
             try:
                 yield out
+                out.flush()
                 os.fsync(out.fileno())
             except OSError as exc:
                 raise io_error(target, exc) from None
@@ -190,13 +192,21 @@ def _same_file(a: Path, b: Path) -> bool:
         return a.resolve() == b.resolve()
 
 
-class _RawFile(io.RawIOBase):
-    """An unbuffered file descriptor written whole with :func:`os.write` (no buffer to lose or to
-    flush again after a failed write)."""
+class _File(io.RawIOBase):
+    """A file descriptor written through a buffer that :meth:`flush` hands whole to :func:`os.write`.
+
+    Bytes reach the file only when the writer flushes (or the buffer reaches ``BUFFER_BYTES``), so
+    a recording grows chunk by chunk. A failed write drops the unwritten bytes instead of trying
+    them again on the next flush or on close: the writer decides what stays (the recorder cuts the
+    file back to its last complete chunk).
+    """
+
+    BUFFER_BYTES = 1 << 20
 
     def __init__(self, fd: int, name: str) -> None:
         super().__init__()
         self._fd = fd
+        self._pending = bytearray()
         self.name = name
 
     def writable(self) -> bool:
@@ -209,20 +219,27 @@ class _RawFile(io.RawIOBase):
         return self._fd
 
     def write(self, data: bytes | bytearray | memoryview) -> int:
-        """Write all of ``data`` (looping over short writes) or raise the OSError."""
-        view = memoryview(data).cast("B")
+        self._pending += data
+        if len(self._pending) >= self.BUFFER_BYTES:
+            self.flush()
+        return memoryview(data).nbytes
+
+    def flush(self) -> None:
+        """Write the buffer (looping over short writes), or drop it and raise the OSError."""
+        pending, self._pending = memoryview(self._pending), bytearray()
         done = 0
-        while done < len(view):
-            done += os.write(self._fd, view[done:])
-        return done
+        while done < len(pending):
+            done += os.write(self._fd, pending[done:])
 
     def seek(self, offset: int, whence: int = os.SEEK_SET) -> int:
+        self.flush()
         return os.lseek(self._fd, offset, whence)
 
     def tell(self) -> int:
-        return os.lseek(self._fd, 0, os.SEEK_CUR)
+        return os.lseek(self._fd, 0, os.SEEK_CUR) + len(self._pending)
 
     def truncate(self, size: int | None = None) -> int:
+        self.flush()
         size = self.tell() if size is None else size
         os.ftruncate(self._fd, size)
         return size
@@ -230,6 +247,7 @@ class _RawFile(io.RawIOBase):
     def close(self) -> None:
         if not self.closed:
             try:
-                os.close(self._fd)
+                self.flush()
             finally:
+                os.close(self._fd)
                 super().close()

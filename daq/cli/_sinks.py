@@ -50,12 +50,13 @@ def open_sinks(
     """
     sinks: list[Sink] = []
     force = getattr(args, "force", False)
+    default = getattr(args, "record", None) is None  # runs/<scenario>-<time>.mcap: made if missing
     default_rrd = None if record_path is None else record_path.with_suffix(".rrd")
     mode, rrd = parse_rerun_option(args.rerun, default_rrd)
     if mode == "save":
-        claim(rrd, force=force, inputs=inputs, make_parent=getattr(args, "record", None) is None)
+        claim(rrd, force=force, inputs=inputs, make_parent=default and rrd == default_rrd)
     if record_path is not None:
-        claim(record_path, force=force, inputs=inputs, make_parent=getattr(args, "record", None) is None)
+        claim(record_path, force=force, inputs=inputs, make_parent=default)
         recorder = Recorder(
             record_path,
             can_channel=channel,
