@@ -379,14 +379,15 @@ class RecordingReader:
             return verdicts[key]
 
         ordered = all(region.opcode == rec.CHUNK for region in regions)
+        if skip_unwanted:
+            kept = [region for region in regions if region.opcode == rec.MESSAGE or not unwanted(region)]
+            report.chunks_skipped = len(regions) - len(kept)
+            regions = kept
         placed: dict[int, int] = {}  # channel id -> file offset of the last region that held it
         for i, region in enumerate(regions):
             bound = regions[i + 1].start if ordered and i + 1 < len(regions) else None
             if region.opcode == rec.MESSAGE:
                 records = np.frombuffer(self._read(region.offset, region.length), np.uint8)
-            elif skip_unwanted and unwanted(region):
-                report.chunks_skipped += 1
-                continue
             else:
                 content = memoryview(self._read(region.offset + 9, region.length))
                 records = self._decompress(content, region.offset, report)
@@ -632,7 +633,10 @@ class _TimeMerge:
         """The rows before ``bound`` [ns] (None: all), in log-time order; None if there are none."""
         if not self._parts:
             return None
-        merged = {key: np.concatenate([p[key] for p in self._parts]) for key in self._parts[0]}
+        if len(self._parts) == 1:
+            merged = self._parts[0]
+        else:
+            merged = {key: np.concatenate([p[key] for p in self._parts]) for key in self._parts[0]}
         t = merged["log_time"]
         if t.size > 1 and not bool(np.all(t[1:] >= t[:-1])):
             order = np.argsort(t, kind="stable")
