@@ -42,7 +42,9 @@ def source_recording() -> Path:
         CACHE_DIR.mkdir(parents=True, exist_ok=True)
         partial = path.with_suffix(".partial.mcap")
         subprocess.run(
-            [str(LGP30), "run", "--record", str(partial), "--json"], check=True, stdout=subprocess.DEVNULL
+            [str(LGP30), "run", "--record", str(partial), "--force", "--json"],
+            check=True,
+            stdout=subprocess.DEVNULL,
         )
         partial.rename(path)
     return path
@@ -76,7 +78,9 @@ def tiled_recording(source: SourceRun, n_frames: int) -> Path:
     window_cuts = [*np.searchsorted(windows.t_ns, edges).tolist(), len(windows)]
     seconds = list(zip(frame_cuts, frame_cuts[1:], window_cuts, window_cuts[1:], strict=False))
     partial = path.with_suffix(".partial.mcap")
-    with Recorder(partial, can_channel="virtual", dbc_path=DBC_FILE, metadata=source.metadata) as recorder:
+    with Recorder(
+        partial, can_channel="virtual", dbc_path=DBC_FILE, metadata=source.metadata, overwrite=True
+    ) as recorder:
         for tile in range(-(-n_frames // len(frames))):
             offset = tile * source.span_ns
             for f0, f1, w0, w1 in seconds:
