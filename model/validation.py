@@ -547,7 +547,7 @@ def validation_markdown(
     """``docs/validation.md``: the papers' figures and claims against ours, and the findings."""
     b = basis(seed, deflection_m, reading)
     f = figures(b)
-    cmd = "lgp30 model --validate -o docs/validation.md"
+    cmd = "lgp30 model --validate --force -o docs/validation.md"
     lines = [
         "# Validation against the papers' figures and claims",
         "",
