@@ -34,6 +34,10 @@ class FrameBatch:
         """Frames ``start:stop``."""
         return FrameBatch(**{f: getattr(self, f)[start:stop] for f in self.__dataclass_fields__})
 
+    def select(self, rows: np.ndarray) -> FrameBatch:
+        """The frames at ``rows`` (a boolean mask or an index array), in that order."""
+        return FrameBatch(**{f: getattr(self, f)[rows] for f in self.__dataclass_fields__})
+
     @classmethod
     def concat(cls, batches: Sequence[FrameBatch]) -> FrameBatch:
         """One batch of the frames of ``batches``, in order."""

@@ -1,8 +1,8 @@
 """Offline analysis: a recording through the very same pipeline as the live logger, streamed.
 
 Our MCAP recordings carry their calibration and site set-up as metadata, so the analysis reproduces
-the live run's numbers exactly. Other inputs (an MCAP from another writer, python-can log formats:
-ASC, BLF, candump .log ...) need the set-up from the command line.
+the live run's numbers exactly. Other inputs (an MCAP from another writer, CAN logs: MDF 4, ASC,
+BLF, candump .log ...: :mod:`daq.logfiles`) need the set-up from the command line.
 """
 
 from __future__ import annotations
@@ -10,20 +10,15 @@ from __future__ import annotations
 import os
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 
-import can
-
-from bridge.frames import FrameBatch, frames_from_messages
+from bridge.frames import FrameBatch
 from daq.calibration import Calibration
 from daq.comparison import ModelComparison, SiteSetup
+from daq.logfiles import is_can_log, log_batches
 from daq.mcapio import ReadReport, RecordingReader
 from daq.pipeline import Pipeline, Sink
 from daq.records import WindowBatch
-from model.errors import Lgp30Error, ParameterError
-
-#: python-can log formats read through ``can.LogReader``
-CAN_LOG_SUFFIXES = (".asc", ".blf", ".log", ".csv", ".trc", ".mf4")
+from model.errors import Lgp30Error
 
 
 class NothingReadableError(Lgp30Error):
@@ -42,33 +37,12 @@ class Analysis:
     frames: int = 0
 
 
-def is_can_log(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` is a python-can log format (by suffix, as python-can decides)."""
-    return Path(path).suffix.lower() in CAN_LOG_SUFFIXES
-
-
 def recorded_setup(reader: RecordingReader) -> tuple[Calibration | None, SiteSetup | None]:
     """The calibration and site set-up stored in one of our recordings (None where absent)."""
     meta = reader.metadata
     calibration = Calibration.from_metadata(meta["calibration"]) if "calibration" in meta else None
     site = SiteSetup.from_metadata(meta["site"]) if "site" in meta else None
     return calibration, site
-
-
-def _can_log_batches(path: str | os.PathLike[str], batch_frames: int) -> Iterator[FrameBatch]:
-    try:
-        reader = can.LogReader(os.fspath(path))
-    except ValueError as exc:
-        raise ParameterError(f"{path}: {exc}") from None
-    pending: list[can.Message] = []
-    with reader:
-        for message in reader:
-            pending.append(message)
-            if len(pending) >= batch_frames:
-                yield frames_from_messages(pending)
-                pending = []
-    if pending:
-        yield frames_from_messages(pending)
 
 
 class WindowCollector:
@@ -123,8 +97,11 @@ def analyze(
 
 
 def frames_of(path: str | os.PathLike[str], batch_frames: int = 65536, topics: Sequence[str] | None = None):
-    """Frame batches of a recording or a python-can log, and the MCAP reader (None for logs)."""
+    """Frame batches of a recording or a CAN log, and the MCAP reader (None for logs).
+
+    ``topics``: an MCAP's ``/can/*`` topics, or an MDF file's bus channels, to read (default: all).
+    """
     if is_can_log(path):
-        return _can_log_batches(path, batch_frames), None
+        return log_batches(path, batch_frames, topics), None
     reader = RecordingReader(path)
     return reader.iter_frames(batch_frames, topics), reader

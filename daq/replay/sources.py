@@ -1,5 +1,6 @@
 """Recorded frames as ``can.Message`` streams: our MCAP recordings, any ``can_msgs/msg/Frame`` MCAP,
-and python-can's log formats (ASC, BLF, candump ``.log``, CSV, TRC ... through :class:`can.LogReader`).
+ASAM MDF 4 bus logging (read as arrays, :mod:`daq.mdfio`) and python-can's log formats (ASC, BLF,
+candump ``.log``, CSV, TRC ... through :class:`can.LogReader`).
 
 A source is re-iterable (each ``iter()`` reads the file again from its start, for ``--loop``) and
 streams the file: one batch of frames in memory per topic. After a pass that reached the end,
@@ -9,6 +10,7 @@ streams the file: one batch of frames in memory per topic. After a pass that rea
 from __future__ import annotations
 
 import heapq
+import itertools
 import os
 import pathlib
 from collections.abc import Iterable, Iterator
@@ -17,9 +19,11 @@ from typing import BinaryIO, Protocol
 
 import can
 import can.io.player
+import numpy as np
 
 from daq.mcapio import ReadReport, RecordingError, RecordingReader
 from daq.mcapio import records as rec
+from daq.mdfio import is_mdf, read_mdf_frames
 from daq.records import FrameBatch
 from model.errors import ParameterError
 
@@ -69,7 +73,7 @@ class RecordingFrames:
         readers = [RecordingReader(self._source) for _ in self.topics]
         try:
             streams = [
-                _messages(reader.iter_frames(BATCH_FRAMES, topics=[topic]), topic)
+                _messages(_with_channel(reader.iter_frames(BATCH_FRAMES, topics=[topic]), topic))
                 for reader, topic in zip(readers, self.topics, strict=True)
             ]
             yield from streams[0] if len(streams) == 1 else heapq.merge(*streams, key=attrgetter("timestamp"))
@@ -81,6 +85,35 @@ class RecordingFrames:
     def _close(self, reader: RecordingReader) -> None:
         if isinstance(self._source, (str, os.PathLike)):
             reader.close()
+
+
+class MdfFrames:
+    """Frames of an ASAM MDF 4 CAN bus logging file in time order; ``channel`` is the bus channel (text).
+
+    Parameters
+    ----------
+    path : the ``.mf4`` file (read whole at each iteration: about 24 bytes a frame)
+    channels : play only these bus channels (``"1"``, ``"2"`` ...; default: all)
+    """
+
+    def __init__(self, path: str | os.PathLike[str], channels: Iterable[str] | None = None):
+        self.name = os.fspath(path)
+        self.lost = ""
+        self._channels = None if channels is None else set(channels)
+        read_mdf_frames(path)  # a file that is not MDF, or holds no CAN logging, is refused here
+
+    def __iter__(self) -> Iterator[can.Message]:
+        read = read_mdf_frames(self.name)
+        channel = read.bus_channel.astype(str)
+        keep = (
+            np.ones(len(channel), bool)
+            if self._channels is None
+            else np.isin(channel, sorted(self._channels))
+        )
+        frames, channel = read.frames.select(keep), channel[keep]
+        for start in range(0, len(frames), BATCH_FRAMES):
+            stop = start + BATCH_FRAMES
+            yield from _messages([(frames.slice(start, stop), channel[start:stop].tolist())])
 
 
 class LogFrames:
@@ -98,7 +131,6 @@ class LogFrames:
         self._channels = None if channels is None else set(channels)
         suffixes = pathlib.Path(path).suffixes
         suffix = suffixes[-2] if suffixes[-1:] == [".gz"] and len(suffixes) > 1 else "".join(suffixes[-1:])
-        can.io.player._update_reader_plugins()
         if suffix.lower() not in can.io.player.MESSAGE_READERS:
             known = ", ".join(sorted(can.io.player.MESSAGE_READERS))
             raise ParameterError(
@@ -126,7 +158,7 @@ class LogFrames:
 
 
 def open_frames(path: str | os.PathLike[str], topics: Iterable[str] | None = None) -> FrameSource:
-    """The frames of ``path``: MCAP if it starts with MCAP's magic, else a python-can log by suffix.
+    """The frames of ``path``: MCAP if it starts with MCAP's magic, else MDF or a python-can log by suffix.
 
     ``topics``: MCAP topics, or a log's channels (``str(message.channel)``), to play (default: all).
     Raises FileNotFoundError/IsADirectoryError/PermissionError for a file that cannot be opened,
@@ -137,12 +169,20 @@ def open_frames(path: str | os.PathLike[str], topics: Iterable[str] | None = Non
         head = file.read(len(rec.MAGIC))
     if head == rec.MAGIC or pathlib.Path(path).suffix.lower() == ".mcap":
         return RecordingFrames(path, topics)
+    if is_mdf(path):
+        return MdfFrames(path, topics)
     return LogFrames(path, topics)
 
 
-def _messages(batches: Iterable[FrameBatch], channel: str) -> Iterator[can.Message]:
-    """``can.Message`` per row of ``batches``: timestamp = t_ns / 1e9 (correctly rounded)."""
+def _with_channel(batches: Iterable[FrameBatch], channel: str) -> Iterator[tuple[FrameBatch, Iterable[str]]]:
+    """Each batch with ``channel`` for each of its rows."""
     for batch in batches:
+        yield batch, itertools.repeat(channel)
+
+
+def _messages(batches: Iterable[tuple[FrameBatch, Iterable[str]]]) -> Iterator[can.Message]:
+    """``can.Message`` per row of each (batch, channel per row); timestamp = t_ns / 1e9, correctly rounded."""
+    for batch, channels in batches:
         raw = batch.data.tobytes()
         columns = zip(
             batch.t_ns.tolist(),
@@ -152,9 +192,10 @@ def _messages(batches: Iterable[FrameBatch], channel: str) -> Iterator[can.Messa
             batch.is_error.tolist(),
             batch.dlc.tolist(),
             (raw[i : i + 8] for i in range(0, len(raw), 8)),
-            strict=True,
+            channels,
+            strict=False,
         )
-        for t_ns, can_id, extended, remote, error, dlc, data in columns:
+        for t_ns, can_id, extended, remote, error, dlc, data, channel in columns:
             yield can.Message(
                 timestamp=t_ns / 1_000_000_000,
                 arbitration_id=can_id,
