@@ -29,14 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "file", type=Path, help="recording: our MCAP, any MCAP with can_msgs/msg/Frame, or a python-can log"
     )
-    parser.add_argument("--scenario", default=None, help="site set-up when the file has none (name or TOML)")
-    parser.add_argument("--seed", type=int, default=None, help="survey seed with --scenario")
-    parser.add_argument(
-        "--distance", type=float, default=None, metavar="M", help="path length with --scenario"
-    )
-    parser.add_argument(
-        "--calibration", default=None, metavar="FILE", help="calibration TOML instead of the recorded one"
-    )
+    add_setup_arguments(parser)
     parser.add_argument(
         "--topic", action="append", default=None, help="raw /can/* topic to read (repeatable)"
     )
@@ -46,12 +39,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
 
-def _setup(args: argparse.Namespace, reader: RecordingReader | None) -> tuple[Calibration, SiteSetup]:
+def add_setup_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--scenario --seed --distance --calibration``: the set-up of a file that records none."""
+    parser.add_argument("--scenario", default=None, help="site set-up when the file has none (name or TOML)")
+    parser.add_argument("--seed", type=int, default=None, help="survey seed with --scenario")
+    parser.add_argument(
+        "--distance", type=float, default=None, metavar="M", help="path length with --scenario"
+    )
+    parser.add_argument(
+        "--calibration", default=None, metavar="FILE", help="calibration TOML instead of the recorded one"
+    )
+
+
+def setup_of(args: argparse.Namespace, reader: RecordingReader | None) -> tuple[Calibration, SiteSetup]:
+    """The recorded calibration and site set-up, or those the options name (a note when guessed)."""
     calibration, site = recorded_setup(reader) if reader is not None else (None, None)
     if args.scenario is not None or site is None:
         if args.scenario is None:
             print(
-                f"lgp30 analyze: {args.file} has no site set-up; using scenario 26kn-15pct-12kmh",
+                f"lgp30 {args.command}: {args.file} has no site set-up; using scenario 26kn-15pct-12kmh",
                 file=sys.stderr,
             )
         site = site_of(scenario_from_args(args))
@@ -74,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     if path.is_dir():
         raise ParameterError(f"{path}: is a directory, not a recording")
     frames, reader = frames_of(path, topics=args.topic)
-    calibration, site = _setup(args, reader)
+    calibration, site = setup_of(args, reader)
     sinks = open_sinks(
         args, args.record, recording_metadata(calibration, site, None), None, channel="analyze", live=False
     )
