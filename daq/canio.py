@@ -3,10 +3,16 @@
 With the ``can.io.message_writer`` / ``can.io.message_reader`` entry points (see ``docs/replay.md``),
 ``python -m can.logger -f run.mcap`` writes a recording our tools read, ``python -m can.player
 run.mcap`` plays one of ours, and ``can.Logger``/``can.LogReader`` open ``.mcap`` files.
+
+The topic is the bus channel of the frames (``-c vcan0`` gives ``/can/vcan0``). A site set-up
+(``--site=NAME|FILE.toml`` on the ``can.logger`` command line, or the ``LGP30_SITE`` environment
+variable) records the site, the calibration and the decoded DBC channels, so that ``lgp30 analyze``
+of the file needs no ``--scenario``.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import time
 from collections.abc import Iterator
@@ -24,6 +30,10 @@ from model.errors import ParameterError
 BATCH_FRAMES = 1000
 #: a gathered batch is also handed on once its first frame is this old by the wall clock [ns]
 BATCH_AGE_NS = 100_000_000
+#: environment variable naming the site set-up (scenario name or TOML file) when ``site`` is not given
+SITE_VARIABLE = "LGP30_SITE"
+#: topic channel when the first frame names none
+DEFAULT_CHANNEL = "can0"
 #: largest payload of a ``can_msgs/msg/Frame`` [bytes]; longer (CAN FD) frames are counted, not written
 MAX_DATA_BYTES = 8
 
@@ -31,15 +41,18 @@ MAX_DATA_BYTES = 8
 class MCAPWriter(MessageWriter):
     """A :class:`can.Listener` that records the frames it receives to an MCAP file through :class:`Recorder`.
 
-    Frames go to ``/can/<channel>`` (and ``/decoded/*`` when ``dbc`` is given) in batches of
+    Frames go to ``/can/<channel>`` (and ``/decoded/*`` when ``dbc`` or a site is given) in batches of
     :data:`BATCH_FRAMES` frames or :data:`BATCH_AGE_NS`; chunks are flushed about every second.
     :meth:`stop` writes what is left and the summary; call it (or use ``with``).
 
     Parameters
     ----------
     file : path, or a binary file object open for writing
-    channel : bus name recorded in the topic and ``frame_id``
-    dbc : a DBC whose messages are also recorded decoded
+    channel : bus name recorded in the topic and ``frame_id`` (default: the first frame's channel,
+        as the bus the logger opened sets it; ``can0`` if it has none)
+    dbc : a DBC whose messages are also recorded decoded (default with a site: the package DBC)
+    site : site set-up, a scenario name or TOML file (default: ``$LGP30_SITE``); its site and
+        calibration are recorded as metadata
     append : python-can's logger option; an MCAP file cannot be appended to, so True is refused
     """
 
@@ -47,16 +60,23 @@ class MCAPWriter(MessageWriter):
         self,
         file: str | os.PathLike[str] | BinaryIO,
         *,
-        channel: str = "can0",
+        channel: str | None = None,
         dbc: str | os.PathLike[str] | None = None,
+        site: str | None = None,
         append: bool = False,
         **kwargs: Any,
     ) -> None:
         if append:
             raise ParameterError(f"append={append!r}: an MCAP recording cannot be appended to")
         if kwargs:
-            raise ParameterError(f"MCAPWriter has no option {sorted(kwargs)[0]!r} (options: channel, dbc)")
-        self._recorder = Recorder(file, can_channel=str(channel), dbc_path=dbc, clock=time.monotonic_ns)
+            raise ParameterError(
+                f"MCAPWriter has no option {sorted(kwargs)[0]!r} (options: channel, dbc, site)"
+            )
+        site = site if site is not None else os.environ.get(SITE_VARIABLE) or None
+        self._file = file
+        self._channel = None if channel is None else str(channel)
+        self._metadata, self._dbc = (None, dbc) if site is None else _site_setup(str(site), dbc)
+        self._recorder: Recorder | None = None
         self._pending: list[can.Message] = []
         self._pending_since_ns = 0
         #: frames with more than 8 data bytes (CAN FD), which can_msgs/msg/Frame cannot hold
@@ -78,12 +98,43 @@ class MCAPWriter(MessageWriter):
         try:
             self._write_pending()
         finally:
-            self._recorder.close()
+            self._open_recorder(DEFAULT_CHANNEL).close()
 
     def _write_pending(self) -> None:
         if self._pending:
+            recorder = self._open_recorder(self._pending[0].channel)
             batch, self._pending = frames_from_messages(self._pending), []
-            self._recorder.write_frames(batch)
+            recorder.write_frames(batch)
+
+    def _open_recorder(self, first_channel: object) -> Recorder:
+        """The recorder, opened on the first write with the channel of the first frame."""
+        if self._recorder is None:
+            channel = self._channel or (
+                DEFAULT_CHANNEL if first_channel in (None, "") else str(first_channel)
+            )
+            self._recorder = Recorder(
+                self._file,
+                can_channel=channel,
+                dbc_path=self._dbc,
+                metadata=self._metadata,
+                clock=time.monotonic_ns,
+            )
+        return self._recorder
+
+
+def _site_setup(
+    site: str, dbc: str | os.PathLike[str] | None
+) -> tuple[dict[str, dict[str, str]], str | os.PathLike[str]]:
+    """The metadata records of the site set-up ``site`` (a scenario name or TOML file), and the DBC.
+
+    Imported here, not at the top: ``can.logger`` loads this plug-in before it opens the bus.
+    """
+    from daq.cli._setup import calibration_for, recording_metadata, scenario_from_args, site_of
+    from daq.cli._sinks import DBC_FILE
+
+    scenario = scenario_from_args(argparse.Namespace(scenario=site, seed=None, distance=None))
+    setup = site_of(scenario)
+    return recording_metadata(calibration_for(setup, None), setup, scenario), DBC_FILE if dbc is None else dbc
 
 
 class MCAPReader(MessageReader):
