@@ -59,8 +59,12 @@ _ASC_HEADER_LINES = 50
 
 
 def is_can_log(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` is a CAN log format by its suffix (python-can's readers, or MDF)."""
-    return is_mdf(path) or Path(path).suffix.lower() in can.io.player.MESSAGE_READERS
+    """Whether ``path`` is a CAN log format by its suffix (python-can's readers, or MDF), not MCAP.
+
+    ``.mcap`` is excluded: python-can's table holds it once our own plug-in has been loaded.
+    """
+    suffix = Path(path).suffix.lower()
+    return is_mdf(path) or (suffix in can.io.player.MESSAGE_READERS and suffix != ".mcap")
 
 
 def log_batches(

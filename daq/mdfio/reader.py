@@ -110,30 +110,31 @@ def _group_frames(
     fields = set(records.dtype.names or ())
     n = records.shape[0]
 
-    def member(suffix: str, default: int = 0) -> np.ndarray:
+    def member(suffix: str, dtype: type, default: int = 0) -> np.ndarray:
         key = f"{name}.{suffix}"
-        return np.asarray(records[key]).astype(np.int64) if key in fields else np.full(n, default, np.int64)
+        return records[key].astype(dtype) if key in fields else np.full(n, default, dtype)
 
-    raw_id = member("ID")
-    extended = member("IDE") != 0 if f"{name}.IDE" in fields else (raw_id & _EXTENDED_FLAG) != 0
-    dlc = member("DLC")
-    length = member("DataLength", -1)
-    length = np.where(length < 0, dlc, length)
+    raw_id = member("ID", np.uint32)
+    extended = member("IDE", bool) if f"{name}.IDE" in fields else (raw_id & _EXTENDED_FLAG) != 0
+    dlc = member("DLC", np.uint8)
     data = np.zeros((n, MAX_CLASSIC_DLC), np.uint8)
     if kind != "remote" and f"{name}.DataBytes" in fields:
         data = _data_bytes(records[f"{name}.DataBytes"], n)
-        width = np.arange(MAX_CLASSIC_DLC)
-        data = np.where(width[None, :] < length[:, None], data, 0).astype(np.uint8)
+        length = member("DataLength", np.int16, -1)
+        length = np.where(length < 0, dlc, length)
+        short = np.flatnonzero(length < MAX_CLASSIC_DLC)  # bytes past DataLength are not the frame's
+        if short.size:
+            data[short] *= np.arange(MAX_CLASSIC_DLC)[None, :] < length[short, None]
     frames = FrameBatch(
         t_ns=start_ns + np.rint(np.asarray(signal.timestamps, np.float64) * 1e9).astype(np.int64),
-        arbitration_id=(raw_id & _ID_MASK).astype(np.uint32),
+        arbitration_id=raw_id & np.uint32(_ID_MASK),
         is_extended=extended,
         is_remote=np.full(n, kind == "remote"),
         is_error=np.full(n, kind == "error"),
-        dlc=dlc.astype(np.uint8),
+        dlc=dlc,
         data=data,
     )
-    return frames, member("BusChannel").astype(np.uint8)
+    return frames, member("BusChannel", np.uint8)
 
 
 def _data_bytes(column: np.ndarray, n: int) -> np.ndarray:

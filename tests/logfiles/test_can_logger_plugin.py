@@ -79,7 +79,7 @@ def test_a_can_logger_recording_with_a_site_analyses_without_guessing(
     capsys.readouterr()
     assert main(["analyze", str(path), "--json"]) == 0
     out, err = capsys.readouterr()
-    assert "no site set-up" not in err
+    assert "no site set-up" not in err, err
     summary = json.loads(out)
     assert {key: summary[key] for key in run_figures} == run_figures
 
