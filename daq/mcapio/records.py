@@ -1,8 +1,9 @@
 """MCAP records other than Message: serialisation and bounded parsing (MCAP specification v0).
 
 Every record is ``opcode u8, length u64, content``. Strings are ``u32`` length + UTF-8, byte arrays
-``u32`` or ``u64`` length + bytes, maps ``u32`` byte length + entries. Parsing never trusts a length:
-one that runs past the record raises :class:`DamagedRecordError`.
+``u32`` or ``u64`` length + bytes, maps ``u32`` byte length + entries. The records are built by the
+mcap library's ``mcap.records`` (MessageIndex excepted: its entries come packed from numpy). Parsing
+is ours and never trusts a length: one that runs past the record raises :class:`DamagedRecordError`.
 """
 
 from __future__ import annotations
@@ -12,6 +13,9 @@ import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cache
+
+from mcap import records as mr
+from mcap.data_stream import RecordBuilder
 
 MAGIC = b"\x89MCAP0\r\n"
 HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX, CHUNK_INDEX = range(1, 9)
@@ -30,65 +34,95 @@ def record(opcode: int, content: bytes) -> bytes:
     return RECORD_PREFIX.pack(opcode, len(content)) + content
 
 
-def string(value: str) -> bytes:
-    encoded = value.encode("utf-8")
-    return struct.pack("<I", len(encoded)) + encoded
-
-
-def string_map(values: Mapping[str, str]) -> bytes:
-    body = b"".join(string(k) + string(v) for k, v in values.items())
-    return struct.pack("<I", len(body)) + body
+def built(*items: mr.McapRecord) -> bytes:
+    """The bytes of ``items`` as the mcap library writes them."""
+    builder = RecordBuilder()
+    for item in items:
+        item.write(builder)
+    return builder.end()
 
 
 def header(profile: str, library: str) -> bytes:
-    return record(HEADER, string(profile) + string(library))
+    return built(mr.Header(profile=profile, library=library))
 
 
 def schema(schema_id: int, name: str, encoding: str, data: bytes) -> bytes:
-    return record(SCHEMA, struct.pack("<H", schema_id) + string(name) + string(encoding) + _u32_bytes(data))
+    return built(mr.Schema(id=schema_id, data=data, encoding=encoding, name=name))
 
 
 def channel(channel_id: int, schema_id: int, topic: str, encoding: str, metadata: Mapping[str, str]) -> bytes:
-    content = struct.pack("<HH", channel_id, schema_id) + string(topic) + string(encoding)
-    return record(CHANNEL, content + string_map(metadata))
+    return built(
+        mr.Channel(
+            id=channel_id,
+            topic=topic,
+            message_encoding=encoding,
+            metadata=dict(metadata),
+            schema_id=schema_id,
+        )
+    )
 
 
 def chunk(start: int, end: int, uncompressed: int, crc: int, compression: str, data: bytes) -> bytes:
-    head = struct.pack("<QQQI", start, end, uncompressed, crc) + string(compression)
-    return record(CHUNK, head + struct.pack("<Q", len(data)) + data)
+    return built(
+        mr.Chunk(
+            compression=compression,
+            data=data,
+            message_end_time=end,
+            message_start_time=start,
+            uncompressed_crc=crc,
+            uncompressed_size=uncompressed,
+        )
+    )
 
 
 def message_index(channel_id: int, entries: bytes) -> bytes:
-    """``entries``: packed little-endian (log_time u64, offset u64) pairs."""
+    """``entries``: packed little-endian (log_time u64, offset u64) pairs (packed by numpy, not per pair)."""
     return record(MESSAGE_INDEX, struct.pack("<HI", channel_id, len(entries)) + entries)
 
 
 def attachment(log_time: int, create_time: int, name: str, media_type: str, data: bytes) -> bytes:
-    content = struct.pack("<QQ", log_time, create_time) + string(name) + string(media_type)
-    content += struct.pack("<Q", len(data)) + data
-    return record(ATTACHMENT, content + struct.pack("<I", zlib.crc32(content)))
+    return built(
+        mr.Attachment(create_time=create_time, log_time=log_time, name=name, media_type=media_type, data=data)
+    )
+
+
+def attachment_index(offset: int, length: int, log_time: int, name: str, media_type: str, size: int) -> bytes:
+    return built(
+        mr.AttachmentIndex(
+            offset=offset,
+            length=length,
+            log_time=log_time,
+            create_time=0,
+            data_size=size,
+            name=name,
+            media_type=media_type,
+        )
+    )
 
 
 def metadata(name: str, values: Mapping[str, str]) -> bytes:
-    return record(METADATA, string(name) + string_map(values))
+    return built(mr.Metadata(name=name, metadata=dict(values)))
+
+
+def metadata_index(offset: int, length: int, name: str) -> bytes:
+    return built(mr.MetadataIndex(offset=offset, length=length, name=name))
 
 
 def data_end(crc: int = 0) -> bytes:
-    return record(DATA_END, struct.pack("<I", crc))
+    return built(mr.DataEnd(data_section_crc=crc))
 
 
 def summary_offset(opcode: int, start: int, length: int) -> bytes:
-    return record(SUMMARY_OFFSET, struct.pack("<BQQ", opcode, start, length))
+    return built(mr.SummaryOffset(group_opcode=opcode, group_start=start, group_length=length))
 
 
 def footer(summary_start: int, summary_offset_start: int, summary: bytes) -> bytes:
     """The Footer; its CRC covers the summary section and the Footer up to the CRC field."""
     head = RECORD_PREFIX.pack(FOOTER, 20) + struct.pack("<QQ", summary_start, summary_offset_start)
-    return head + struct.pack("<I", zlib.crc32(head, zlib.crc32(summary)))
-
-
-def _u32_bytes(data: bytes) -> bytes:
-    return struct.pack("<I", len(data)) + data
+    crc = zlib.crc32(head, zlib.crc32(summary))
+    return built(
+        mr.Footer(summary_start=summary_start, summary_offset_start=summary_offset_start, summary_crc=crc)
+    )
 
 
 @dataclass
@@ -106,11 +140,19 @@ class ChunkIndex:
     uncompressed_size: int
 
     def to_record(self) -> bytes:
-        offsets = b"".join(struct.pack("<HQ", k, v) for k, v in self.message_index_offsets.items())
-        content = struct.pack("<QQQQ", self.start, self.end, self.offset, self.length)
-        content += struct.pack("<I", len(offsets)) + offsets + struct.pack("<Q", self.message_index_length)
-        content += string(self.compression) + struct.pack("<QQ", self.compressed_size, self.uncompressed_size)
-        return record(CHUNK_INDEX, content)
+        return built(
+            mr.ChunkIndex(
+                chunk_length=self.length,
+                chunk_start_offset=self.offset,
+                compression=self.compression,
+                compressed_size=self.compressed_size,
+                message_end_time=self.end,
+                message_index_length=self.message_index_length,
+                message_index_offsets=self.message_index_offsets,
+                message_start_time=self.start,
+                uncompressed_size=self.uncompressed_size,
+            )
+        )
 
 
 @dataclass
@@ -128,19 +170,19 @@ class Statistics:
     channel_message_counts: dict[int, int] = field(default_factory=dict)
 
     def to_record(self) -> bytes:
-        counts = b"".join(struct.pack("<HQ", k, v) for k, v in self.channel_message_counts.items())
-        content = struct.pack(
-            "<QHIIIIQQ",
-            self.message_count,
-            self.schema_count,
-            self.channel_count,
-            self.attachment_count,
-            self.metadata_count,
-            self.chunk_count,
-            self.start,
-            self.end,
+        return built(
+            mr.Statistics(
+                attachment_count=self.attachment_count,
+                channel_count=self.channel_count,
+                channel_message_counts=self.channel_message_counts,
+                chunk_count=self.chunk_count,
+                message_count=self.message_count,
+                message_end_time=self.end,
+                message_start_time=self.start,
+                metadata_count=self.metadata_count,
+                schema_count=self.schema_count,
+            )
         )
-        return record(STATISTICS, content + struct.pack("<I", len(counts)) + counts)
 
 
 @cache

@@ -267,12 +267,7 @@ class Recorder:
         offset = self._offset
         self._write(record)
         self._attachment_indexes.append(
-            rec.record(
-                rec.ATTACHMENT_INDEX,
-                np.array([offset, len(record), log_time_ns, 0, len(data)], "<u8").tobytes()
-                + rec.string(name)
-                + rec.string(media_type),
-            )
+            rec.attachment_index(offset, len(record), log_time_ns, name, media_type, len(data))
         )
         self._stats.attachment_count += 1
 
@@ -284,11 +279,7 @@ class Recorder:
         record = rec.metadata(name, values)
         offset = self._offset
         self._write(record)
-        self._metadata_indexes.append(
-            rec.record(
-                rec.METADATA_INDEX, np.array([offset, len(record)], "<u8").tobytes() + rec.string(name)
-            )
-        )
+        self._metadata_indexes.append(rec.metadata_index(offset, len(record), name))
         self._stats.metadata_count += 1
 
     def poll(self) -> None:
