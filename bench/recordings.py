@@ -19,9 +19,9 @@ import numpy as np
 from daq.cli._sinks import DBC_FILE
 from daq.mcapio import Recorder, RecordingReader
 from daq.records import FrameBatch, WindowBatch
+from model.constants import NS_PER_S
 
 CACHE_DIR = Path(os.environ.get("LGP30_BENCH_DIR", "/tmp/lgp30-bench"))
-NS_PER_S = 1_000_000_000
 LGP30 = Path(sys.executable).with_name("lgp30")
 
 

@@ -17,9 +17,8 @@ from cantools.database.can import Database
 
 from bridge.dbc import bitrate as dbc_bitrate
 from bridge.dbc import cycle_time_ns, load_database
+from model.constants import NS_PER_S
 from model.errors import ParameterError
-
-_NS_PER_S = 1_000_000_000
 
 
 def frame_bits(dlc: int) -> int:
@@ -41,7 +40,7 @@ class MessageLoad:
 
     @property
     def frames_per_s(self) -> float:
-        return _NS_PER_S / self.cycle_ns
+        return NS_PER_S / self.cycle_ns
 
     @property
     def bits_per_s(self) -> float:

@@ -7,6 +7,7 @@ every other module asks it instead of repeating its numbers.
 from __future__ import annotations
 
 import functools
+import re
 from importlib import resources
 
 import cantools
@@ -56,6 +57,17 @@ def cycle_time_ns(message: Message) -> int:
     if not message.cycle_time:
         raise ParameterError(f"message {message.name!r} has no GenMsgCycleTime in the DBC")
     return int(message.cycle_time) * _NS_PER_MS
+
+
+def signal_modulus(message_name: str, signal_name: str, db: Database | None = None) -> int:
+    """``2**length`` of an unsigned DBC signal: where a counter in it wraps."""
+    return 1 << message_by_name(message_name, db).get_signal_by_name(signal_name).length
+
+
+def value_table(message_name: str, signal_name: str, db: Database | None = None) -> dict[str, int]:
+    """A signal's DBC value table (``VAL_``) as UPPER_SNAKE name -> value (``PortLost`` -> ``PORT_LOST``)."""
+    choices = message_by_name(message_name, db).get_signal_by_name(signal_name).choices or {}
+    return {re.sub(r"(?<=[a-z0-9])(?=[A-Z])", "_", str(text)).upper(): int(v) for v, text in choices.items()}
 
 
 def signal_range(signal: Signal) -> tuple[float, float]:

@@ -21,27 +21,19 @@ from typing import Any
 
 import serial
 
+from bridge.dbc import signal_modulus, value_table
 from model.errors import ParameterError
 from sensors.k3gn import compowayf, modbus
 from sensors.k3gn.config import PROTOCOLS, K3GNConfig, load_config
 from sensors.k3gn.core import to_signed
 from sensors.k3gn.variables import Variable, element_width
 
-DBC_POLLS_MODULO = 1 << 16
-DBC_RECONNECTS_MODULO = 1 << 8
+#: where the K3GNGatewayStats counters wrap (their DBC signal widths)
+DBC_POLLS_MODULO = signal_modulus("K3GNGatewayStats", "Polls")
+DBC_RECONNECTS_MODULO = signal_modulus("K3GNGatewayStats", "Reconnects")
 
-
-class CommsStatus(IntEnum):
-    """Result of a poll, as DBC K3GNDisplay.CommsStatus."""
-
-    OK = 0
-    TIMEOUT = 1
-    CHECKSUM_ERROR = 2
-    END_CODE_ERROR = 3
-    RESPONSE_CODE_ERROR = 4
-    GARBAGE = 5
-    PORT_LOST = 6
-    STALE = 7
+#: Result of a poll: the DBC value table of K3GNDisplay.CommsStatus (OK, TIMEOUT ... PORT_LOST, STALE)
+CommsStatus = IntEnum("CommsStatus", value_table("K3GNDisplay", "CommsStatus"))
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from daq.records import VERDICTS
+from model.constants import WHEELS
 from model.errors import ParameterError
 from model.parameters import limits
 from model.predict import Contact, contact_geometry, mobility, predict
@@ -62,7 +63,7 @@ class ModelComparison:
     def __init__(self, site: SiteSetup, reading: Reading | None = None, critical_sinkage_m: float = 0.10):
         self.site = site
         self.reading = reading or Reading()
-        tyre = tyre_contact(site.inflation_reduction, site.load_n / 4.0)
+        tyre = tyre_contact(site.inflation_reduction, site.load_n / WHEELS)
         self.contact: Contact = contact_geometry(site.load_n, tyre.deflection_m, tyre.width_m, self.reading)
         self.profile = TerrainProfile.draw(site.condition, site.survey_seed, length_m=site.path_length_m)
         self.critical_sinkage_m = critical_sinkage_m

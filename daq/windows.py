@@ -18,9 +18,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bridge.dbc import signal_modulus
 from daq.calibration import Calibration
 
-COUNTER_MODULO = 65536
+#: where the radar's and the pickup's cumulative PulseCount wrap (their 16-bit DBC signal)
+PULSE_COUNT_MODULUS = signal_modulus("RadarSpeed", "PulseCount")
 #: a run of more idle windows than this (no frame near them: every value undefined) is not emitted
 MAX_IDLE_WINDOWS = 600
 #: the K3GN reading counts as current for this many windows after its frame
@@ -69,7 +71,7 @@ class _Unwrapper:
         if raw.size == 0:
             return raw
         previous = np.concatenate(([raw[0] if self.last_raw is None else self.last_raw], raw[:-1]))
-        wraps = np.cumsum(raw < previous) * COUNTER_MODULO
+        wraps = np.cumsum(raw < previous) * PULSE_COUNT_MODULUS
         out = raw + self.offset + wraps
         self.offset += int(wraps[-1])
         self.last_raw = int(raw[-1])

@@ -17,15 +17,14 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+from model.constants import DEFAULT_SCENARIO, NS_PER_S
 from model.errors import ParameterError
 from model.parameters import TERRAIN_CONDITIONS
 from model.tomlfile import read_packaged_toml, read_user_toml
 
-DEFAULT_SCENARIO = "26kn-15pct-12kmh"
 DRAINED_SUFFIX = "-drained"
 FAULT_TARGETS = ("torque", "radar", "pickup", "k3gn", "can")
 MIN_PHYSICS_RATE_HZ = 1000
-NS_PER_S = 1_000_000_000
 _SCENARIO_KEYS = frozenset(
     {
         "load_kn",

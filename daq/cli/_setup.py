@@ -9,6 +9,7 @@ from pathlib import Path
 
 from daq.calibration import Calibration, load_calibration
 from daq.comparison import ModelComparison, SiteSetup
+from model.constants import DEFAULT_SCENARIO, WHEELS
 from model.scenario import Scenario, load_scenario
 from model.tyre import tyre_contact
 
@@ -39,7 +40,7 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
-    return load_scenario(args.scenario or "26kn-15pct-12kmh", seed=args.seed, distance_m=args.distance)
+    return load_scenario(args.scenario or DEFAULT_SCENARIO, seed=args.seed, distance_m=args.distance)
 
 
 def site_of(scenario: Scenario) -> SiteSetup:
@@ -55,7 +56,7 @@ def site_of(scenario: Scenario) -> SiteSetup:
 
 def calibration_for(site: SiteSetup, path: str | None) -> Calibration:
     """The calibration file, with the rolling radius from the tyre setting when the file leaves it 0."""
-    radius = tyre_contact(site.inflation_reduction, site.load_n / 4.0).rolling_radius_m
+    radius = tyre_contact(site.inflation_reduction, site.load_n / WHEELS).rolling_radius_m
     return load_calibration(path, rolling_radius_m=float(radius))
 
 

@@ -17,6 +17,7 @@ from daq.comparison import ModelComparison, SiteSetup
 from daq.dashboard import add_rerun_arguments
 from daq.mcapio import RecordingReader
 from daq.records import WindowBatch
+from model.constants import DEFAULT_SCENARIO
 from model.errors import ParameterError
 from model.parameters import limits, terrain_statistics
 from model.predict import traction_curve
@@ -57,7 +58,7 @@ def setup_of(args: argparse.Namespace, reader: RecordingReader | None) -> tuple[
     if args.scenario is not None or site is None:
         if args.scenario is None:
             print(
-                f"lgp30 {args.command}: {args.file} has no site set-up; using scenario 26kn-15pct-12kmh",
+                f"lgp30 {args.command}: {args.file} has no site set-up; using scenario {DEFAULT_SCENARIO}",
                 file=sys.stderr,
             )
         site = site_of(scenario_from_args(args))

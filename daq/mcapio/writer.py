@@ -34,6 +34,7 @@ from daq.mcapio.dbc_channels import DecodedType, decoded_types
 from daq.mcapio.errors import RecordingError
 from daq.mcapio.msgdef import STRING, Leaf, MessageRegistry
 from daq.records import VERDICTS, BusStatistics, FrameBatch, WindowBatch
+from model.constants import NS_PER_S
 from model.errors import ParameterError
 
 FRAME_TYPE = "can_msgs/msg/Frame"
@@ -50,7 +51,6 @@ BUS_STATS_TYPE = "lgp30_msgs/msg/BusStats"
 #: upper bound of the bytes of the derived records of one window
 WINDOW_ROW_BYTES = 512
 PROFILE = "ros2"
-NS_PER_S = 1_000_000_000
 _INT32_MAX = 2**31 - 1
 #: topic prefixes whose channels share chunks; each prefix has its own open chunk
 LANES = ("/can/", "/decoded/", "/derived/")

@@ -26,6 +26,7 @@ from bridge.batch_decode import DecodedBatch, DecodedMessage
 from bridge.dbc import load_database
 from bridge.frames import MAX_CLASSIC_DLC, BusStatistics, FrameBatch
 from daq.records import VERDICTS, WindowBatch
+from model.constants import NS_PER_S
 
 #: name of the derived channel group
 WINDOWS_GROUP = "lgp30_windows"
@@ -54,7 +55,6 @@ WINDOW_UNITS = {
     "verdict": "",
     "faults": "",
 }
-_NS_PER_S = 1_000_000_000
 _FRAME_FIELDS = ("BusChannel", "ID", "IDE", "DLC", "DataLength", "DataBytes", "Dir")
 
 
@@ -114,14 +114,14 @@ def write_mdf(
     """Write ``frames`` (raw bus logging), ``decoded`` (per DBC message) and ``windows`` to ``path``."""
     from asammdf import MDF, Signal, Source
 
-    start_ns = int(frames.t_ns.min()) // _NS_PER_S * _NS_PER_S
+    start_ns = int(frames.t_ns.min()) // NS_PER_S * NS_PER_S
 
     def seconds(t_ns: np.ndarray) -> np.ndarray:
-        return (np.asarray(t_ns, np.int64) - start_ns) / _NS_PER_S
+        return (np.asarray(t_ns, np.int64) - start_ns) / NS_PER_S
 
     bus = Source("CAN1", "CAN1", "lgp30 bus", Source.SOURCE_BUS, Source.BUS_TYPE_CAN)
     mdf = MDF(version="4.10")
-    mdf.header.start_time = datetime.fromtimestamp(start_ns // _NS_PER_S, UTC)
+    mdf.header.start_time = datetime.fromtimestamp(start_ns // NS_PER_S, UTC)
     mdf.header.comment = "lgp30-daq: raw CAN bus logging, DBC-decoded signals and derived windows"
     for kind, rows in (
         ("CAN_DataFrame", ~frames.is_remote & ~frames.is_error),

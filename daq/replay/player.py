@@ -22,9 +22,9 @@ from bridge.bus import bus_error
 from bridge.pacing import FATAL_ERRNOS, wait_until
 from daq.replay.filters import IdFilter
 from daq.replay.stats import ReplayStats
+from model.constants import NS_PER_S
 from model.errors import ParameterError
 
-NS_PER_S = 1_000_000_000
 #: slack of the --start/--end bounds [ns]: a float timestamp of epoch time [s] is only ~0.24 us exact
 BOUND_SLACK_NS = 1_000
 

@@ -13,9 +13,10 @@ import argparse
 import math
 from dataclasses import dataclass, replace
 
+from model.constants import NS_PER_S
 from model.plant.config import PlantSpec
 from model.plant.field_run import FieldRun
-from model.scenario import NS_PER_S, Scenario, list_scenarios, load_scenario
+from model.scenario import Scenario, list_scenarios, load_scenario
 
 DISPLAY_PERIOD_NS = 100_000_000
 MOBILE_FRACTION = 0.5

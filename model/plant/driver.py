@@ -12,11 +12,11 @@ from __future__ import annotations
 
 from collections import deque
 
+from model.constants import NS_PER_S
 from model.plant.config import DriverSpec
 from model.plant.drivetrain import REVERSE
 
 DRIVE, BACK_OFF, REVERSING = "drive", "back_off", "reversing"
-NS_PER_S = 1_000_000_000
 
 
 class Driver:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 
+from model.constants import NS_PER_S
 from model.parameters import G_N_PER_KG, Vehicle, tyre, vehicle
 from model.plant import soil
 from model.plant.config import PlantSpec, plant_spec
@@ -26,7 +27,7 @@ from model.plant.driver import Driver
 from model.plant.drivetrain import REVERSE, Drivetrain
 from model.plant.terrain_field import TerrainField
 from model.plant.truth import Truth
-from model.scenario import NS_PER_S, Scenario
+from model.scenario import Scenario
 from model.terrain import TerrainProfile
 from model.tyre import TyreContact, tyre_contact, tyre_pressure
 
