@@ -107,31 +107,6 @@ class TorqueAmpConfigReading:
     adc_full_scale: float
 
 
-@dataclass(frozen=True, slots=True)
-class TorqueCalibration:
-    """Datasheet calibration of the chain, from counts to hub torque.
-
-    :sensitivity_mv_per_v_per_nm: bridge output per N·m [mV/V/(N·m)]; :zero_mv_per_v: bridge output
-    at zero torque and the reference temperature [mV/V]; :amplifier_gain, :excitation_v [V],
-    :adc_full_scale_v [V]: the nominal conditioning.
-    """
-
-    sensitivity_mv_per_v_per_nm: float
-    zero_mv_per_v: float
-    amplifier_gain: float
-    excitation_v: float
-    adc_full_scale_v: float
-
-    def mv_per_v(self, counts: np.ndarray | float) -> np.ndarray | float:
-        """Bridge output [mV/V]: 1000 (counts / 2^23 AdcFullScale) / gain / Vex (docs/architecture.md)."""
-        volts = np.asarray(counts, dtype=float) / ADC_HALF_RANGE * self.adc_full_scale_v
-        return 1e3 * volts / self.amplifier_gain / self.excitation_v
-
-    def torque_nm(self, counts: np.ndarray | float) -> np.ndarray | float:
-        """Hub torque [N·m] from ADC counts."""
-        return (self.mv_per_v(counts) - self.zero_mv_per_v) / self.sensitivity_mv_per_v_per_nm
-
-
 def shear_stress_pa(torque_nm: np.ndarray | float, params: TorqueTransducerParams) -> np.ndarray | float:
     """Torsional shear stress at the hub surface, tau = 16 T D / (pi (D^4 - d^4)) [Pa]."""
     d_out, d_in = params.shaft_outer_diameter_m, params.shaft_inner_diameter_m
@@ -146,17 +121,6 @@ def bridge_sensitivity_per_nm(params: TorqueTransducerParams) -> float:
 def chain_sensitivity_v_per_nm(params: TorqueTransducerParams) -> float:
     """Amplifier output per N·m at the reference temperature, bridge V/V/(N·m) x Vex x gain [V/(N·m)]."""
     return bridge_sensitivity_per_nm(params) * params.excitation_v * params.amplifier_gain
-
-
-def nominal_calibration(params: TorqueTransducerParams) -> TorqueCalibration:
-    """The datasheet calibration of ``params`` (the logger's default)."""
-    return TorqueCalibration(
-        sensitivity_mv_per_v_per_nm=1e3 * bridge_sensitivity_per_nm(params),
-        zero_mv_per_v=1e-3 * params.zero_offset_uv_per_v,
-        amplifier_gain=float(params.amplifier_gain),
-        excitation_v=params.excitation_v,
-        adc_full_scale_v=params.adc_full_scale_v,
-    )
 
 
 def _half_bridge(r_top: float, r_bottom: float) -> float:

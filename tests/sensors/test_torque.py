@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
@@ -17,9 +17,45 @@ from sensors.torque import (
     TorqueTransducerParams,
     bridge_sensitivity_per_nm,
     chain_sensitivity_v_per_nm,
-    nominal_calibration,
     shear_stress_pa,
 )
+
+
+@dataclass(frozen=True, slots=True)
+class TorqueCalibration:
+    """Datasheet calibration of the chain, from counts to hub torque (the tests' reading of the frames).
+
+    :sensitivity_mv_per_v_per_nm: bridge output per N·m [mV/V/(N·m)]; :zero_mv_per_v: bridge output
+    at zero torque and the reference temperature [mV/V]; :amplifier_gain, :excitation_v [V],
+    :adc_full_scale_v [V]: the nominal conditioning.
+    """
+
+    sensitivity_mv_per_v_per_nm: float
+    zero_mv_per_v: float
+    amplifier_gain: float
+    excitation_v: float
+    adc_full_scale_v: float
+
+    def mv_per_v(self, counts: np.ndarray | float) -> np.ndarray | float:
+        """Bridge output [mV/V]: 1000 (counts / 2^23 AdcFullScale) / gain / Vex (docs/architecture.md)."""
+        volts = np.asarray(counts, dtype=float) / ADC_HALF_RANGE * self.adc_full_scale_v
+        return 1e3 * volts / self.amplifier_gain / self.excitation_v
+
+    def torque_nm(self, counts: np.ndarray | float) -> np.ndarray | float:
+        """Hub torque [N·m] from ADC counts."""
+        return (self.mv_per_v(counts) - self.zero_mv_per_v) / self.sensitivity_mv_per_v_per_nm
+
+
+def nominal_calibration(params: TorqueTransducerParams) -> TorqueCalibration:
+    """The datasheet calibration of ``params`` (the logger's default)."""
+    return TorqueCalibration(
+        sensitivity_mv_per_v_per_nm=1e3 * bridge_sensitivity_per_nm(params),
+        zero_mv_per_v=1e-3 * params.zero_offset_uv_per_v,
+        amplifier_gain=float(params.amplifier_gain),
+        excitation_v=params.excitation_v,
+        adc_full_scale_v=params.adc_full_scale_v,
+    )
+
 
 DEFAULT = TorqueTransducerParams.from_config()
 #: no drift: the hub stays at the calibration temperature
