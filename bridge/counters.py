@@ -20,16 +20,16 @@ import numpy as np
 from cantools.database.can import Database
 
 from bridge.batch_decode import DecodedBatch
-from bridge.dbc import cycle_time_ns, load_database
+from bridge.dbc import cycle_time_ns, load_database, signal_modulus
 from model.errors import ParameterError
 
-#: modulus of the DBC's rolling ``Counter`` signals (4 bits)
-COUNTER_MODULUS = 16
+#: name of the rolling-counter signal in every message
+COUNTER_SIGNAL = "Counter"
+#: modulus of the DBC's rolling ``Counter`` signals (their width: 4 bits, 16)
+COUNTER_MODULUS = signal_modulus("TorqueBridge", COUNTER_SIGNAL)
 #: a time gap counts as a further counter wrap only from ``modulus - WRAP_SLACK`` cycles beyond the
 #: residue on, so a sender stall of up to 13 cycles (frames stamped on arrival) is not taken for loss
 WRAP_SLACK = 2
-#: name of the rolling-counter signal in every message
-COUNTER_SIGNAL = "Counter"
 
 
 def lost_per_gap(

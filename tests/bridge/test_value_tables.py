@@ -31,3 +31,10 @@ def test_the_gateway_counters_wrap_at_their_dbc_widths():
     stats = load_database().get_message_by_name("K3GNGatewayStats")
     assert 1 << stats.get_signal_by_name("Polls").length == DBC_POLLS_MODULO
     assert 1 << stats.get_signal_by_name("Reconnects").length == DBC_RECONNECTS_MODULO
+
+
+def test_every_rolling_counter_wraps_at_the_modulus_the_code_uses():
+    from bridge.counters import COUNTER_MODULUS, COUNTER_SIGNAL
+
+    widths = {m.name: m.get_signal_by_name(COUNTER_SIGNAL).length for m in load_database().messages}
+    assert {1 << width for width in widths.values()} == {COUNTER_MODULUS}, widths
