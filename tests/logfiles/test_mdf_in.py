@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import json
 import threading
 
@@ -73,6 +74,7 @@ def test_a_file_that_is_not_mdf_is_a_one_line_error(tmp_path, capsys, content):
     path = tmp_path / "bad.mf4"
     path.write_bytes(content)
     assert main(["analyze", str(path), "--scenario", SCENARIO]) == 2
+    gc.collect()  # asammdf's half-built object goes here, under this test's filter
     err = capsys.readouterr().err
     assert f"{path}: not a readable MDF file" in err and err.count("\n") == 1 and "Traceback" not in err
 
