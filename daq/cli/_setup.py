@@ -10,6 +10,7 @@ from pathlib import Path
 from daq.calibration import Calibration, load_calibration
 from daq.comparison import ModelComparison, SiteSetup, tyre_setting
 from model.reading import PRIMARY
+from model.constants import DEFAULT_SCENARIO
 from model.scenario import Scenario, load_scenario
 
 
@@ -39,7 +40,7 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
-    return load_scenario(args.scenario or "26kn-15pct-12kmh", seed=args.seed, distance_m=args.distance)
+    return load_scenario(args.scenario or DEFAULT_SCENARIO, seed=args.seed, distance_m=args.distance)
 
 
 def site_of(scenario: Scenario) -> SiteSetup:

@@ -18,6 +18,7 @@ from daq.dashboard import add_rerun_arguments
 from daq.mcapio import RecordingReader
 from daq.outputs import claim
 from daq.records import WindowBatch
+from model.constants import DEFAULT_SCENARIO
 from model.errors import ParameterError
 from model.parameters import limits, terrain_statistics
 from model.predict import traction_curve
@@ -31,14 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "file", type=Path, help="recording: our MCAP, any MCAP with can_msgs/msg/Frame, or a python-can log"
     )
-    parser.add_argument("--scenario", default=None, help="site set-up when the file has none (name or TOML)")
-    parser.add_argument("--seed", type=int, default=None, help="survey seed with --scenario")
-    parser.add_argument(
-        "--distance", type=float, default=None, metavar="M", help="path length with --scenario"
-    )
-    parser.add_argument(
-        "--calibration", default=None, metavar="FILE", help="calibration TOML instead of the recorded one"
-    )
+    add_setup_arguments(parser)
     parser.add_argument(
         "--topic", action="append", default=None, help="raw /can/* topic to read (repeatable)"
     )
@@ -48,18 +42,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
 
-def _setup(
+def add_setup_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--scenario --seed --distance --calibration``: the set-up of a file that records none."""
+    parser.add_argument("--scenario", default=None, help="site set-up when the file has none (name or TOML)")
+    parser.add_argument("--seed", type=int, default=None, help="survey seed with --scenario")
+    parser.add_argument(
+        "--distance", type=float, default=None, metavar="M", help="path length with --scenario"
+    )
+    parser.add_argument(
+        "--calibration", default=None, metavar="FILE", help="calibration TOML instead of the recorded one"
+    )
+
+
+def setup_of(
     args: argparse.Namespace, reader: RecordingReader | None
 ) -> tuple[Calibration, SiteSetup, dict | None]:
-    """The calibration and site to analyse with, and the checks of the recorded ones (None: a log)."""
+    """The recorded calibration and site set-up, or those the options name (a note when guessed),
+    and the checks of the recorded ones (None: a log without set-up records)."""
     calibration, site = recorded_setup(reader) if reader is not None else (None, None)
     checks = None if reader is None else setup_checks(reader, calibration, site)
     if checks is not None:
-        _warn_setup(args.file, checks)
+        _warn_setup(args, checks)
     if args.scenario is not None or site is None:
         if args.scenario is None:
             print(
-                f"lgp30 analyze: {args.file} has no site set-up; using scenario 26kn-15pct-12kmh",
+                f"lgp30 {args.command}: {args.file} has no site set-up; using scenario {DEFAULT_SCENARIO}",
                 file=sys.stderr,
             )
         site = site_of(scenario_from_args(args))
@@ -68,19 +75,20 @@ def _setup(
     return calibration, site, checks
 
 
-def _warn_setup(path: Path, checks: dict) -> None:
+def _warn_setup(args: argparse.Namespace, checks: dict) -> None:
     """One line on stderr per recorded set-up record that is changed, unverified, or implausible."""
+    where = f"lgp30 {args.command}: {args.file}"
     for name in ("calibration", "site"):
         if checks[name] == "mismatch":
             print(
-                f"lgp30 analyze: {path}: the {name} metadata does not match its checksum "
+                f"{where}: the {name} metadata does not match its checksum "
                 "(changed after recording): its values are not to be trusted",
                 file=sys.stderr,
             )
         elif checks[name] == "unverified":
-            print(f"lgp30 analyze: {path}: the {name} metadata has no checksum (unverified)", file=sys.stderr)
+            print(f"{where}: the {name} metadata has no checksum (unverified)", file=sys.stderr)
     for problem in checks["problems"]:
-        print(f"lgp30 analyze: {path}: {problem}", file=sys.stderr)
+        print(f"{where}: {problem}", file=sys.stderr)
 
 
 def _model_curve(site: SiteSetup) -> tuple[np.ndarray, np.ndarray]:
@@ -100,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
         if output is not None:
             claim(output, force=args.force, inputs=[path])
     frames, reader = frames_of(path, topics=args.topic)
-    calibration, site, checks = _setup(args, reader)
+    calibration, site, checks = setup_of(args, reader)
     metadata = recording_metadata(calibration, site, None)
     sinks = open_sinks(args, args.record, metadata, None, channel="analyze", live=False, inputs=[path])
     if sys.stderr.isatty():

@@ -36,6 +36,7 @@ from daq.mcapio.errors import RecordingError
 from daq.mcapio.msgdef import STRING, Leaf, MessageRegistry
 from daq.outputs import open_stream
 from daq.records import VERDICTS, BusStatistics, FrameBatch, WindowBatch
+from model.constants import NS_PER_S
 from model.errors import ParameterError
 
 FRAME_TYPE = "can_msgs/msg/Frame"
@@ -52,7 +53,6 @@ BUS_STATS_TYPE = "lgp30_msgs/msg/BusStats"
 #: upper bound of the bytes of the derived records of one window
 WINDOW_ROW_BYTES = 512
 PROFILE = "ros2"
-NS_PER_S = 1_000_000_000
 _INT32_MAX = 2**31 - 1
 #: topic prefixes whose channels share chunks; each prefix has its own open chunk
 LANES = ("/can/", "/decoded/", "/derived/")
@@ -275,12 +275,7 @@ class Recorder:
         offset = self._offset
         self._write(record)
         self._attachment_indexes.append(
-            rec.record(
-                rec.ATTACHMENT_INDEX,
-                np.array([offset, len(record), log_time_ns, 0, len(data)], "<u8").tobytes()
-                + rec.string(name)
-                + rec.string(media_type),
-            )
+            rec.attachment_index(offset, len(record), log_time_ns, name, media_type, len(data))
         )
         self._stats.attachment_count += 1
 
@@ -295,11 +290,7 @@ class Recorder:
         record = rec.metadata(name, integrity.sealed(name, values))
         offset = self._offset
         self._write(record)
-        self._metadata_indexes.append(
-            rec.record(
-                rec.METADATA_INDEX, np.array([offset, len(record)], "<u8").tobytes() + rec.string(name)
-            )
-        )
+        self._metadata_indexes.append(rec.metadata_index(offset, len(record), name))
         self._stats.metadata_count += 1
 
     def poll(self) -> None:
