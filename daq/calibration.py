@@ -7,12 +7,90 @@ calibration run (shunt calibration, hard-surface rolling radius, radar calibrati
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
+from typing import Any
+
+from pydantic import Field, model_validator
 
 from model.errors import ParameterError
+from model.schema import Bound, FileModel, quantity, validate
 from model.tomlfile import read_packaged_toml, read_user_toml
+
+#: the bounds of a calibration's numbers, with the reason each holds
+SENSITIVITY = Bound("mV/V per N*m", ge=1e-6, le=1.0, reason="a 2 mV/V bridge at 2 N*m .. 2 MN*m full scale")
+ZERO_OFFSET = Bound("mV/V", ge=-10.0, le=10.0, reason="a bridge beyond 10 mV/V offset is broken")
+ADC_BITS = Bound("bit", ge=8, le=32, reason="the DBC's BridgeCounts is int24; ADCs have 8..32 bits")
+AMPLIFIER_GAIN = Bound("", ge=1.0, le=65535.0, reason="the DBC's AmplifierGain signal range")
+ADC_FULL_SCALE = Bound("V", ge=0.1, le=25.5, reason="the DBC's AdcFullScale signal range")
+DRIVEN_WHEELS = Bound("", ge=1, le=16, reason="wheels of one vehicle")
+ROLLING_RADIUS = Bound("m", ge=0.1, le=2.0, reason="a vehicle tyre; the LGP-30's is 0.6 m")
+FILE_ROLLING_RADIUS = Bound("m", ge=0.0, le=2.0, reason="0 = from the scenario's tyre, else a tyre's radius")
+RADAR_PULSES = Bound("1/m", ge=1.0, le=10_000.0, reason="ISO 11786 radars give 130 /m")
+PICKUP_TEETH = Bound("", ge=1, le=10_000, reason="teeth of one gear")
+GEAR_RATIO = Bound("", ge=0.01, le=100.0, reason="pickup shaft to wheel")
+DISPLAY_TO_MPS = Bound("m/s per count", ge=1e-6, le=10.0, reason="km/h with 0..4 decimals is 2.8e-5..0.28")
+PERIOD = Bound("s", ge=1e-3, le=10.0, reason="the fastest frames come every 1 ms")
+GATE = Bound("s", ge=1e-3, le=60.0, reason="an averaging gate within one stretch of the run")
+MIN_SPEED = Bound("m/s", ge=0.0, le=10.0, reason="below the target speeds")
+
+
+class _Torque(FileModel):
+    bridge_sensitivity_mv_v_per_nm: float = quantity(SENSITIVITY, "bridge output per hub torque")
+    zero_offset_mv_v: float = quantity(ZERO_OFFSET, "bridge zero offset")
+    adc_bits: int = quantity(ADC_BITS, "ADC resolution")
+    default_amplifier_gain: float = quantity(AMPLIFIER_GAIN, "gain until a TorqueAmpConfig frame")
+    default_adc_full_scale_v: float = quantity(ADC_FULL_SCALE, "ADC full scale until a TorqueAmpConfig frame")
+
+
+class _Wheel(FileModel):
+    driven_wheels: int = quantity(DRIVEN_WHEELS, "driven wheels")
+    rolling_radius_m: float = quantity(FILE_ROLLING_RADIUS, "hard-surface rolling radius")
+
+
+class _Radar(FileModel):
+    pulses_per_m: float = quantity(RADAR_PULSES, "radar pulses per metre")
+
+
+class _Pickup(FileModel):
+    teeth: int = quantity(PICKUP_TEETH, "pickup teeth")
+    gear_ratio: float = quantity(GEAR_RATIO, "pickup gear ratio")
+
+
+class _K3GN(FileModel):
+    display_to_mps: float = quantity(DISPLAY_TO_MPS, "K3GN display units to m/s")
+
+
+class _Windows(FileModel):
+    period_s: float = quantity(PERIOD, "output period of the derived channels")
+    gate_s: float = quantity(GATE, "averaging gate")
+    min_speed_mps: float = quantity(MIN_SPEED, "slip undefined below this theoretical speed")
+
+    @model_validator(mode="after")
+    def _whole_periods(self) -> _Windows:
+        ratio = self.gate_s / self.period_s
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ValueError(
+                f"gate_s = {self.gate_s!r}: must be a whole multiple of period_s = {self.period_s}"
+            )
+        return self
+
+
+class _Provenance(FileModel):
+    source: str = Field("", max_length=2000)
+    method: str = Field("", max_length=2000)
+
+
+class CalibrationFile(FileModel):
+    """A calibration TOML: one table per instrument, SI units unless the key says otherwise."""
+
+    torque: _Torque
+    wheel: _Wheel
+    radar: _Radar
+    pickup: _Pickup
+    k3gn: _K3GN
+    windows: _Windows
+    provenance: _Provenance = _Provenance()
 
 
 @dataclass(frozen=True)
@@ -37,30 +115,15 @@ class Calibration:
     method: str = ""
 
     def __post_init__(self) -> None:
-        positive = (
-            "bridge_sensitivity_mv_v_per_nm",
-            "default_amplifier_gain",
-            "default_adc_full_scale_v",
-            "driven_wheels",
-            "rolling_radius_m",
-            "radar_pulses_per_m",
-            "pickup_teeth",
-            "pickup_gear_ratio",
-            "k3gn_display_to_mps",
-            "period_s",
-            "gate_s",
-        )
-        for name in positive:
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ParameterError(f"calibration: {name} must be a positive number, got {value!r}")
-        if self.min_speed_mps < 0:
-            raise ParameterError(f"calibration: min_speed_mps must be >= 0, got {self.min_speed_mps!r}")
-        ratio = self.gate_s / self.period_s
-        if abs(ratio - round(ratio)) > 1e-9:
-            raise ParameterError(
-                f"calibration: gate_s ({self.gate_s}) must be a whole multiple of period_s ({self.period_s})"
-            )
+        validate(CalibrationFile, self.as_table(), "calibration")
+        ROLLING_RADIUS.check(self.rolling_radius_m, "calibration: wheel.rolling_radius_m")
+
+    def as_table(self) -> dict[str, dict[str, Any]]:
+        """The calibration with the tables and keys of a calibration file."""
+        table: dict[str, dict[str, Any]] = {}
+        for (section, key), name in _KEYS.items():
+            table.setdefault(section, {})[key] = getattr(self, name)
+        return table
 
     @property
     def period_ns(self) -> int:
@@ -120,23 +183,16 @@ def load_calibration(path: str | Path | None = None, *, rolling_radius_m: float 
     """Read a calibration TOML (default: the packaged ``daq/calibration.toml``).
 
     A rolling radius of 0 in the file means "from the scenario": pass ``rolling_radius_m``.
+    Raises ``ParameterError`` naming the file, the key and the value for anything the
+    :class:`CalibrationFile` schema refuses.
     """
     if path is None:
-        table, origin = read_packaged_toml("daq", "calibration.toml"), "daq/calibration.toml"
+        table, where = read_packaged_toml("daq", "calibration.toml"), "calibration 'daq/calibration.toml'"
     else:
-        table, origin = read_user_toml(path, "calibration file"), str(path)
-    values: dict[str, object] = {}
-    for section, entries in table.items():
-        if not isinstance(entries, dict):
-            raise ParameterError(f"calibration {origin}: [{section}] must be a table")
-        for key, value in entries.items():
-            name = _KEYS.get((section, key))
-            if name is None:
-                raise ParameterError(f"calibration {origin}: unknown key {section}.{key}")
-            values[name] = value
-    missing = sorted(set(_KEYS.values()) - set(values) - {"source", "method"})
-    if missing:
-        raise ParameterError(f"calibration {origin}: missing keys {missing}")
+        table, where = read_user_toml(path, "calibration file"), f"calibration file {str(path)!r}"
+    checked = validate(CalibrationFile, table, where).model_dump()
+    values = {name: checked[section][key] for (section, key), name in _KEYS.items()}
     if rolling_radius_m is not None and not values["rolling_radius_m"]:
         values["rolling_radius_m"] = rolling_radius_m
-    return Calibration(**values)  # type: ignore[arg-type]
+    ROLLING_RADIUS.check(values["rolling_radius_m"], f"{where}: wheel.rolling_radius_m")
+    return Calibration(**values)

@@ -15,33 +15,78 @@ import math
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
+
+from pydantic import ConfigDict, Field, model_validator
 
 from model.errors import ParameterError
-from model.parameters import TERRAIN_CONDITIONS
+from model.schema import Bound, FileModel, quantity, validate
 from model.tomlfile import read_packaged_toml, read_user_toml
 
 DEFAULT_SCENARIO = "26kn-15pct-12kmh"
 DRAINED_SUFFIX = "-drained"
 FAULT_TARGETS = ("torque", "radar", "pickup", "k3gn", "can")
-MIN_PHYSICS_RATE_HZ = 1000
 NS_PER_S = 1_000_000_000
-_SCENARIO_KEYS = frozenset(
-    {
-        "load_kn",
-        "inflation_reduction_pct",
-        "target_speed_kmh",
-        "terrain",
-        "distance_m",
-        "seed",
-        "max_duration_s",
-        "physics_rate_hz",
-        "faults",
-        "description",
-    }
-)
-_FILE_KEYS = _SCENARIO_KEYS | {"name", "base"}
-_FAULT_KEYS = ("target", "fault", "start_s", "end_s")
+
+#: the bounds of a scenario's numbers (also those of the command line's --seed and --distance)
+LOAD_KN = Bound("kN", ge=1.0, le=200.0, reason="a wheeled vehicle the papers' model applies to")
+INFLATION_REDUCTION_PCT = Bound("%", ge=0.0, lt=50.0, reason="the tyre law holds below 50 %")
+TARGET_SPEED_KMH = Bound("km/h", gt=0.0, le=60.0, reason="a field vehicle on soft ground")
+DISTANCE_M = Bound("m", gt=0.0, le=10_000.0, reason="the plant's terrain field is held in memory")
+SEED = Bound("", ge=0, le=2**63 - 1, reason="numpy seeds are non-negative; recorded as int64")
+DURATION_S = Bound("s", gt=0.0, le=86_400.0, reason="a day of simulated time; times held in int64 ns")
+FAULT_TIME_S = Bound("s", ge=0.0, le=86_400.0, reason="within the longest run")
+#: the plant steps at this rate in Python and the rig schedules every step of each simulated second:
+#: 1e9 Hz asked for 3.7 GiB; 100 kHz is 100x the papers' 1 kHz and still holds a second in memory
+PHYSICS_RATE_HZ = Bound("Hz", ge=1000, le=100_000, reason="the plant's step memory and time")
+
+
+class FaultTable(FileModel):
+    """One fault of a scenario: target, name, and the simulated times it is on [s]."""
+
+    target: Literal["torque", "radar", "pickup", "k3gn", "can"]
+    fault: str = Field(min_length=1, max_length=64)
+    start_s: float = quantity(FAULT_TIME_S, "switch-on time")
+    end_s: float = Field(gt=0.0, allow_inf_nan=True, description="switch-off time [s] (inf: never)")
+
+    @model_validator(mode="after")
+    def _ends_after_start(self) -> FaultTable:
+        if not self.end_s > self.start_s:
+            raise ValueError(f"end_s = {self.end_s!r}: must be > start_s = {self.start_s} s")
+        if math.isfinite(self.end_s) and self.end_s > FAULT_TIME_S.le:  # type: ignore[operator]
+            raise ValueError(f"end_s = {self.end_s!r}: must be <= {FAULT_TIME_S.le:g} s or inf")
+        return self
+
+
+class ScenarioTable(FileModel):
+    """The keys of a scenario (a table of ``scenarios.toml``, or a file merged over its base)."""
+
+    load_kn: float = quantity(LOAD_KN, "vehicle weight W")
+    inflation_reduction_pct: float = quantity(INFLATION_REDUCTION_PCT, "tyre inflation reduction")
+    target_speed_kmh: float = quantity(TARGET_SPEED_KMH, "speed the driver holds")
+    terrain: Literal["undrained", "drained"]
+    distance_m: float = quantity(DISTANCE_M, "path length")
+    seed: int = quantity(SEED, "seed of every random stream")
+    max_duration_s: float = quantity(DURATION_S, "safety limit on simulated time")
+    physics_rate_hz: int = quantity(PHYSICS_RATE_HZ, "plant step rate")
+    faults: list[FaultTable] = Field(default_factory=list)
+    description: str = Field("", max_length=2000)
+
+    @model_validator(mode="after")
+    def _whole_ns_step(self) -> ScenarioTable:
+        if NS_PER_S % self.physics_rate_hz:
+            raise ValueError(
+                f"physics_rate_hz = {self.physics_rate_hz}: must divide 1 s into whole nanoseconds"
+            )
+        return self
+
+
+class _FileHead(FileModel):
+    """A scenario file's own keys: its ``name`` (default: the file's stem) and the ``base`` it overrides."""
+
+    model_config = ConfigDict(extra="allow")
+    name: str | None = Field(None, min_length=1, max_length=200)
+    base: str = DEFAULT_SCENARIO
 
 
 @dataclass(frozen=True)
@@ -58,18 +103,11 @@ class FaultSpec:
     end_s: float
 
     def __post_init__(self) -> None:
-        if self.target not in FAULT_TARGETS:
-            raise ParameterError(
-                f"fault: unknown target {self.target!r} (expected one of {', '.join(FAULT_TARGETS)})"
-            )
-        if not isinstance(self.fault, str) or not self.fault:
-            raise ParameterError(f"fault: fault must be a non-empty string, got {self.fault!r}")
-        if not (math.isfinite(self.start_s) and self.start_s >= 0.0):
-            raise ParameterError(f"fault {self.fault!r}: start_s must be >= 0 s, got {self.start_s}")
-        if not self.end_s > self.start_s:
-            raise ParameterError(
-                f"fault {self.fault!r}: end_s must be > start_s = {self.start_s} s, got {self.end_s}"
-            )
+        validate(FaultTable, self.as_dict(), f"fault {self.fault!r}")
+
+    def as_dict(self) -> dict[str, Any]:
+        """The fault with the keys of a scenario file."""
+        return {"target": self.target, "fault": self.fault, "start_s": self.start_s, "end_s": self.end_s}
 
     @property
     def start_ns(self) -> int:
@@ -106,30 +144,9 @@ class Scenario:
     description: str = ""
 
     def __post_init__(self) -> None:
-        where = f"scenario {self.name!r}"
-        if not (math.isfinite(self.load_n) and self.load_n > 0.0):
-            raise ParameterError(f"{where}: load_kn must be > 0 kN, got {self.load_n / 1e3:g}")
-        if not 0.0 <= self.inflation_reduction < 0.5:
-            raise ParameterError(
-                f"{where}: inflation_reduction_pct must be in [0, 50) %, got {self.inflation_reduction_pct:g}"
-            )
-        if not (math.isfinite(self.target_speed_mps) and self.target_speed_mps > 0.0):
-            raise ParameterError(f"{where}: target_speed_kmh must be > 0 km/h, got {self.target_speed_kmh:g}")
-        if self.terrain not in TERRAIN_CONDITIONS:
-            raise ParameterError(
-                f"{where}: terrain must be one of {', '.join(TERRAIN_CONDITIONS)}, got {self.terrain!r}"
-            )
-        if not (math.isfinite(self.distance_m) and self.distance_m > 0.0):
-            raise ParameterError(f"{where}: distance_m must be > 0 m, got {self.distance_m:g}")
-        if self.seed < 0:
-            raise ParameterError(f"{where}: seed must be >= 0, got {self.seed}")
-        if not (math.isfinite(self.max_duration_s) and self.max_duration_s > 0.0):
-            raise ParameterError(f"{where}: max_duration_s must be > 0 s, got {self.max_duration_s:g}")
-        if self.physics_rate_hz < MIN_PHYSICS_RATE_HZ or NS_PER_S % self.physics_rate_hz:
-            raise ParameterError(
-                f"{where}: physics_rate_hz must be >= {MIN_PHYSICS_RATE_HZ} Hz and divide 1 s into whole "
-                f"nanoseconds, got {self.physics_rate_hz}"
-            )
+        table = self.as_dict()
+        del table["name"]
+        validate(ScenarioTable, table, f"scenario {self.name!r}")
 
     @property
     def load_kn(self) -> float:
@@ -168,10 +185,7 @@ class Scenario:
             "seed": self.seed,
             "max_duration_s": self.max_duration_s,
             "physics_rate_hz": self.physics_rate_hz,
-            "faults": [
-                {"target": f.target, "fault": f.fault, "start_s": f.start_s, "end_s": f.end_s}
-                for f in self.faults
-            ],
+            "faults": [f.as_dict() for f in self.faults],
             "description": self.description,
         }
 
@@ -187,76 +201,20 @@ def list_scenarios() -> list[str]:
     return names + [n + DRAINED_SUFFIX for n in names if not n.endswith(DRAINED_SUFFIX)]
 
 
-def _number(where: str, key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ParameterError(f"{where}: {key} must be a number, got {value!r}")
-    return float(value)
-
-
-def _integer(where: str, key: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ParameterError(f"{where}: {key} must be an integer, got {value!r}")
-    return value
-
-
-def _string(where: str, key: str, value: Any) -> str:
-    if not isinstance(value, str):
-        raise ParameterError(f"{where}: {key} must be a string, got {value!r}")
-    return value
-
-
-def _faults(where: str, value: Any) -> tuple[FaultSpec, ...]:
-    if not isinstance(value, list):
-        raise ParameterError(f"{where}: faults must be a list of tables, got {value!r}")
-    out = []
-    for item in value:
-        if not isinstance(item, dict):
-            raise ParameterError(f"{where}: each fault must be a table, got {item!r}")
-        unknown = sorted(set(item) - set(_FAULT_KEYS))
-        missing = [k for k in _FAULT_KEYS if k not in item]
-        if unknown or missing:
-            raise ParameterError(
-                f"{where}: fault {item!r} needs exactly the keys {', '.join(_FAULT_KEYS)}"
-                + (f"; unknown: {', '.join(unknown)}" if unknown else "")
-                + (f"; missing: {', '.join(missing)}" if missing else "")
-            )
-        out.append(
-            FaultSpec(
-                target=_string(where, "fault target", item["target"]),
-                fault=_string(where, "fault name", item["fault"]),
-                start_s=_number(where, "start_s", item["start_s"]),
-                end_s=_number(where, "end_s", item["end_s"]),
-            )
-        )
-    return tuple(out)
-
-
-def _check_keys(where: str, table: dict[str, Any], allowed: frozenset[str]) -> None:
-    unknown = sorted(set(table) - allowed)
-    if unknown:
-        raise ParameterError(
-            f"{where}: unknown key {unknown[0]!r} (expected one of {', '.join(sorted(allowed))})"
-        )
-
-
-def _build(name: str, table: dict[str, Any]) -> Scenario:
-    where = f"scenario {name!r}"
-    missing = [k for k in ("load_kn", "inflation_reduction_pct", "target_speed_kmh") if k not in table]
-    if missing:
-        raise ParameterError(f"{where}: missing key {missing[0]!r}")
+def _build(where: str, name: str, table: dict[str, Any]) -> Scenario:
+    t = validate(ScenarioTable, table, where)
     return Scenario(
         name=name,
-        load_n=_number(where, "load_kn", table["load_kn"]) * 1e3,
-        inflation_reduction=_number(where, "inflation_reduction_pct", table["inflation_reduction_pct"])
-        / 100.0,
-        target_speed_mps=_number(where, "target_speed_kmh", table["target_speed_kmh"]) / 3.6,
-        terrain=_string(where, "terrain", table["terrain"]),
-        distance_m=_number(where, "distance_m", table["distance_m"]),
-        seed=_integer(where, "seed", table["seed"]),
-        max_duration_s=_number(where, "max_duration_s", table["max_duration_s"]),
-        physics_rate_hz=_integer(where, "physics_rate_hz", table["physics_rate_hz"]),
-        faults=_faults(where, table["faults"]),
-        description=_string(where, "description", table.get("description", "")),
+        load_n=t.load_kn * 1e3,
+        inflation_reduction=t.inflation_reduction_pct / 100.0,
+        target_speed_mps=t.target_speed_kmh / 3.6,
+        terrain=t.terrain,
+        distance_m=t.distance_m,
+        seed=t.seed,
+        max_duration_s=t.max_duration_s,
+        physics_rate_hz=t.physics_rate_hz,
+        faults=tuple(FaultSpec(f.target, f.fault, f.start_s, f.end_s) for f in t.faults),
+        description=t.description,
     )
 
 
@@ -268,32 +226,31 @@ def _named_table(name: str) -> dict[str, Any]:
     if key not in scenarios:
         raise ParameterError(f"unknown scenario {name!r} (known: {', '.join(list_scenarios())})")
     table = {**catalogue["defaults"], **scenarios[key]}
-    _check_keys(f"scenario {name!r} in scenarios.toml", table, _SCENARIO_KEYS)
     return {**table, "terrain": "drained"} if drained else table
 
 
 def _file_table(path: Path) -> tuple[str, dict[str, Any]]:
+    where = f"scenario file {str(path)!r}"
     table = read_user_toml(path, "scenario file")
-    _check_keys(f"scenario file {str(path)!r}", table, _FILE_KEYS)
-    base = _string(f"scenario file {str(path)!r}", "base", table.get("base", DEFAULT_SCENARIO))
-    name = _string(f"scenario file {str(path)!r}", "name", table.get("name", path.stem))
+    head = validate(_FileHead, table, where)
     overrides = {k: v for k, v in table.items() if k not in ("name", "base")}
-    return name, {**_named_table(base), **overrides}
+    return head.name or path.stem, {**_named_table(head.base), **overrides}
 
 
 def load_scenario(name_or_path: str, *, seed: int | None = None, distance_m: float | None = None) -> Scenario:
     """A built-in scenario by name, or a scenario file (``.toml``), optionally with a new seed/length.
 
     Raises ``ParameterError`` for an unknown name (listing the known ones), an unreadable or malformed
-    file (with the line), an unknown key or an impossible value (naming the key and the value).
+    file (with the line), an unknown key or an impossible value (naming the file, the key and the value).
     """
     path = Path(name_or_path)
     if name_or_path in list_scenarios() or path.suffix != ".toml":
         name, table = name_or_path, _named_table(name_or_path)
+        where = f"scenario {name!r}"
     else:
-        name, table = _file_table(path)
+        (name, table), where = _file_table(path), f"scenario file {name_or_path!r}"
     if seed is not None:
         table = {**table, "seed": seed}
     if distance_m is not None:
         table = {**table, "distance_m": distance_m}
-    return _build(name, table)
+    return _build(where, name, table)

@@ -51,7 +51,7 @@ def test_a_missing_file_is_one_parameter_error(tmp_path, what):
 
 
 def test_a_directory_cannot_be_read(tmp_path):
-    with pytest.raises(ParameterError, match=r"cannot be read \(Is a directory\)"):
+    with pytest.raises(ParameterError, match=r"not a regular file \(a directory\)$"):
         read_user_toml(tmp_path, "scenario file")
 
 

@@ -94,7 +94,7 @@ def test_missing_file(tmp_path: Path) -> None:
 
 
 def test_unknown_key_is_named(tmp_path: Path) -> None:
-    with pytest.raises(ParameterError, match=r"unknown key 'speed_kmh'"):
+    with pytest.raises(ParameterError, match=r"run\.toml': speed_kmh = 12: unknown key$"):
         load_scenario(write(tmp_path, "speed_kmh = 12\n"))
 
 
@@ -106,51 +106,73 @@ def test_unknown_base_is_an_unknown_scenario(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("line", "message"),
     [
-        ("load_kn = -26", "load_kn must be > 0 kN, got -26"),
-        ("load_kn = 0", "load_kn must be > 0 kN, got 0"),
-        ('load_kn = "heavy"', "load_kn must be a number, got 'heavy'"),
-        ("load_kn = true", "load_kn must be a number, got True"),
-        ("target_speed_kmh = 0", "target_speed_kmh must be > 0 km/h, got 0"),
-        ("target_speed_kmh = -6", "target_speed_kmh must be > 0 km/h, got -6"),
-        ("inflation_reduction_pct = 50", "inflation_reduction_pct must be in [0, 50) %, got 50"),
-        ("inflation_reduction_pct = -5", "inflation_reduction_pct must be in [0, 50) %, got -5"),
-        ('terrain = "wet"', "terrain must be one of undrained, drained, got 'wet'"),
-        ("distance_m = 0", "distance_m must be > 0 m, got 0"),
-        ("seed = -1", "seed must be >= 0, got -1"),
-        ("seed = 1.5", "seed must be an integer, got 1.5"),
-        ("max_duration_s = -1", "max_duration_s must be > 0 s, got -1"),
+        ("load_kn = -26", "load_kn = -26: must be >= 1 kN (vehicle weight W;"),
+        ("load_kn = 0", "load_kn = 0: must be >= 1 kN"),
+        ("load_kn = 1e9", "load_kn = 1000000000.0: must be <= 200 kN"),
+        ("load_kn = 1e-300", "load_kn = 1e-300: must be >= 1 kN"),
+        ("load_kn = inf", "load_kn = inf: must be a finite number (vehicle weight W)"),
+        ("load_kn = nan", "load_kn = nan: must be a finite number"),
+        ('load_kn = "heavy"', "load_kn = 'heavy': must be a valid number (vehicle weight W)"),
+        ("load_kn = true", "load_kn = True: must be a valid number"),
+        ("target_speed_kmh = 0", "target_speed_kmh = 0: must be > 0 km/h"),
+        ("target_speed_kmh = -6", "target_speed_kmh = -6: must be > 0 km/h"),
+        ("inflation_reduction_pct = 50", "inflation_reduction_pct = 50: must be < 50 %"),
+        ("inflation_reduction_pct = -5", "inflation_reduction_pct = -5: must be >= 0 %"),
+        ('terrain = "wet"', "terrain = 'wet': must be 'undrained' or 'drained'"),
+        ("distance_m = 0", "distance_m = 0: must be > 0 m"),
+        ("distance_m = 1e300", "distance_m = 1e+300: must be <= 10000 m"),
+        ("seed = -1", "seed = -1: must be >= 0"),
+        ("seed = 1.5", "seed = 1.5: must be a valid integer"),
+        ("max_duration_s = -1", "max_duration_s = -1: must be > 0 s"),
+        ("max_duration_s = inf", "max_duration_s = inf: must be a finite number"),
+        ("max_duration_s = 1e300", "max_duration_s = 1e+300: must be <= 86400 s"),
+        ("physics_rate_hz = 500", "physics_rate_hz = 500: must be >= 1000 Hz"),
+        ("physics_rate_hz = 1000000000", "physics_rate_hz = 1000000000: must be <= 100000 Hz"),
+        ("physics_rate_hz = 3000", "physics_rate_hz = 3000: must divide 1 s into whole nanoseconds"),
+        ('physics_rate_hz = "1000"', "physics_rate_hz = '1000': must be a valid integer"),
+        ("faults = 3", "faults = 3: must be a valid list"),
+        ("faults = [3]", "faults[0] = 3: must be a valid dictionary"),
         (
-            "physics_rate_hz = 500",
-            "physics_rate_hz must be >= 1000 Hz and divide 1 s into whole nanoseconds, got 500",
+            'faults = [{target = "gps", fault = "x", start_s = 0, end_s = 1}]',
+            "faults[0].target = 'gps': must be 'torque', 'radar', 'pickup', 'k3gn' or 'can'",
         ),
-        (
-            "physics_rate_hz = 3000",
-            "physics_rate_hz must be >= 1000 Hz and divide 1 s into whole nanoseconds, got 3000",
-        ),
-        ("faults = 3", "faults must be a list of tables, got 3"),
-        ('faults = [{target = "gps", fault = "x", start_s = 0, end_s = 1}]', "unknown target 'gps'"),
         (
             'faults = [{target = "can", fault = "", start_s = 0, end_s = 1}]',
-            "fault must be a non-empty string",
+            "faults[0].fault = '': must have at least 1 character",
         ),
         (
             'faults = [{target = "can", fault = "busoff", start_s = 5, end_s = 5}]',
-            "end_s must be > start_s = 5.0 s, got 5.0",
+            "faults[0]: end_s = 5.0: must be > start_s = 5.0 s",
+        ),
+        (
+            'faults = [{target = "can", fault = "busoff", start_s = 1, end_s = nan}]',
+            "faults[0].end_s = nan: must be > 0",
+        ),
+        (
+            'faults = [{target = "can", fault = "busoff", start_s = 1, end_s = 1e300}]',
+            "faults[0]: end_s = 1e+300: must be <= 86400 s or inf",
         ),
         (
             'faults = [{target = "can", fault = "busoff", start_s = -1, end_s = 5}]',
-            "start_s must be >= 0 s, got -1.0",
+            "faults[0].start_s = -1: must be >= 0 s",
         ),
-        ('faults = [{target = "can", fault = "busoff", start_s = 1}]', "missing: end_s"),
-        ('faults = [{target = "can", fault = "b", start_s = 1, end_s = 2, x = 1}]', "unknown: x"),
+        ('faults = [{target = "can", fault = "busoff", start_s = 1}]', "faults[0].end_s: missing"),
+        (
+            'faults = [{target = "can", fault = "b", start_s = 1, end_s = 2, x = 1}]',
+            "faults[0].x = 1: unknown key",
+        ),
+        ("name = 3", "name = 3: must be a valid string"),
+        ("base = 3", "base = 3: must be a valid string"),
     ],
 )
-def test_impossible_values_name_the_key_and_value(tmp_path: Path, line: str, message: str) -> None:
+def test_impossible_values_name_the_file_key_and_value(tmp_path: Path, line: str, message: str) -> None:
+    path = write(tmp_path, line + "\n")
     with pytest.raises(ParameterError) as err:
-        load_scenario(write(tmp_path, line + "\n"))
-    assert message in str(err.value)
+        load_scenario(path)
+    assert str(err.value).startswith(f"scenario file {path!r}: {message}"), str(err.value)
+    assert "\n" not in str(err.value)
 
 
 def test_direct_construction_is_checked_too() -> None:
-    with pytest.raises(ParameterError, match=r"scenario 'x': load_kn must be > 0 kN, got -1"):
+    with pytest.raises(ParameterError, match=r"^scenario 'x': load_kn = -1.0: must be >= 1 kN"):
         Scenario(name="x", load_n=-1000.0, inflation_reduction=0.0, target_speed_mps=3.0)

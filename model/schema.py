@@ -1,0 +1,155 @@
+"""The validation layer of every file a user writes: pydantic models with types, units and bounds.
+
+Each file (scenario, calibration, instrument, K3GN) is described by a :class:`FileModel`: strict
+types (a string is never a number, a bool never an integer), unknown keys refused, numbers finite
+unless a field says otherwise, and every number declared with :func:`quantity` (its unit and
+physical range). :func:`validate` turns pydantic's ``ValidationError`` into the project's one-line
+:class:`ParameterError` naming the file, the key and the value; the command line's numeric options
+use the same :class:`Bound` objects (``daq/cli/_args.py``).
+"""
+
+from __future__ import annotations
+
+import reprlib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import cache
+from typing import Annotated, Any, TypeVar, get_args
+
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
+from pydantic.fields import FieldInfo
+
+from model.errors import ParameterError
+
+M = TypeVar("M", bound=BaseModel)
+
+_SHORT = reprlib.Repr()  # values in errors: short, and safe on deeply nested input
+_SHORT.maxlevel, _SHORT.maxstring, _SHORT.maxother, _SHORT.maxlist, _SHORT.maxdict = 2, 60, 60, 4, 4
+
+
+class FileModel(BaseModel):
+    """Base of the file schemas: strict types, no unknown key, finite numbers, immutable."""
+
+    model_config = ConfigDict(strict=True, extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+@dataclass(frozen=True)
+class Bound:
+    """A physical range in ``unit`` (``gt < x``, ``ge <= x``, ``x < lt``, ``x <= le``) and why it holds."""
+
+    unit: str
+    ge: float | None = None
+    gt: float | None = None
+    le: float | None = None
+    lt: float | None = None
+    reason: str = ""
+
+    def field(self, description: str, default: Any = ..., *, allow_inf: bool = False) -> Any:
+        """A pydantic ``Field`` with these bounds; ``description`` names the quantity."""
+        return Field(
+            default,
+            ge=self.ge,
+            gt=self.gt,
+            le=self.le,
+            lt=self.lt,
+            allow_inf_nan=True if allow_inf else None,
+            description=description,
+            json_schema_extra={"unit": self.unit, "reason": self.reason},
+        )
+
+    def check(self, value: float | int, name: str) -> float | int:
+        """``value`` if it is finite and inside the range, else ParameterError naming ``name``."""
+        kind = int if isinstance(value, int) and not isinstance(value, bool) else float
+        try:
+            return _checker(self, kind).validate_python(value)
+        except ValidationError as exc:
+            error = exc.errors()[0]
+            why = self.reason if error["type"] in _SYMBOLS else ""
+            raise ParameterError(
+                f"{name} = {_SHORT.repr(value)}: {_reason(error, self.unit)}{_notes(why)}"
+            ) from None
+
+
+@cache
+def _checker(bound: Bound, kind: type) -> TypeAdapter[Any]:
+    return TypeAdapter(
+        Annotated[kind, bound.field("value")], config=ConfigDict(strict=True, allow_inf_nan=False)
+    )
+
+
+def quantity(bound: Bound, description: str, default: Any = ..., *, allow_inf: bool = False) -> Any:
+    """Shorthand for ``bound.field(description, default)`` in a model's class body."""
+    return bound.field(description, default, allow_inf=allow_inf)
+
+
+def _field_of(model: type[BaseModel], loc: tuple[int | str, ...]) -> FieldInfo | None:
+    """The field of ``model`` at ``loc`` (through nested models and lists of them), or None."""
+    info: FieldInfo | None = None
+    current: Any = model
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        fields = getattr(current, "model_fields", None)
+        if not isinstance(fields, Mapping) or part not in fields:
+            return None
+        info = fields[part]
+        current = info.annotation
+        for arg in get_args(current):  # list[Model], Model | None
+            if isinstance(arg, type) and issubclass(arg, BaseModel):
+                current = arg
+    return info
+
+
+def _key(loc: tuple[int | str, ...]) -> str:
+    text = ""
+    for part in loc:
+        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+    return text
+
+
+_SYMBOLS = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
+
+
+def _reason(error: Mapping[str, Any], unit: str = "") -> str:
+    """Why the value is refused (a range with its unit)."""
+    kind, ctx = error["type"], error.get("ctx") or {}
+    if kind in _SYMBOLS:
+        return f"must be {_SYMBOLS[kind]} {next(iter(ctx.values())):g}{' ' + unit if unit else ''}"
+    if kind == "finite_number":
+        return "must be a finite number"
+    if kind == "extra_forbidden":
+        return "unknown key"
+    text = str(error["msg"]).removeprefix("Value error, ")
+    return text.replace("Input should be", "must be").replace("String should", "must")
+
+
+def _notes(*parts: str) -> str:
+    text = "; ".join(p for p in parts if p)
+    return f" ({text})" if text else ""
+
+
+def validate(model: type[M], data: Any, where: str) -> M:
+    """``data`` as ``model``, or one ParameterError ``"<where>: <key> = <value>: <reason>"``."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise ParameterError(describe(exc, model, where)) from None
+    except RecursionError:
+        raise ParameterError(f"{where}: nested too deeply") from None
+
+
+def describe(exc: ValidationError, model: type[BaseModel], where: str) -> str:
+    """The first error of ``exc`` on one line, naming ``where``, the key, the value and its unit."""
+    error = exc.errors()[0]
+    loc = tuple(error["loc"])
+    key, info = _key(loc), _field_of(model, loc)
+    extra = info.json_schema_extra if info is not None else None
+    unit, why = (str(extra["unit"]), str(extra["reason"])) if isinstance(extra, dict) else ("", "")
+    what = info.description or "" if info is not None else ""
+    if error["type"] == "missing":
+        return f"{where}: {key}: missing{_notes(what)}"
+    if error["type"] == "value_error":  # a check across keys: its message names them
+        return f"{where}: {key + ': ' if key else ''}{_reason(error)}"
+    value = _SHORT.repr(error["input"])
+    in_range = error["type"] in _SYMBOLS
+    return f"{where}: {key} = {value}: {_reason(error, unit)}{_notes(what, why if in_range else '')}"
