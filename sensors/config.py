@@ -1,18 +1,24 @@
 """Instrument parameters: bounds declared on dataclass fields, loaded from ``sensors/data/instruments.toml``.
 
-A parameter dataclass declares each field with :func:`bounded`; :func:`check_bounds` (called from the
-dataclass's ``__post_init__``) and :func:`load_params` (the ``from_config`` of every instrument) raise
-:class:`model.errors.ParameterError` naming ``<section>.<key>`` and the offending value.
+A parameter dataclass declares each field with :func:`bounded`; :func:`schema_of` turns the
+dataclass into a pydantic model of the validation layer (``model/schema.py``: strict types, finite
+numbers, the declared bounds, no unknown key), which both :func:`check_bounds` (called from the
+dataclass's ``__post_init__``) and :func:`load_params` (the ``from_config`` of every instrument) use:
+a bad value raises :class:`model.errors.ParameterError` naming the file, ``<section>.<key>`` and
+the value.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import MISSING, field, fields
+from functools import cache
 from pathlib import Path
 from typing import Any, TypeVar
 
+from pydantic import Field, create_model
+
 from model.errors import ParameterError
+from model.schema import Bound, FileModel, validate
 from model.tomlfile import read_packaged_toml, read_user_toml
 
 T = TypeVar("T")
@@ -27,28 +33,28 @@ def bounded(
     *, gt: float | None = None, ge: float | None = None, lt: float | None = None, le: float | None = None
 ) -> Any:
     """A dataclass field whose value must satisfy the given bounds (``gt < x``, ``ge <= x`` ...)."""
-    return field(metadata={"gt": gt, "ge": ge, "lt": lt, "le": le})
+    return field(metadata={"bound": Bound("", gt=gt, ge=ge, lt=lt, le=le)})
+
+
+@cache
+def schema_of(cls: type, section: str) -> type[FileModel]:
+    """The pydantic model of a file holding ``cls`` as table ``[section]`` (types, bounds, defaults)."""
+    table: dict[str, Any] = {}
+    for f in fields(cls):
+        default = ... if f.default is MISSING else f.default
+        bound = f.metadata.get("bound")
+        table[f.name] = (
+            _TYPES[str(f.type)],
+            Field(default) if bound is None else bound.field("", default),
+        )
+    params = create_model(f"{cls.__name__}Table", __base__=FileModel, **table)
+    return create_model(f"{cls.__name__}File", __base__=FileModel, **{section: (params, ...)})
 
 
 def check_bounds(params: object, section: str) -> None:
-    """Raise ParameterError for the first field of ``params`` outside its declared bounds."""
-    for f in fields(params):  # type: ignore[arg-type]
-        value = getattr(params, f.name)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            continue
-        if not math.isfinite(value):
-            raise ParameterError(f"{section}.{f.name} = {value!r}: must be finite")
-        meta = f.metadata
-        for op, ok in (
-            ("gt", lambda v, b: v > b),
-            ("ge", lambda v, b: v >= b),
-            ("lt", lambda v, b: v < b),
-            ("le", lambda v, b: v <= b),
-        ):
-            bound = meta.get(op)
-            if bound is not None and not ok(value, bound):
-                symbol = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}[op]
-                raise ParameterError(f"{section}.{f.name} = {value!r}: must be {symbol} {bound}")
+    """Raise ParameterError for the first field of ``params`` of the wrong type or outside its bounds."""
+    values = {f.name: getattr(params, f.name) for f in fields(params)}  # type: ignore[arg-type]
+    validate(schema_of(type(params), section), {section: values}, "instrument parameters")
 
 
 def read_config(path: str | Path | None = None) -> dict[str, Any]:
@@ -64,37 +70,19 @@ def load_params(cls: type[T], section: str, path: str | Path | None = None) -> T
     Keys without a dataclass default are required; an ``int`` or ``float`` field refuses a bool, a
     ``float`` field accepts an integer literal.
     """
+    where = "instrument config" if path is None else f"instrument config {str(path)!r}"
     table = read_config(path).get(section)
     if not isinstance(table, dict):
-        raise ParameterError(f"instrument config: section [{section}] is missing")
-    return params_from_table(cls, section, table)
+        raise ParameterError(f"{where}: section [{section}] is missing")
+    return params_from_table(cls, section, table, where)
 
 
-def params_from_table(cls: type[T], section: str, table: dict[str, Any]) -> T:
+def params_from_table(
+    cls: type[T], section: str, table: dict[str, Any], where: str = "instrument config"
+) -> T:
     """Build ``cls`` from a mapping of its field names (the checks of :func:`load_params`)."""
-    known = {f.name: f for f in fields(cls)}  # type: ignore[arg-type]
-    unknown = sorted(set(table) - set(known))
-    if unknown:
-        raise ParameterError(f"{section}.{unknown[0]} = {table[unknown[0]]!r}: unknown parameter")
-    values: dict[str, Any] = {}
-    for name, f in known.items():
-        if name not in table:
-            if f.default is MISSING:
-                raise ParameterError(f"{section}.{name}: missing parameter")
-            continue
-        values[name] = _typed(section, name, str(f.type), table[name])
-    return cls(**values)
-
-
-def _typed(section: str, name: str, type_name: str, value: Any) -> Any:
-    wanted = _TYPES[type_name]
-    ok = (
-        isinstance(value, bool)
-        if wanted is bool
-        else isinstance(value, int | float)
-        and not isinstance(value, bool)
-        and (wanted is float or isinstance(value, int))
-    )
-    if not ok:
-        raise ParameterError(f"{section}.{name} = {value!r}: must be of type {type_name}")
-    return wanted(value)
+    checked = validate(schema_of(cls, section), {section: table}, where)
+    try:  # the dataclass's own checks across keys name the key, not the file
+        return cls(**dict(getattr(checked, section)))
+    except ParameterError as exc:
+        raise ParameterError(f"{where}: {exc}") from None

@@ -46,27 +46,28 @@ def test_packaged_defaults_equal_the_file_and_round_trip(tmp_path: Path, section
     [
         ("torque", "shaft_outer_diameter_m", -0.06, r"torque\.shaft_outer_diameter_m = -0\.06: must be > 0"),
         ("torque", "shaft_inner_diameter_m", 0.07, r"torque\.shaft_inner_diameter_m = 0\.07: must be below"),
-        ("torque", "amplifier_gain", 1.5, r"torque\.amplifier_gain = 1\.5: must be of type int"),
+        ("torque", "amplifier_gain", 1.5, r"torque\.amplifier_gain = 1\.5: must be a valid integer"),
         ("torque", "filter_order", 3, r"torque\.filter_order = 3: must be <= 2"),
-        ("torque", "excitation_v", True, r"torque\.excitation_v = True: must be of type float"),
+        ("torque", "excitation_v", True, r"torque\.excitation_v = True: must be a valid number"),
         ("radar", "pulses_per_m", 0.0, r"radar\.pulses_per_m = 0\.0: must be > 0"),
-        ("radar", "speed_noise_rms", "high", r"radar\.speed_noise_rms = 'high': must be of type float"),
+        ("radar", "speed_noise_rms", "high", r"radar\.speed_noise_rms = 'high': must be a valid number"),
         ("pickup", "teeth", 0, r"pickup\.teeth = 0: must be >= 1"),
-        ("pickup", "colour", "red", r"pickup\.colour = 'red': unknown parameter"),
+        ("pickup", "colour", "red", r"pickup\.colour = 'red': unknown key"),
     ],
 )
-def test_a_bad_value_names_its_key_and_value(tmp_path: Path, section, key, value, message) -> None:
-    with pytest.raises(ParameterError, match=message):
-        CLASSES[section].from_config(write_config(tmp_path, section, **{key: value}))
+def test_a_bad_value_names_its_file_key_and_value(tmp_path: Path, section, key, value, message) -> None:
+    path = write_config(tmp_path, section, **{key: value})
+    with pytest.raises(ParameterError, match=rf"^instrument config '{path}': {message}"):
+        CLASSES[section].from_config(path)
 
 
 def test_a_missing_key_or_section_is_named(tmp_path: Path) -> None:
     text = DEFAULT_FILE.read_text(encoding="utf-8").replace("teeth = 60\n", "")
     (tmp_path / "a.toml").write_text(text, encoding="utf-8")
-    with pytest.raises(ParameterError, match=r"pickup\.teeth: missing parameter"):
+    with pytest.raises(ParameterError, match=r"a\.toml': pickup\.teeth: missing$"):
         WheelPickupParams.from_config(tmp_path / "a.toml")
     (tmp_path / "b.toml").write_text("[radar]\n", encoding="utf-8")
-    with pytest.raises(ParameterError, match=r"section \[torque\] is missing"):
+    with pytest.raises(ParameterError, match=r"b\.toml': section \[torque\] is missing$"):
         TorqueTransducerParams.from_config(tmp_path / "b.toml")
 
 
@@ -79,5 +80,6 @@ def test_unreadable_or_malformed_files(tmp_path: Path) -> None:
 
 
 def test_non_finite_values_are_refused() -> None:
-    with pytest.raises(ParameterError, match=r"radar\.edge_jitter_s = nan: must be finite"):
+    message = r"^instrument parameters: radar\.edge_jitter_s = nan: must be a finite number$"
+    with pytest.raises(ParameterError, match=message):
         replace(RadarParams.from_config(), edge_jitter_s=float("nan"))
