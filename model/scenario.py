@@ -20,6 +20,7 @@ from typing import Any, Literal
 from pydantic import ConfigDict, Field, model_validator
 
 from model.errors import ParameterError
+from model.parameters import TERRAIN_CONDITIONS
 from model.schema import Bound, FileModel, quantity, validate
 from model.tomlfile import read_packaged_toml, read_user_toml
 
@@ -44,7 +45,7 @@ PHYSICS_RATE_HZ = Bound("Hz", ge=1000, le=100_000, reason="the plant's step memo
 class FaultTable(FileModel):
     """One fault of a scenario: target, name, and the simulated times it is on [s]."""
 
-    target: Literal["torque", "radar", "pickup", "k3gn", "can"]
+    target: Literal[FAULT_TARGETS]  # type: ignore[valid-type]
     fault: str = Field(min_length=1, max_length=64)
     start_s: float = quantity(FAULT_TIME_S, "switch-on time")
     end_s: float = Field(gt=0.0, allow_inf_nan=True, description="switch-off time [s] (inf: never)")
@@ -64,7 +65,7 @@ class ScenarioTable(FileModel):
     load_kn: float = quantity(LOAD_KN, "vehicle weight W")
     inflation_reduction_pct: float = quantity(INFLATION_REDUCTION_PCT, "tyre inflation reduction")
     target_speed_kmh: float = quantity(TARGET_SPEED_KMH, "speed the driver holds")
-    terrain: Literal["undrained", "drained"]
+    terrain: Literal[TERRAIN_CONDITIONS]  # type: ignore[valid-type]
     distance_m: float = quantity(DISTANCE_M, "path length")
     seed: int = quantity(SEED, "seed of every random stream")
     max_duration_s: float = quantity(DURATION_S, "safety limit on simulated time")

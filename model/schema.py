@@ -10,6 +10,7 @@ use the same :class:`Bound` objects (``daq/cli/_args.py``).
 
 from __future__ import annotations
 
+import re
 import reprlib
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -103,10 +104,14 @@ def _field_of(model: type[BaseModel], loc: tuple[int | str, ...]) -> FieldInfo |
 def _key(loc: tuple[int | str, ...]) -> str:
     text = ""
     for part in loc:
-        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+        if part != "[key]":  # pydantic's mark of a refused mapping key: the key itself is named
+            text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
     return text
 
 
+_NAMED = re.compile(r"^\w+ = ")
+_SHOULD = re.compile(r"^(Input|String|List|Dictionary|Tuple) should")
+_INSTANCE = re.compile(r" or instance of \w+")
 _SYMBOLS = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
 
 
@@ -119,8 +124,8 @@ def _reason(error: Mapping[str, Any], unit: str = "") -> str:
         return "must be a finite number"
     if kind == "extra_forbidden":
         return "unknown key"
-    text = str(error["msg"]).removeprefix("Value error, ")
-    return text.replace("Input should be", "must be").replace("String should", "must")
+    text = _SHOULD.sub("must", str(error["msg"]).removeprefix("Value error, "))
+    return _INSTANCE.sub("", text)
 
 
 def _notes(*parts: str) -> str:
@@ -148,8 +153,9 @@ def describe(exc: ValidationError, model: type[BaseModel], where: str) -> str:
     what = info.description or "" if info is not None else ""
     if error["type"] == "missing":
         return f"{where}: {key}: missing{_notes(what)}"
-    if error["type"] == "value_error":  # a check across keys: its message names them
-        return f"{where}: {key + ': ' if key else ''}{_reason(error)}"
+    if error["type"] == "value_error":  # a check across keys: its message starts "<key> = <value>"
+        reason = _reason(error)
+        return f"{where}: {key + ('.' if _NAMED.match(reason) else ': ') if key else ''}{reason}"
     value = _SHORT.repr(error["input"])
     in_range = error["type"] in _SYMBOLS
     return f"{where}: {key} = {value}: {_reason(error, unit)}{_notes(what, why if in_range else '')}"

@@ -2,30 +2,25 @@
 
 Everything the K3GN manual would have to confirm (instruments.md 1.1-1.11, flags [S]/[M]) lives in
 the file, not in code. A user file is merged over the shipped defaults table by table, so it only
-needs the keys it changes; an unknown key or an impossible value raises
-:class:`model.errors.ParameterError` naming the key and the value.
+needs the keys it changes. The merged table is checked by :class:`K3GNFile` (the validation layer
+of ``model/schema.py``: types, units, bounds); an unknown key or an impossible value raises
+:class:`model.errors.ParameterError` naming the file, the key and the value.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
-from model.errors import ParameterError
+from pydantic import Field, StringConstraints, model_validator
+
+from model.schema import Bound, FileModel, quantity, validate
 from model.tomlfile import read_packaged_toml, read_user_toml
 from sensors.k3gn.variables import MEASUREMENT_NAMES, SETTING_NAMES, Variable, VariableMap, element_width
 
 PROTOCOLS = ("compoway", "modbus")
 SIGNALS = ("current", "voltage")
-OPERATION_NAMES = (
-    "communications_writing",
-    "reset",
-    "bank_select",
-    "software_reset",
-    "move_to_setting_area_1",
-    "initialise_settings",
-)
 
 
 @dataclass(frozen=True)
@@ -173,203 +168,243 @@ class K3GNConfig:
     variable_map: VariableMap
 
 
-class _Table:
-    """One TOML table: typed access that names ``section.key`` in every error."""
-
-    def __init__(self, raw: dict[str, Any], section: str) -> None:
-        if not isinstance(raw, dict):
-            raise ParameterError(f"k3gn config: [{section}] = {raw!r} is not a table")
-        self.raw, self.section = raw, section
-
-    def fail(self, key: str, reason: str) -> ParameterError:
-        return ParameterError(f"k3gn config: {self.section}.{key} = {self.raw.get(key)!r} ({reason})")
-
-    def number(self, key: str, low: float | None = None, high: float | None = None) -> float:
-        value = self.raw.get(key)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(key, "expected a number")
-        if (low is not None and value < low) or (high is not None and value > high):
-            raise self.fail(key, f"expected {low} <= value <= {high}")
-        return float(value)
-
-    def integer(self, key: str, low: int, high: int) -> int:
-        value = self.raw.get(key)
-        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-            raise self.fail(key, f"expected an integer {low}..{high}")
-        return value
-
-    def choice(self, key: str, choices: tuple[str, ...]) -> str:
-        value = self.raw.get(key)
-        if value not in choices:
-            raise self.fail(key, f"expected one of {', '.join(choices)}")
-        return value
-
-    def text(self, key: str) -> str:
-        value = self.raw.get(key)
-        if not isinstance(value, str):
-            raise self.fail(key, "expected a string")
-        return value
+# The file's schema (model/schema.py): every number typed, finite and bounded with its unit.
+ANALOG = Bound("A or V", ge=-20.0, le=20.0, reason="K3GN DC inputs span 0-20 mA or +-10 V")
+DISPLAY = Bound("km/h", ge=-19999.0, le=99999.0, reason="the 5-digit display")
+DISPLAY_SPAN = Bound("km/h", ge=0.0, le=99999.0, reason="the 5-digit display")
+SAMPLING_PERIOD = Bound("s", ge=1e-4, le=10.0, reason="K3-series sampling periods")
+SEND_WAIT = Bound("s", ge=0.0, le=0.099, reason="the CompoWay/F send wait 0..99 ms")
+FULL_SCALE = Bound("Hz", ge=1e-3, le=1e6, reason="an F/V converter's input range")
+LAG = Bound("s", ge=0.0, le=100.0, reason="a first-order lag of an F/V converter")
+SATURATION = Bound("", ge=1.0, le=2.0, reason="fraction of the output span")
+PULSES_PER_M = Bound("1/m", ge=1e-3, le=10_000.0, reason="ISO 11786 radars give 130 /m")
+DEMO_SPEED = Bound("km/h", ge=0.0, le=60.0, reason="a field vehicle")
+DEMO_PERIOD = Bound("s", ge=1e-3, le=86_400.0, reason="within a day")
 
 
-def _merge(base: dict[str, Any], override: dict[str, Any], section: str = "") -> dict[str, Any]:
+def _int(lo: int, hi: int, description: str = "") -> Any:
+    return Field(ge=lo, le=hi, description=description or None)
+
+
+class _Identity(FileModel):
+    model: str = Field(max_length=10, pattern=r"^[\x20-\x7e]*$", description="10 ASCII characters at most")
+    buffer_size: int = _int(32, 0xFFFF, "05 03 buffer size [byte]")
+    version: int = _int(0, 0x7FFFFFFF)
+
+
+class _Input(FileModel):
+    signal: Literal[SIGNALS]  # type: ignore[valid-type]
+    range_low: float = quantity(ANALOG, "lower end of the input range")
+    range_high: float = quantity(ANALOG, "upper end of the input range")
+    error_margin: float = Field(ge=0.0, le=1.0, description="fraction of the span")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> _Input:
+        if self.range_high <= self.range_low:
+            raise ValueError(f"range_high = {self.range_high!r}: must be > range_low = {self.range_low}")
+        return self
+
+
+class _Scaling(FileModel):
+    input_1: float = quantity(ANALOG, "input of scaling point 1")
+    display_1: float = quantity(DISPLAY, "display of scaling point 1")
+    input_2: float = quantity(ANALOG, "input of scaling point 2")
+    display_2: float = quantity(DISPLAY, "display of scaling point 2")
+    decimal_point: int = _int(0, 4, "digits after the decimal point")
+
+    @model_validator(mode="after")
+    def _two_points(self) -> _Scaling:
+        if self.input_2 == self.input_1:
+            raise ValueError(f"input_2 = {self.input_2!r}: must differ from input_1")
+        return self
+
+
+class _Display(FileModel):
+    minimum: int = _int(-19999, 0)
+    maximum: int = _int(1, 99999)
+
+
+class _Sampling(FileModel):
+    period_s: float = quantity(SAMPLING_PERIOD, "sampling period")
+    averaging_samples: int = _int(1, 1024)
+
+
+class _Comparator(FileModel):
+    high: float = quantity(DISPLAY, "H above")
+    low: float = quantity(DISPLAY, "L below")
+    hysteresis: float = quantity(DISPLAY_SPAN, "hysteresis")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> _Comparator:
+        if self.low > self.high:
+            raise ValueError(f"low = {self.low!r}: must be <= high = {self.high}")
+        return self
+
+
+class _StatusBits(FileModel):
+    no_measurement: int = _int(0, 31)
+    outside_display_range: int = _int(0, 31)
+    input_error: int = _int(0, 31)
+    output_h: int = _int(0, 31)
+    output_pass: int = _int(0, 31)
+    output_l: int = _int(0, 31)
+
+    @model_validator(mode="after")
+    def _distinct(self) -> _StatusBits:
+        if len(set(self.model_dump().values())) != len(type(self).model_fields):
+            raise ValueError(f"{self.model_dump()}: bit positions must differ")
+        return self
+
+
+class _Serial(FileModel):
+    data_bits: int = _int(7, 8)
+    parity: Literal["N", "E", "O"]
+    stop_bits: int = _int(1, 2)
+
+
+class _ModbusSerial(_Serial):
+    data_bits: int = Field(ge=8, le=8, description="Modbus RTU needs 8")
+
+
+class _Comms(FileModel):
+    protocol: Literal[PROTOCOLS]  # type: ignore[valid-type]
+    unit: int = _int(0, 99)
+    baud: int = _int(300, 115200, "bit rate [bit/s]")
+    send_wait_s: float = quantity(SEND_WAIT, "delay before every response")
+    max_read_elements: int = _int(1, 99)
+    max_write_elements: int = _int(1, 99)
+    compoway: _Serial
+    modbus: _ModbusSerial
+
+
+class _OperationCommands(FileModel):
+    communications_writing: int = _int(0, 0xFF)
+    reset: int = _int(0, 0xFF)
+    bank_select: int = _int(0, 0xFF)
+    software_reset: int = _int(0, 0xFF)
+    move_to_setting_area_1: int = _int(0, 0xFF)
+    initialise_settings: int = _int(0, 0xFF)
+
+    @model_validator(mode="after")
+    def _distinct(self) -> _OperationCommands:
+        if len(set(self.model_dump().values())) != len(type(self).model_fields):
+            raise ValueError(f"{self.model_dump()}: codes must differ")
+        return self
+
+
+class _Conditioner(FileModel):
+    output: Literal[SIGNALS]  # type: ignore[valid-type]
+    output_low: float = quantity(ANALOG, "output at 0 Hz")
+    output_high: float = quantity(ANALOG, "output at full scale")
+    full_scale_hz: float = quantity(FULL_SCALE, "input frequency at full scale")
+    time_constant_s: float = quantity(LAG, "first-order lag")
+    saturation: float = quantity(SATURATION, "output limit")
+
+
+class _Demo(FileModel):
+    pulses_per_m: float = quantity(PULSES_PER_M, "pulses per metre of the demo signal")
+    mean_speed_kmh: float = quantity(DEMO_SPEED, "mean speed")
+    amplitude_kmh: float = quantity(DEMO_SPEED, "amplitude")
+    period_s: float = quantity(DEMO_PERIOD, "period of the sine")
+
+
+class _Variable(FileModel):
+    name: Literal[MEASUREMENT_NAMES + SETTING_NAMES]  # type: ignore[valid-type]
+    type: int = _int(0x00, 0xFF, "CompoWay/F variable type, Cx or 8x")
+    address: int = _int(0, 0xFFFF)
+    access: Literal["r", "rw"]
+    area: int = _int(0, 1)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> _Variable:
+        if element_width(self.type) is None:
+            raise ValueError(f"type = {self.type!r}: must be a Cx or 8x variable type")
+        if self.access == "rw" and self.name not in SETTING_NAMES:
+            raise ValueError(f"access = 'rw': {self.name} is a measurement, read-only")
+        return self
+
+
+class _VariableMap(FileModel):
+    name: str = Field(max_length=100)
+    confirmed: bool
+    variables: list[_Variable] = Field(min_length=1, max_length=64)
+
+    @model_validator(mode="after")
+    def _complete(self) -> _VariableMap:
+        names = [v.name for v in self.variables]
+        places = [(v.type, v.address) for v in self.variables]
+        if len(set(names)) != len(names) or len(set(places)) != len(places):
+            raise ValueError("variables: names and (type, address) pairs must be unique")
+        for required in ("status", "present_value", "decimal_point"):
+            if required not in names:
+                raise ValueError(f"variables: the map needs a variable {required!r}")
+        return self
+
+
+class K3GNFile(FileModel):
+    """``k3gn.toml`` (a user file is merged over it table by table)."""
+
+    identity: _Identity
+    input: _Input
+    scaling: _Scaling
+    display: _Display
+    sampling: _Sampling
+    comparator: _Comparator
+    status_bits: _StatusBits
+    comms: _Comms
+    modbus_exceptions: dict[
+        Annotated[str, StringConstraints(pattern=r"^[0-9A-F]{4}$")], Annotated[int, Field(ge=1, le=4)]
+    ] = Field(max_length=256, description="CompoWay/F response code such as '1101' -> Modbus exception")
+    operation_commands: _OperationCommands
+    conditioner: _Conditioner
+    demo: _Demo
+    variable_map: _VariableMap
+
+    @model_validator(mode="after")
+    def _matched(self) -> K3GNFile:
+        if self.conditioner.output != self.input.signal:
+            raise ValueError(f"conditioner.output = {self.conditioner.output!r}: must match input.signal")
+        return self
+
+
+def _merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    """``override`` merged over ``base`` table by table (the schema then refuses unknown keys)."""
     merged = dict(base)
     for key, value in override.items():
-        name = f"{section}.{key}" if section else key
-        if key not in base:
-            raise ParameterError(f"k3gn config: unknown key {name} = {value!r}")
-        if isinstance(base[key], dict) and isinstance(value, dict):
-            merged[key] = _merge(base[key], value, name)
-        else:
-            merged[key] = value
+        both = isinstance(base.get(key), dict) and isinstance(value, dict)
+        merged[key] = _merge(base[key], value) if both else value
     return merged
 
 
-def _serial(raw: dict[str, Any], section: str) -> SerialSettings:
-    t = _Table(raw, section)
-    return SerialSettings(
-        data_bits=t.integer("data_bits", 7, 8),
-        parity=t.choice("parity", ("N", "E", "O")),
-        stop_bits=t.integer("stop_bits", 1, 2),
-    )
-
-
-def _variable(raw: dict[str, Any], index: int) -> Variable:
-    t = _Table(raw, f"variable_map.variables[{index}]")
-    name = t.choice("name", MEASUREMENT_NAMES + SETTING_NAMES)
-    var_type = t.integer("type", 0x00, 0xFF)
-    if element_width(var_type) is None:
-        raise t.fail("type", "expected a Cx or 8x variable type")
-    access = t.choice("access", ("r", "rw") if name in SETTING_NAMES else ("r",))
-    return Variable(
-        name=name,
-        var_type=var_type,
-        address=t.integer("address", 0, 0xFFFF),
-        writable=access == "rw",
-        area=t.integer("area", 0, 1),
-    )
-
-
-def _variable_map(raw: dict[str, Any]) -> VariableMap:
-    t = _Table(raw, "variable_map")
-    items = raw.get("variables")
-    if not isinstance(items, list) or not items:
-        raise t.fail("variables", "expected a non-empty list of tables")
-    variables = tuple(_variable(item, i) for i, item in enumerate(items))
-    names = [v.name for v in variables]
-    places = [(v.var_type, v.address) for v in variables]
-    if len(set(names)) != len(names) or len(set(places)) != len(places):
-        raise t.fail("variables", "names and (type, address) pairs must be unique")
-    for required in ("status", "present_value", "decimal_point"):
-        if required not in names:
-            raise t.fail("variables", f"the map needs a variable {required!r}")
-    confirmed = raw.get("confirmed")
-    if not isinstance(confirmed, bool):
-        raise t.fail("confirmed", "expected true or false")
-    return VariableMap(name=t.text("name"), confirmed=confirmed, variables=variables)
-
-
-def _build(raw: dict[str, Any]) -> K3GNConfig:
-    ident, inp = _Table(raw["identity"], "identity"), _Table(raw["input"], "input")
-    scal = _Table(raw["scaling"], "scaling")
-    disp, samp = _Table(raw["display"], "display"), _Table(raw["sampling"], "sampling")
-    comp, bits = _Table(raw["comparator"], "comparator"), _Table(raw["status_bits"], "status_bits")
-    comms, cond = _Table(raw["comms"], "comms"), _Table(raw["conditioner"], "conditioner")
-    demo = _Table(raw["demo"], "demo")
-
-    model = ident.text("model")
-    if len(model) > 10 or not model.isascii():
-        raise ident.fail("model", "expected at most 10 ASCII characters")
-    signal = inp.choice("signal", SIGNALS)
-    input_cfg = InputConfig(
-        signal=signal,
-        range_low=inp.number("range_low"),
-        range_high=inp.number("range_high"),
-        error_margin=inp.number("error_margin", 0.0, 1.0),
-    )
-    if input_cfg.range_high <= input_cfg.range_low:
-        raise inp.fail("range_high", f"expected more than range_low = {input_cfg.range_low}")
-    scaling = ScalingConfig(
-        input_1=scal.number("input_1"),
-        display_1=scal.number("display_1"),
-        input_2=scal.number("input_2"),
-        display_2=scal.number("display_2"),
-        decimal_point=scal.integer("decimal_point", 0, 4),
-    )
-    if scaling.input_2 == scaling.input_1:
-        raise scal.fail("input_2", "must differ from input_1")
-    display = DisplayConfig(
-        minimum=disp.integer("minimum", -19999, 0), maximum=disp.integer("maximum", 1, 99999)
-    )
-    sampling = SamplingConfig(
-        period_ns=round(samp.number("period_s", 1e-4, 10.0) * 1e9),
-        averaging_samples=samp.integer("averaging_samples", 1, 1024),
-    )
-    comparator = ComparatorConfig(
-        high=comp.number("high"), low=comp.number("low"), hysteresis=comp.number("hysteresis", 0.0)
-    )
-    if comparator.low > comparator.high:
-        raise comp.fail("low", f"expected at most high = {comparator.high}")
-    status_bits = StatusBits(**{key: bits.integer(key, 0, 31) for key in StatusBits.__dataclass_fields__})
-    if len(set(vars(status_bits).values())) != len(vars(status_bits)):
-        raise ParameterError(f"k3gn config: status_bits = {raw['status_bits']!r} (positions must differ)")
-    protocol = comms.choice("protocol", PROTOCOLS)
-    comms_cfg = CommsConfig(
-        protocol=protocol,
-        unit=comms.integer("unit", 0, 99),
-        baud=comms.integer("baud", 300, 115200),
-        send_wait_s=comms.number("send_wait_s", 0.0, 0.099),
-        max_read_elements=comms.integer("max_read_elements", 1, 99),
-        max_write_elements=comms.integer("max_write_elements", 1, 99),
-        compoway=_serial(raw["comms"]["compoway"], "comms.compoway"),
-        modbus=_serial(raw["comms"]["modbus"], "comms.modbus"),
-    )
-    if comms_cfg.modbus.data_bits != 8:
-        raise _Table(raw["comms"]["modbus"], "comms.modbus").fail("data_bits", "Modbus RTU needs 8")
-    exc = _Table(raw["modbus_exceptions"], "modbus_exceptions")
-    modbus_exceptions = {code: exc.integer(code, 1, 4) for code in raw["modbus_exceptions"]}
-    for code in modbus_exceptions:
-        if len(code) != 4 or any(ch not in "0123456789ABCDEF" for ch in code):
-            raise exc.fail(code, "keys are 4-character CompoWay/F response codes such as '1101'")
-    ops = _Table(raw["operation_commands"], "operation_commands")
-    operation_commands = {name: ops.integer(name, 0, 0xFF) for name in raw["operation_commands"]}
-    for name in operation_commands:
-        if name not in OPERATION_NAMES:
-            raise ops.fail(name, f"unknown command; expected one of {', '.join(OPERATION_NAMES)}")
-    if len(set(operation_commands.values())) != len(operation_commands):
-        raise ParameterError(f"k3gn config: operation_commands = {operation_commands!r} (codes must differ)")
-    conditioner = ConditionerConfig(
-        output=cond.choice("output", SIGNALS),
-        output_low=cond.number("output_low"),
-        output_high=cond.number("output_high"),
-        full_scale_hz=cond.number("full_scale_hz", 1e-3),
-        time_constant_s=cond.number("time_constant_s", 0.0),
-        saturation=cond.number("saturation", 1.0, 2.0),
-    )
-    if conditioner.output != signal:
-        raise cond.fail("output", f"must match input.signal = {signal!r}")
+def _build(raw: dict[str, Any], where: str) -> K3GNConfig:
+    f = validate(K3GNFile, raw, where)
+    vmap = f.variable_map
     return K3GNConfig(
-        identity=IdentityConfig(
-            model=model,
-            buffer_size=ident.integer("buffer_size", 32, 0xFFFF),
-            version=ident.integer("version", 0, 0x7FFFFFFF),
+        identity=IdentityConfig(**f.identity.model_dump()),
+        input=InputConfig(**f.input.model_dump()),
+        scaling=ScalingConfig(**f.scaling.model_dump()),
+        display=DisplayConfig(**f.display.model_dump()),
+        sampling=SamplingConfig(
+            period_ns=round(f.sampling.period_s * 1e9), averaging_samples=f.sampling.averaging_samples
         ),
-        input=input_cfg,
-        scaling=scaling,
-        display=display,
-        sampling=sampling,
-        comparator=comparator,
-        status_bits=status_bits,
-        comms=comms_cfg,
-        modbus_exceptions=modbus_exceptions,
-        operation_commands=operation_commands,
-        conditioner=conditioner,
-        demo=DemoConfig(
-            pulses_per_m=demo.number("pulses_per_m", 1e-3),
-            mean_speed_kmh=demo.number("mean_speed_kmh"),
-            amplitude_kmh=demo.number("amplitude_kmh", 0.0),
-            period_s=demo.number("period_s", 1e-3),
+        comparator=ComparatorConfig(**f.comparator.model_dump()),
+        status_bits=StatusBits(**f.status_bits.model_dump()),
+        comms=CommsConfig(
+            **f.comms.model_dump(exclude={"compoway", "modbus"}),
+            compoway=SerialSettings(**f.comms.compoway.model_dump()),
+            modbus=SerialSettings(**f.comms.modbus.model_dump()),
         ),
-        variable_map=_variable_map(raw["variable_map"]),
+        modbus_exceptions=dict(f.modbus_exceptions),
+        operation_commands=f.operation_commands.model_dump(),
+        conditioner=ConditionerConfig(**f.conditioner.model_dump()),
+        demo=DemoConfig(**f.demo.model_dump()),
+        variable_map=VariableMap(
+            name=vmap.name,
+            confirmed=vmap.confirmed,
+            variables=tuple(
+                Variable(v.name, v.type, v.address, v.access == "rw", v.area) for v in vmap.variables
+            ),
+        ),
     )
 
 
@@ -386,12 +421,11 @@ def load_config(path: str | Path | None = None) -> K3GNConfig:
     ParameterError
         An unknown key, a malformed file or an impossible value (the message names it).
     """
-    raw = default_table()
-    if path is not None:
-        raw = _merge(raw, read_user_toml(path, "k3gn config"))
-    return _build(raw)
+    if path is None:
+        return _build(default_table(), "k3gn config")
+    return _build(_merge(default_table(), read_user_toml(path, "k3gn config")), f"k3gn config {str(path)!r}")
 
 
 def config_from_table(raw: dict[str, Any]) -> K3GNConfig:
     """A configuration from an already parsed table merged over the shipped defaults."""
-    return _build(_merge(default_table(), raw))
+    return _build(_merge(default_table(), raw), "k3gn config")

@@ -58,6 +58,14 @@ def test_partial_file_overrides_only_its_keys(tmp_path):
         ("[conditioner]\noutput = 'voltage'\n", "conditioner.output = 'voltage'"),
         ("[operation_commands]\nlaunch = 9\n", "operation_commands.launch = 9"),
         ("[scaling]\ninput_2 = 0.004\n", "scaling.input_2 = 0.004"),
+        ("[comms]\nsend_wait_s = nan\n", "comms.send_wait_s = nan: must be a finite number"),
+        ("[comms]\nsend_wait_s = 0.1\n", "comms.send_wait_s = 0.1: must be <= 0.099 s"),
+        ("[sampling]\nperiod_s = inf\n", "sampling.period_s = inf: must be a finite number"),
+        ("[demo]\nperiod_s = 1e-300\n", "demo.period_s = 1e-300: must be >= 0.001 s"),
+        ("[comparator]\nhigh = 1e300\n", "comparator.high = 1e+300: must be <= 99999 km/h"),
+        ("[modbus_exceptions]\nxyz1 = 3\n", "modbus_exceptions.xyz1 = 'xyz1': must match pattern"),
+        ("[status_bits]\noutput_h = 0\n", "bit positions must differ"),
+        ("scaling = 3\n", "scaling = 3: must be a valid dictionary"),
     ],
 )
 def test_bad_config_names_key_and_value(tmp_path, text, named):
@@ -65,7 +73,8 @@ def test_bad_config_names_key_and_value(tmp_path, text, named):
     path.write_text(text)
     with pytest.raises(ParameterError) as err:
         load_config(path)
-    assert named in str(err.value)
+    assert str(err.value).startswith(f"k3gn config {str(path)!r}: ") and named in str(err.value)
+    assert "\n" not in str(err.value)
 
 
 def test_variable_map_without_present_value_is_refused(tmp_path):

@@ -142,7 +142,7 @@ def test_unknown_base_is_an_unknown_scenario(tmp_path: Path) -> None:
         ),
         (
             'faults = [{target = "can", fault = "busoff", start_s = 5, end_s = 5}]',
-            "faults[0]: end_s = 5.0: must be > start_s = 5.0 s",
+            "faults[0].end_s = 5.0: must be > start_s = 5.0 s",
         ),
         (
             'faults = [{target = "can", fault = "busoff", start_s = 1, end_s = nan}]',
@@ -150,7 +150,7 @@ def test_unknown_base_is_an_unknown_scenario(tmp_path: Path) -> None:
         ),
         (
             'faults = [{target = "can", fault = "busoff", start_s = 1, end_s = 1e300}]',
-            "faults[0]: end_s = 1e+300: must be <= 86400 s or inf",
+            "faults[0].end_s = 1e+300: must be <= 86400 s or inf",
         ),
         (
             'faults = [{target = "can", fault = "busoff", start_s = -1, end_s = 5}]',
