@@ -10,14 +10,15 @@ use the same :class:`Bound` objects (``daq/cli/_args.py``).
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import reprlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
-from typing import Annotated, Any, TypeVar, get_args
+from typing import Annotated, Any, TypeVar, get_args, get_type_hints
 
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, create_model
 from pydantic.fields import FieldInfo
 
 from model.errors import ParameterError
@@ -133,6 +134,19 @@ def _notes(*parts: str) -> str:
     return f" ({text})" if text else ""
 
 
+@cache
+def model_of(cls: type) -> type[FileModel]:
+    """The :class:`FileModel` of a parameter dataclass: its fields' types and defaults, and the
+    :class:`Bound` of a field declared with ``field(metadata={"bound": ...})``."""
+    hints = get_type_hints(cls)
+    table: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        default = ... if f.default is dataclasses.MISSING else f.default
+        bound = f.metadata.get("bound")
+        table[f.name] = (hints[f.name], Field(default) if bound is None else bound.field("", default))
+    return create_model(f"{cls.__name__}Table", __base__=FileModel, **table)
+
+
 def validate(model: type[M], data: Any, where: str) -> M:
     """``data`` as ``model``, or one ParameterError ``"<where>: <key> = <value>: <reason>"``."""
     try:
@@ -158,4 +172,5 @@ def describe(exc: ValidationError, model: type[BaseModel], where: str) -> str:
         return f"{where}: {key + ('.' if _NAMED.match(reason) else ': ') if key else ''}{reason}"
     value = _SHORT.repr(error["input"])
     in_range = error["type"] in _SYMBOLS
-    return f"{where}: {key} = {value}: {_reason(error, unit)}{_notes(what, why if in_range else '')}"
+    lead = f"{key} = {value}" if key else value
+    return f"{where}: {lead}: {_reason(error, unit)}{_notes(what, why if in_range else '')}"

@@ -10,23 +10,21 @@ the value.
 
 from __future__ import annotations
 
-from dataclasses import MISSING, field, fields
+from dataclasses import field, fields
 from functools import cache
 from pathlib import Path
 from typing import Any, TypeVar
 
-from pydantic import Field, create_model
+from pydantic import create_model
 
 from model.errors import ParameterError
-from model.schema import Bound, FileModel, validate
+from model.schema import Bound, FileModel, model_of, validate
 from model.tomlfile import read_packaged_toml, read_user_toml
 
 T = TypeVar("T")
 
 #: packaged default parameter file
 DEFAULT_CONFIG = "data/instruments.toml"
-
-_TYPES = {"float": float, "int": int, "bool": bool}
 
 
 def bounded(
@@ -39,16 +37,7 @@ def bounded(
 @cache
 def schema_of(cls: type, section: str) -> type[FileModel]:
     """The pydantic model of a file holding ``cls`` as table ``[section]`` (types, bounds, defaults)."""
-    table: dict[str, Any] = {}
-    for f in fields(cls):
-        default = ... if f.default is MISSING else f.default
-        bound = f.metadata.get("bound")
-        table[f.name] = (
-            _TYPES[str(f.type)],
-            Field(default) if bound is None else bound.field("", default),
-        )
-    params = create_model(f"{cls.__name__}Table", __base__=FileModel, **table)
-    return create_model(f"{cls.__name__}File", __base__=FileModel, **{section: (params, ...)})
+    return create_model(f"{cls.__name__}File", __base__=FileModel, **{section: (model_of(cls), ...)})
 
 
 def check_bounds(params: object, section: str) -> None:

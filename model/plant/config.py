@@ -1,11 +1,16 @@
-"""Constants of the plant, loaded from ``model/plant/plant.toml`` into frozen dataclasses (SI units)."""
+"""Constants of the plant, loaded from ``model/plant/plant.toml`` into frozen dataclasses (SI units).
+
+Each table is checked by the validation layer (``model/schema.py``): every key known and present,
+strict types, finite numbers; a bad table raises ParameterError naming the table, key and value.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from functools import cache
 from typing import Any, TypeVar
 
+from model.schema import model_of, validate
 from model.tomlfile import read_packaged_toml
 
 
@@ -117,11 +122,11 @@ class PlantSpec:
 T = TypeVar("T")
 
 
-def _section(cls: type[T], table: dict[str, Any]) -> T:
-    names = {f.name for f in fields(cls)}  # type: ignore[arg-type]
-    if set(table) != names:
-        raise KeyError(f"plant.toml [{cls.__name__}]: keys differ from {sorted(names)}")
-    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in table.items()})
+def _section(cls: type[T], raw: dict[str, Any], name: str) -> T:
+    table = raw.get(name)
+    if isinstance(table, dict):  # TOML arrays are the dataclasses' tuples
+        table = {k: tuple(v) if isinstance(v, list) else v for k, v in table.items()}
+    return cls(**dict(validate(model_of(cls), table, f"plant.toml [{name}]")))
 
 
 @cache
@@ -129,10 +134,10 @@ def plant_spec() -> PlantSpec:
     """The constants of ``plant.toml``."""
     raw = read_packaged_toml("model.plant", "plant.toml")
     return PlantSpec(
-        terrain_field=_section(TerrainFieldSpec, raw["terrain_field"]),
-        obstacles=_section(ObstacleSpec, raw["obstacles"]),
-        soil=_section(SoilSpec, raw["soil"]),
-        drivetrain=_section(DrivetrainSpec, raw["drivetrain"]),
-        driver=_section(DriverSpec, raw["driver"]),
-        stuck=_section(StuckSpec, raw["stuck"]),
+        terrain_field=_section(TerrainFieldSpec, raw, "terrain_field"),
+        obstacles=_section(ObstacleSpec, raw, "obstacles"),
+        soil=_section(SoilSpec, raw, "soil"),
+        drivetrain=_section(DrivetrainSpec, raw, "drivetrain"),
+        driver=_section(DriverSpec, raw, "driver"),
+        stuck=_section(StuckSpec, raw, "stuck"),
     )
