@@ -59,17 +59,22 @@ class Bound:
             json_schema_extra={"unit": self.unit, "reason": self.reason},
         )
 
-    def check(self, value: float | int, name: str) -> float | int:
-        """``value`` if it is finite and inside the range, else ParameterError naming ``name``."""
+    def refusal(self, value: float | int) -> str | None:
+        """Why ``value`` is refused (not finite, out of range, a bool), or None when it is valid."""
         kind = int if isinstance(value, int) and not isinstance(value, bool) else float
         try:
-            return _checker(self, kind).validate_python(value)
+            _checker(self, kind).validate_python(value)
         except ValidationError as exc:
             error = exc.errors()[0]
-            why = self.reason if error["type"] in _SYMBOLS else ""
-            raise ParameterError(
-                f"{name} = {_SHORT.repr(value)}: {_reason(error, self.unit)}{_notes(why)}"
-            ) from None
+            return _reason(error, self.unit) + _notes(self.reason if error["type"] in _SYMBOLS else "")
+        return None
+
+    def check(self, value: float | int, name: str) -> float | int:
+        """``value`` if it is finite and inside the range, else ParameterError naming ``name``."""
+        reason = self.refusal(value)
+        if reason is not None:
+            raise ParameterError(f"{name} = {_SHORT.repr(value)}: {reason}")
+        return value
 
 
 @cache

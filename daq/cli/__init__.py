@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from types import ModuleType
 
 from daq import __version__
+from daq.cli._args import OneLineParser
 from model.errors import Lgp30Error
 
 
@@ -30,7 +31,7 @@ def _subcommands() -> list[ModuleType]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with one subparser per subcommand module."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="lgp30",
         description="Virtual instrumentation rig and DAQ for LGP-30 traction tests on peat.",
     )
@@ -46,7 +47,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``lgp30``; returns the exit status."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # a usage error (one line, status 2), --help or --version
+        return int(exc.code or 0)
     try:
         return int(args._run(args) or 0)
     except Lgp30Error as exc:

@@ -15,6 +15,7 @@ import can.util
 
 from bridge.bus import load_bus_config, open_bus
 from bridge.dbc import bitrate as dbc_bitrate
+from daq.cli._args import BITRATE, integer
 from model.errors import ParameterError
 
 
@@ -28,7 +29,10 @@ def add_bus_arguments(parser: argparse.ArgumentParser, default_interface: str = 
     )
     group.add_argument("-c", "--channel", help="interface channel, e.g. vcan0 (default: lgp30 for virtual)")
     group.add_argument(
-        "-b", "--bitrate", type=int, help=f"bit rate [bit/s] (default: {dbc_bitrate()}, the DBC's)"
+        "-b",
+        "--bitrate",
+        type=integer(BITRATE),
+        help=f"bit rate [bit/s] (default: {dbc_bitrate()}, the DBC's)",
     )
     group.add_argument(
         "--bus-kwargs",

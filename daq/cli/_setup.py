@@ -8,8 +8,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from daq.calibration import Calibration, load_calibration
+from daq.cli._args import integer, number
 from daq.comparison import ModelComparison, SiteSetup
-from model.scenario import Scenario, load_scenario
+from model.scenario import DISTANCE_M, SEED, Scenario, load_scenario
 from model.tyre import tyre_contact
 
 
@@ -31,8 +32,8 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--scenario", default=None, help="scenario name or TOML file (default: 26kn-15pct-12kmh)"
     )
-    parser.add_argument("--seed", type=int, default=None, help="seed of the run (default: the scenario's)")
-    parser.add_argument("--distance", type=float, default=None, metavar="M", help="path length [m]")
+    parser.add_argument("--seed", type=integer(SEED), help="seed of the run (default: the scenario's)")
+    parser.add_argument("--distance", type=number(DISTANCE_M), metavar="M", help="path length [m]")
     parser.add_argument(
         "--calibration", default=None, metavar="FILE", help="calibration TOML (default: packaged)"
     )

@@ -11,6 +11,7 @@ from tqdm import tqdm
 
 from daq.analyze import NothingReadableError, analyze, frames_of, recorded_setup
 from daq.calibration import Calibration
+from daq.cli._args import integer, number
 from daq.cli._setup import calibration_for, print_summary, recording_metadata, scenario_from_args, site_of
 from daq.cli._sinks import open_sinks
 from daq.comparison import ModelComparison, SiteSetup
@@ -20,6 +21,7 @@ from daq.records import WindowBatch
 from model.errors import ParameterError
 from model.parameters import limits, terrain_statistics
 from model.predict import traction_curve
+from model.scenario import DISTANCE_M, SEED
 
 NAME = "analyze"
 HELP = "analyse a recording (MCAP, ASC, BLF, candump .log) offline through the logger pipeline"
@@ -30,9 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "file", type=Path, help="recording: our MCAP, any MCAP with can_msgs/msg/Frame, or a python-can log"
     )
     parser.add_argument("--scenario", default=None, help="site set-up when the file has none (name or TOML)")
-    parser.add_argument("--seed", type=int, default=None, help="survey seed with --scenario")
+    parser.add_argument("--seed", type=integer(SEED), help="survey seed with --scenario")
     parser.add_argument(
-        "--distance", type=float, default=None, metavar="M", help="path length with --scenario"
+        "--distance", type=number(DISTANCE_M), metavar="M", help="path length with --scenario"
     )
     parser.add_argument(
         "--calibration", default=None, metavar="FILE", help="calibration TOML instead of the recorded one"

@@ -16,10 +16,12 @@ from contextlib import contextmanager
 
 from bridge.publisher import Publisher
 from bridge.rig import Rig
+from daq.cli._args import number
 from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.cli._setup import add_pace_arguments, add_scenario_arguments, scenario_from_args
 from daq.live import stop_on_signals
 from model.errors import ParameterError
+from model.scenario import DURATION_S
 from sensors.k3gn import load_config
 from sensors.k3gn.server import PtyPort, SerialServer
 
@@ -32,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scenario_arguments(parser)
     add_pace_arguments(parser, realtime=True)
     parser.add_argument(
-        "--duration", type=float, default=None, metavar="S", help="stop after S simulated seconds"
+        "--duration", type=number(DURATION_S), metavar="S", help="stop after S simulated seconds"
     )
     parser.add_argument(
         "--protocol", choices=("compoway", "modbus"), default="compoway", help="K3GN protocol"

@@ -23,11 +23,13 @@ from bridge.dbc import cycle_time_ns, message_by_name
 from bridge.k3gn_gateway import K3GNGateway
 from bridge.publisher import Publisher, Schedule
 from bridge.rig import signal_values
+from daq.cli._args import TIMEOUT_S, integer, number
 from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.live import stop_on_signals
 from model.errors import ParameterError
+from model.scenario import DURATION_S
 from sensors.k3gn import load_config
-from sensors.k3gn.config import PROTOCOLS, SerialSettings
+from sensors.k3gn.config import BAUD, PROTOCOLS, UNIT, SerialSettings
 
 NAME = "gateway"
 HELP = "poll a K3GN over a serial port and publish K3GNDisplay and K3GNGatewayStats onto a bus"
@@ -38,12 +40,16 @@ DISPLAY, STATS = "K3GNDisplay", "K3GNGatewayStats"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--port", required=True, metavar="DEV", help="serial device, e.g. /dev/ttyUSB0")
     parser.add_argument("--protocol", choices=PROTOCOLS, help="protocol (default: k3gn.toml comms.protocol)")
-    parser.add_argument("--unit", type=int, help="unit number (default: comms.unit)")
-    parser.add_argument("--baud", type=int, help="bit rate [bit/s] (default: comms.baud)")
+    parser.add_argument("--unit", type=integer(UNIT), help="unit number (default: comms.unit)")
+    parser.add_argument("--baud", type=integer(BAUD), help="bit rate [bit/s] (default: comms.baud)")
     parser.add_argument(
-        "--timeout", type=float, default=0.05, metavar="S", help="reply timeout per read [s] (default 0.05)"
+        "--timeout",
+        type=number(TIMEOUT_S),
+        default=0.05,
+        metavar="S",
+        help="reply timeout per read [s] (default 0.05)",
     )
-    parser.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S seconds")
+    parser.add_argument("--duration", type=number(DURATION_S), metavar="S", help="stop after S seconds")
     add_bus_arguments(parser)
 
 

@@ -14,9 +14,10 @@ import signal
 import sys
 import time
 
+from daq.cli._args import integer, number
 from model.errors import ParameterError
 from sensors.k3gn import FrequencyConditioner, K3GNMeter, K3GNServices, load_config, make_server
-from sensors.k3gn.config import PROTOCOLS, K3GNConfig
+from sensors.k3gn.config import BAUD, DEMO_SPEED, PROTOCOLS, UNIT, K3GNConfig
 from sensors.k3gn.server import PtyPort, SerialServer
 
 NAME = "k3gn"
@@ -27,10 +28,14 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``lgp30 k3gn`` (defaults from the config file)."""
     parser.add_argument("--protocol", choices=PROTOCOLS, help="protocol (default: comms.protocol)")
-    parser.add_argument("--unit", type=int, help="unit number (default: comms.unit)")
-    parser.add_argument("--baud", type=int, help="bit rate used for the frame gap (default: comms.baud)")
+    parser.add_argument("--unit", type=integer(UNIT), help="unit number (default: comms.unit)")
+    parser.add_argument(
+        "--baud", type=integer(BAUD), help="bit rate used for the frame gap (default: comms.baud)"
+    )
     parser.add_argument("--config", help="TOML file merged over the shipped sensors/k3gn/k3gn.toml")
-    parser.add_argument("--speed-kmh", type=float, help="constant speed [km/h] (default: the demo signal)")
+    parser.add_argument(
+        "--speed-kmh", type=number(DEMO_SPEED), help="constant speed [km/h] (default: the demo signal)"
+    )
 
 
 def speed_signal(config: K3GNConfig, speed_kmh: float | None, t_ns: int) -> float:

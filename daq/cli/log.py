@@ -14,6 +14,7 @@ import threading
 import can
 
 from bridge.bus import bus_error
+from daq.cli._args import number
 from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.cli._setup import (
     RunSetup,
@@ -24,6 +25,7 @@ from daq.cli._sinks import add_record_arguments, open_pipeline
 from daq.dashboard import add_rerun_arguments
 from daq.live import checked_bus, log_bus, reconnect_summary, stop_on_signals
 from model.errors import ParameterError
+from model.scenario import DURATION_S
 
 NAME = "log"
 HELP = "log a bus: decode, convert, compare with the model, record MCAP, drive Rerun"
@@ -34,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scenario_arguments(parser)
     add_record_arguments(parser)
     add_rerun_arguments(parser)
-    parser.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S seconds")
+    parser.add_argument("--duration", type=number(DURATION_S), metavar="S", help="stop after S seconds")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     parser.add_argument(
         "--no-reconnect", action="store_true", help="stop at the first bus failure instead of reopening"

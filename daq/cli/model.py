@@ -7,10 +7,12 @@ import json
 from collections import Counter
 from pathlib import Path
 
+from daq.cli._args import CRITICAL_SINKAGE_M, DEFLECTION_M, PATCHES, SLIP, WIDTH_M, integer, number
 from model.errors import ParameterError
 from model.parameters import TERRAIN_CONDITIONS
 from model.predict import check_slip, model_constants
 from model.reading import OPTIONS, Reading
+from model.scenario import LOAD_KN, SEED
 from model.simulation import mean_case, path_case, spread
 
 NAME = "model"
@@ -20,26 +22,30 @@ HELP = "print the papers' model for both loads x both terrains, or write docs/va
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options: loads, terrains, geometry, slips, path seed, output form, and every Reading option."""
     parser.add_argument(
-        "--load-kn", type=float, action="append", help="vehicle load [kN], repeatable (26, 34.5)"
+        "--load-kn", type=number(LOAD_KN), action="append", help="vehicle load [kN], repeatable (26, 34.5)"
     )
     parser.add_argument(
         "--terrain", action="append", help=f"terrain condition, repeatable ({', '.join(TERRAIN_CONDITIONS)})"
     )
     parser.add_argument(
         "--deflection-m",
-        type=float,
+        type=number(DEFLECTION_M),
         default=model_constants()["contact"]["deflection_m"],
         help="tyre deflection delta [m] (default %(default)s)",
     )
-    parser.add_argument("--width-m", type=float, help="contact width B [m] (default: the tyre's 0.429 m)")
+    parser.add_argument(
+        "--width-m", type=number(WIDTH_M), help="contact width B [m] (default: the tyre's 0.429 m)"
+    )
     parser.add_argument(
         "--slip",
-        type=float,
+        type=number(SLIP),
         nargs="+",
         default=[0.2, 0.3, 0.4],
         help="slips for the tractive force, fractions in (0, 1] (default 0.2 0.3 0.4)",
     )
-    parser.add_argument("--seed", type=int, default=2009, help="seed of the 15-station path (default 2009)")
+    parser.add_argument(
+        "--seed", type=integer(SEED), default=2009, help="seed of the 15-station path (default 2009)"
+    )
     parser.add_argument(
         "--distribution", default="lognormal", help="station distribution (lognormal, truncnormal)"
     )
@@ -59,12 +65,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
             help=f"{' | '.join(allowed)} (default {allowed[0]})",
         )
     group.add_argument(
-        "--n-share", type=int, default=Reading.n_share, help="patches sharing the load (default 4)"
+        "--n-share",
+        type=integer(PATCHES),
+        default=Reading.n_share,
+        help="patches sharing the load (default 4)",
     )
-    group.add_argument("--n-ruts", type=int, default=Reading.n_ruts, help="ruts in Eqs 32-34 (default 2)")
+    group.add_argument(
+        "--n-ruts", type=integer(PATCHES), default=Reading.n_ruts, help="ruts in Eqs 32-34 (default 2)"
+    )
     group.add_argument(
         "--critical-sinkage-m",
-        type=float,
+        type=number(CRITICAL_SINKAGE_M),
         default=Reading.critical_sinkage_m,
         help="critical sinkage for Eq 1's terrain pressure [m] (default 0.10)",
     )

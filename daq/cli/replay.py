@@ -12,6 +12,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from daq.cli._args import LOOPS, RECORDING_S, REPLAY_RATE, integer, number
 from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.live import stop_on_signals
 from daq.replay import check_options, open_frames, parse_id_filter, replay
@@ -30,15 +31,38 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", metavar="FILE", help="MCAP recording or python-can log (by suffix)")
     timing = parser.add_argument_group("timing")
     pace = timing.add_mutually_exclusive_group()
-    pace.add_argument("--rate", default="1", metavar="R", help="playback speed, e.g. 0.5, 2, 10 (default 1)")
+    pace.add_argument(
+        "--rate",
+        type=number(REPLAY_RATE),
+        default=1.0,
+        metavar="R",
+        help="playback speed, e.g. 0.5, 2, 10 (default 1)",
+    )
     pace.add_argument("--max", action="store_true", help="no pacing: as fast as the bus takes the frames")
     timing.add_argument(
-        "--loop", nargs="?", const="0", default="1", metavar="N", help="play N passes; --loop alone: forever"
+        "--loop",
+        type=integer(LOOPS),
+        nargs="?",
+        const=0,
+        default=1,
+        metavar="N",
+        help="play N passes; --loop alone: forever",
     )
-    timing.add_argument("--start", default="0", metavar="S", help="begin S seconds after the first frame")
-    timing.add_argument("--end", default=None, metavar="S", help="end S seconds after the first frame")
     timing.add_argument(
-        "--skip-gaps", default=None, metavar="S", help="shorten silences longer than S seconds to S"
+        "--start",
+        type=number(RECORDING_S),
+        default=0.0,
+        metavar="S",
+        help="begin S seconds after the first frame",
+    )
+    timing.add_argument(
+        "--end", type=number(RECORDING_S), metavar="S", help="end S seconds after the first frame"
+    )
+    timing.add_argument(
+        "--skip-gaps",
+        type=number(RECORDING_S),
+        metavar="S",
+        help="shorten silences longer than S seconds to S",
     )
     select = parser.add_argument_group("selection")
     select.add_argument(

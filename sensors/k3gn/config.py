@@ -179,6 +179,8 @@ LAG = Bound("s", ge=0.0, le=100.0, reason="a first-order lag of an F/V converter
 SATURATION = Bound("", ge=1.0, le=2.0, reason="fraction of the output span")
 PULSES_PER_M = Bound("1/m", ge=1e-3, le=10_000.0, reason="ISO 11786 radars give 130 /m")
 DEMO_SPEED = Bound("km/h", ge=0.0, le=60.0, reason="a field vehicle")
+UNIT = Bound("", ge=0, le=99, reason="CompoWay/F unit numbers 00..99 (Modbus 1..99)")
+BAUD = Bound("bit/s", ge=300, le=115_200, reason="RS-485 rates of the K3 series")
 DEMO_PERIOD = Bound("s", ge=1e-3, le=86_400.0, reason="within a day")
 
 
@@ -268,8 +270,8 @@ class _ModbusSerial(_Serial):
 
 class _Comms(FileModel):
     protocol: Literal[PROTOCOLS]  # type: ignore[valid-type]
-    unit: int = _int(0, 99)
-    baud: int = _int(300, 115200, "bit rate [bit/s]")
+    unit: int = quantity(UNIT, "unit number")
+    baud: int = quantity(BAUD, "bit rate")
     send_wait_s: float = quantity(SEND_WAIT, "delay before every response")
     max_read_elements: int = _int(1, 99)
     max_write_elements: int = _int(1, 99)

@@ -78,7 +78,9 @@ def test_sigint_also_ends_with_status_0():
     ("argv", "message"),
     [
         (["k3gn", "--protocol", "modbus", "--unit", "0"], "--unit = 0"),
-        (["k3gn", "--speed-kmh", "-3"], "--speed-kmh = -3.0"),
+        (["k3gn", "--speed-kmh", "-3"], "argument --speed-kmh: '-3': must be >= 0 km/h"),
+        (["k3gn", "--baud", "1e9"], "argument --baud: '1e9': not an integer"),
+        (["k3gn", "--baud", "1000000"], "argument --baud: '1000000': must be <= 115200 bit/s"),
         (["k3gn", "--config", "/nonexistent/k3gn.toml"], "/nonexistent/k3gn.toml"),
     ],
 )

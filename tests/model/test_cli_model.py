@@ -105,10 +105,15 @@ def test_options_reach_the_reading(capsys):
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
-        (["--load-kn", "-5"], "load-kn: must be > 0 kN, got -5.0"),
+        (["--load-kn", "-5"], "argument --load-kn: '-5': must be >= 1 kN"),
+        (["--load-kn", "inf"], "argument --load-kn: 'inf': must be a finite number"),
+        (["--load-kn", "1e9"], "argument --load-kn: '1e9': must be <= 200 kN"),
         (["--deflection-m", "0.7"], "deflection"),
+        (["--deflection-m", "0.6"], "argument --deflection-m: '0.6': must be < 0.3021 m"),
+        (["--seed", "-1"], "argument --seed: '-1': must be >= 0"),
+        (["--n-share", "0"], "argument --n-share: '0': must be >= 1"),
         (["--terrain", "swamp"], "'swamp'"),
-        (["--slip", "0.2", "1.5"], "slip: must be in (0, 1], got 1.5"),
+        (["--slip", "0.2", "1.5"], "argument --slip: '1.5': must be <= 1"),
         (["--slip", "0"], "slip"),
         (["--x-mode", "middle"], "x_mode: unknown value 'middle'"),
     ],
