@@ -234,8 +234,12 @@ def _file_table(path: Path) -> tuple[str, dict[str, Any]]:
     where = f"scenario file {str(path)!r}"
     table = read_user_toml(path, "scenario file")
     head = validate(_FileHead, table, where)
+    try:
+        base = _named_table(head.base)
+    except ParameterError as exc:
+        raise ParameterError(f"{where}: base = {head.base!r}: {exc}") from None
     overrides = {k: v for k, v in table.items() if k not in ("name", "base")}
-    return head.name or path.stem, {**_named_table(head.base), **overrides}
+    return head.name or path.stem, {**base, **overrides}
 
 
 def load_scenario(name_or_path: str, *, seed: int | None = None, distance_m: float | None = None) -> Scenario:
