@@ -10,47 +10,14 @@ from __future__ import annotations
 
 import datetime as dt
 import math
-import os
-import tomllib
-from dataclasses import fields, is_dataclass
-from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import tomli_w
+from file_harness import LOADERS, MUST_REFUSE, SPECIAL, mutated_files, outcome, with_value
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-from daq.calibration import load_calibration
-from model.errors import ParameterError
-from model.scenario import load_scenario
-from model.tomlfile import MAX_USER_TOML_BYTES
-from sensors.k3gn.config import load_config
-from sensors.pickup import WheelPickupParams
-from sensors.radar import RadarParams
-from sensors.torque import TorqueTransducerParams
-
-ROOT = Path(__file__).resolve().parents[2]
-#: loader, and the shipped file a user would start from
-LOADERS = {
-    "scenario": (load_scenario, {"base": "26kn-15pct-12kmh", "load_kn": 26.0, "seed": 7, "faults": []}),
-    "calibration": (
-        lambda p: load_calibration(p, rolling_radius_m=0.6),
-        tomllib.loads((ROOT / "daq" / "calibration.toml").read_text(encoding="utf-8")),
-    ),
-    "k3gn": (
-        load_config,
-        tomllib.loads((ROOT / "sensors" / "k3gn" / "k3gn.toml").read_text(encoding="utf-8")),
-    ),
-    "instruments": (
-        lambda p: (
-            TorqueTransducerParams.from_config(p),
-            RadarParams.from_config(p),
-            WheelPickupParams.from_config(p),
-        ),
-        tomllib.loads((ROOT / "sensors" / "data" / "instruments.toml").read_text(encoding="utf-8")),
-    ),
-}
 
 HOSTILE = st.one_of(
     st.sampled_from(
@@ -80,18 +47,9 @@ def _paths(table: dict[str, Any], prefix: tuple = ()) -> list[tuple]:
 
 
 def _mutated(table: dict[str, Any], path: tuple, action: str, value: Any) -> dict[str, Any]:
-    copy = tomllib.loads(tomli_w.dumps(table))
-    *parents, last = path
-    node: Any = copy
-    for part in parents:
-        node = node[part]
-    if action == "replace":
-        node[last] = value
-    elif action == "drop":
-        del node[last]
-    else:
-        node[f"{last}_unknown"] = value
-    return copy
+    if action == "add":
+        return with_value(table, (*path[:-1], f"{path[-1]}_unknown"), value)
+    return with_value(table, path, value if action == "replace" else None)
 
 
 @st.composite
@@ -111,30 +69,9 @@ def hostile_files(draw: st.DrawFn, base: dict[str, Any]) -> dict[str, Any]:
     return table
 
 
-def _numbers(value: Any) -> list[float]:
-    """Every number in a loaded object (dataclasses, tuples, dicts)."""
-    if isinstance(value, bool):
-        return []
-    if isinstance(value, int | float):
-        return [value]
-    if is_dataclass(value):
-        return [n for f in fields(value) for n in _numbers(getattr(value, f.name))]
-    if isinstance(value, tuple | list):
-        return [n for item in value for n in _numbers(item)]
-    if isinstance(value, dict):
-        return [n for item in value.values() for n in _numbers(item)]
-    return []
-
-
-def _load(kind: str, path: Path) -> None:
-    try:
-        loaded = LOADERS[kind][0](str(path))
-    except ParameterError as exc:
-        message = str(exc)
-        assert "\n" not in message and str(path) in message and len(message) < 1000, message
-        return
-    # a file that loads holds only finite numbers (fault end_s = inf is "never ends")
-    assert all(math.isfinite(n) or n == math.inf for n in _numbers(loaded)), loaded
+def _load(kind: str, path) -> None:
+    result, message = outcome(kind, path)
+    assert result in ("refused", "loaded"), f"{result}: {message}"
 
 
 @pytest.mark.parametrize("kind", LOADERS)
@@ -156,36 +93,13 @@ def test_arbitrary_bytes_are_loaded_or_one_parameter_error(tmp_path, kind, conte
     _load(kind, path)
 
 
-def _fifo(tmp_path: Path) -> Path:
-    path = tmp_path / "fifo.toml"
-    os.mkfifo(path)
-    return path
-
-
-def _dev_zero(tmp_path: Path) -> Path:
-    path = tmp_path / "zero.toml"
-    path.symlink_to("/dev/zero")
-    return path
-
-
-def _large(tmp_path: Path) -> Path:
-    path = tmp_path / "large.toml"
-    path.write_text("# padding\n" * (MAX_USER_TOML_BYTES // 10 + 1), encoding="utf-8")
-    return path
-
-
-def _deep(tmp_path: Path) -> Path:
-    path = tmp_path / "deep.toml"
-    path.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n", encoding="utf-8")
-    return path
-
-
-SPECIAL = {
-    "a FIFO": (_fifo, r"not a regular file \(a FIFO\)$"),
-    "a symlink to /dev/zero": (_dev_zero, r"not a regular file \(a character device\)$"),
-    "over the size limit": (_large, rf"larger than the limit of {MAX_USER_TOML_BYTES} bytes$"),
-    "nested 5000 deep": (_deep, r"not valid TOML \(nested too deeply\)$"),
-}
+def _role(kind: str) -> str:
+    return {
+        "scenario": "scenario file",
+        "calibration": "calibration file",
+        "k3gn": "k3gn config",
+        "instruments": "instrument config",
+    }[kind]
 
 
 @pytest.mark.parametrize("kind", LOADERS)
@@ -193,5 +107,14 @@ SPECIAL = {
 def test_special_files_are_refused_without_reading_them_whole(tmp_path, kind, case):
     make, reason = SPECIAL[case]
     path = make(tmp_path)
-    with pytest.raises(ParameterError, match=rf"'{path}': {reason}"):
-        LOADERS[kind][0](str(path))
+    assert outcome(kind, path) == ("refused", f"{_role(kind)} {str(path)!r}: {reason}")
+
+
+def test_every_class_of_the_campaign_is_refused_where_it_must_be(tmp_path):
+    """The campaign's cases (a small seeded draw): no failure, and the must-refuse classes refused."""
+    for i, (kind, name, table) in enumerate(mutated_files(np.random.default_rng(2009), per_class=2)):
+        path = tmp_path / f"{i}.toml"
+        path.write_text(tomli_w.dumps(table), encoding="utf-8")
+        result, message = outcome(kind, path)
+        allowed = ("refused",) if name in MUST_REFUSE else ("refused", "loaded")
+        assert result in allowed, f"{kind} {name} {table}: {result} {message}"
