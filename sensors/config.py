@@ -5,7 +5,10 @@ dataclass into a pydantic model of the validation layer (``model/schema.py``: st
 numbers, the declared bounds, no unknown key), which both :func:`check_bounds` (called from the
 dataclass's ``__post_init__``) and :func:`load_params` (the ``from_config`` of every instrument) use:
 a bad value raises :class:`model.errors.ParameterError` naming the file, ``<section>.<key>`` and
-the value.
+the value. Units are in the field names; where physics gives no narrower limit, a field's range is
+the span of instruments of its kind (a shear modulus of 1 GPa .. 1 TPa, temperatures -60 .. 150
+degC, time constants up to a day), so that a value off by orders of magnitude (1e300, 1e-300) is
+refused rather than simulated.
 """
 
 from __future__ import annotations

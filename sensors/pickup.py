@@ -40,13 +40,13 @@ class WheelPickupParams:
     """Toothed wheel, pickup amplitude law, comparator thresholds and timing errors (units in the names)."""
 
     teeth: int = bounded(ge=1, le=10000)
-    gear_ratio: float = bounded(gt=0.0)
-    amplitude_vpp_per_hz: float = bounded(gt=0.0)
-    air_gap_mm: float = bounded(gt=0.0)
-    reference_air_gap_mm: float = bounded(gt=0.0)
-    air_gap_decay_mm: float = bounded(gt=0.0)
-    arm_threshold_vpp: float = bounded(gt=0.0)
-    disarm_threshold_vpp: float = bounded(gt=0.0)
+    gear_ratio: float = bounded(ge=0.01, le=100.0)
+    amplitude_vpp_per_hz: float = bounded(ge=1e-6, le=100.0)
+    air_gap_mm: float = bounded(ge=1e-3, le=100.0)
+    reference_air_gap_mm: float = bounded(ge=1e-3, le=100.0)
+    air_gap_decay_mm: float = bounded(ge=1e-3, le=100.0)
+    arm_threshold_vpp: float = bounded(ge=1e-6, le=1000.0)
+    disarm_threshold_vpp: float = bounded(ge=1e-6, le=1000.0)
     edge_jitter_s: float = bounded(ge=0.0, lt=1e-3)
     tooth_pitch_error_rms: float = bounded(ge=0.0, lt=0.15)
 

@@ -36,18 +36,18 @@ _KMH = 1 / 3.6
 class RadarParams:
     """Radar constant, scale errors, noise, lock speed and dropouts (units in the names)."""
 
-    pulses_per_m: float = bounded(gt=0.0)
+    pulses_per_m: float = bounded(ge=1.0, le=10_000.0)
     mount_angle_deg: float = bounded(gt=0.0, lt=90.0)
     mount_angle_error_deg: float = bounded(gt=-30.0, lt=30.0)
     calibration_error: float = bounded(gt=-0.5, lt=0.5)
     speed_noise_rms: float = bounded(ge=0.0, lt=0.5)
-    speed_noise_correlation_time_s: float = bounded(gt=0.0)
+    speed_noise_correlation_time_s: float = bounded(ge=1e-4, le=3600.0)
     edge_jitter_s: float = bounded(ge=0.0, lt=1e-3)
-    lock_speed_kmh: float = bounded(ge=0.0)
+    lock_speed_kmh: float = bounded(ge=0.0, le=60.0)
     quality_at_lock_pct: float = bounded(ge=0.0, le=100.0)
-    full_quality_speed_kmh: float = bounded(gt=0.0)
-    dropout_rate_per_s: float = bounded(ge=0.0)
-    dropout_mean_duration_s: float = bounded(gt=0.0)
+    full_quality_speed_kmh: float = bounded(gt=0.0, le=100.0)
+    dropout_rate_per_s: float = bounded(ge=0.0, le=1000.0)
+    dropout_mean_duration_s: float = bounded(ge=1e-4, le=3600.0)
 
     def __post_init__(self) -> None:
         check_bounds(self, SECTION)

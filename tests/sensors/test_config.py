@@ -44,12 +44,15 @@ def test_packaged_defaults_equal_the_file_and_round_trip(tmp_path: Path, section
 @pytest.mark.parametrize(
     ("section", "key", "value", "message"),
     [
-        ("torque", "shaft_outer_diameter_m", -0.06, r"torque\.shaft_outer_diameter_m = -0\.06: must be > 0"),
+        ("torque", "shaft_outer_diameter_m", -0.06, r"shaft_outer_diameter_m = -0\.06: must be >= 0\.001"),
         ("torque", "shaft_inner_diameter_m", 0.07, r"torque\.shaft_inner_diameter_m = 0\.07: must be below"),
         ("torque", "amplifier_gain", 1.5, r"torque\.amplifier_gain = 1\.5: must be a valid integer"),
         ("torque", "filter_order", 3, r"torque\.filter_order = 3: must be <= 2"),
         ("torque", "excitation_v", True, r"torque\.excitation_v = True: must be a valid number"),
-        ("radar", "pulses_per_m", 0.0, r"radar\.pulses_per_m = 0\.0: must be > 0"),
+        ("radar", "pulses_per_m", 0.0, r"radar\.pulses_per_m = 0\.0: must be >= 1"),
+        ("radar", "pulses_per_m", 1e300, r"radar\.pulses_per_m = 1e\+300: must be <= 10000"),
+        ("torque", "shear_modulus_pa", 1e-300, r"torque\.shear_modulus_pa = 1e-300: must be >= 1e\+09"),
+        ("pickup", "gear_ratio", float("inf"), r"pickup\.gear_ratio = inf: must be a finite number"),
         ("radar", "speed_noise_rms", "high", r"radar\.speed_noise_rms = 'high': must be a valid number"),
         ("pickup", "teeth", 0, r"pickup\.teeth = 0: must be >= 1"),
         ("pickup", "colour", "red", r"pickup\.colour = 'red': unknown key"),
