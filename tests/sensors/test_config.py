@@ -44,7 +44,12 @@ def test_packaged_defaults_equal_the_file_and_round_trip(tmp_path: Path, section
 @pytest.mark.parametrize(
     ("section", "key", "value", "message"),
     [
-        ("torque", "shaft_outer_diameter_m", -0.06, r"shaft_outer_diameter_m = -0\.06: must be >= 0\.001"),
+        (
+            "torque",
+            "shaft_outer_diameter_m",
+            -0.06,
+            r"torque\.shaft_outer_diameter_m = -0\.06: must be >= 0\.001",
+        ),
         ("torque", "shaft_inner_diameter_m", 0.07, r"torque\.shaft_inner_diameter_m = 0\.07: must be below"),
         ("torque", "amplifier_gain", 1.5, r"torque\.amplifier_gain = 1\.5: must be a valid integer"),
         ("torque", "filter_order", 3, r"torque\.filter_order = 3: must be <= 2"),
