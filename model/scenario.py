@@ -32,8 +32,9 @@ NS_PER_S = 1_000_000_000
 #: the bounds of a scenario's numbers (also those of the command line's --seed and --distance)
 LOAD_KN = Bound("kN", ge=1.0, le=200.0, reason="a wheeled vehicle the papers' model applies to")
 INFLATION_REDUCTION_PCT = Bound("%", ge=0.0, lt=50.0, reason="the tyre law holds below 50 %")
-TARGET_SPEED_KMH = Bound("km/h", gt=0.0, le=60.0, reason="a field vehicle on soft ground")
-DISTANCE_M = Bound("m", gt=0.0, le=10_000.0, reason="the plant's terrain field is held in memory")
+#: the logger's slip is undefined below 0.3 m/s (1.1 km/h): a slower target never gives a result
+TARGET_SPEED_KMH = Bound("km/h", ge=2.0, le=60.0, reason="above the logger's 1.1 km/h slip threshold")
+DISTANCE_M = Bound("m", ge=1.0, le=10_000.0, reason="the plant's terrain field is held in memory")
 SEED = Bound("", ge=0, le=2**63 - 1, reason="numpy seeds are non-negative; recorded as int64")
 DURATION_S = Bound("s", gt=0.0, le=86_400.0, reason="a day of simulated time; times held in int64 ns")
 FAULT_TIME_S = Bound("s", ge=0.0, le=86_400.0, reason="within the longest run")
