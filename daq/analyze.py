@@ -18,7 +18,7 @@ from daq.logfiles import is_can_log, log_batches
 from daq.mcapio import ReadReport, RecordingReader
 from daq.pipeline import Pipeline, Sink
 from daq.records import WindowBatch
-from model.errors import Lgp30Error, ParameterError
+from model.errors import Lgp30Error
 from model.reading import PRIMARY
 
 #: largest relative difference between a recorded rolling radius and the tyre model's [-]

@@ -11,6 +11,7 @@ from tqdm import tqdm
 
 from daq.analyze import NothingReadableError, analyze, frames_of, recorded_setup, setup_checks
 from daq.calibration import Calibration
+from daq.cli._args import integer, number
 from daq.cli._setup import calibration_for, recording_metadata, scenario_from_args, site_of
 from daq.cli._sinks import open_sinks, print_outcome
 from daq.comparison import ModelComparison, SiteSetup
@@ -22,6 +23,7 @@ from model.constants import DEFAULT_SCENARIO
 from model.errors import ParameterError
 from model.parameters import limits, terrain_statistics
 from model.predict import traction_curve
+from model.scenario import DISTANCE_M, SEED
 
 NAME = "analyze"
 HELP = "analyse a recording (MCAP, ASC, BLF, candump .log) offline through the logger pipeline"
@@ -45,9 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def add_setup_arguments(parser: argparse.ArgumentParser) -> None:
     """``--scenario --seed --distance --calibration``: the set-up of a file that records none."""
     parser.add_argument("--scenario", default=None, help="site set-up when the file has none (name or TOML)")
-    parser.add_argument("--seed", type=int, default=None, help="survey seed with --scenario")
+    parser.add_argument("--seed", type=integer(SEED), help="survey seed with --scenario")
     parser.add_argument(
-        "--distance", type=float, default=None, metavar="M", help="path length with --scenario"
+        "--distance", type=number(DISTANCE_M), metavar="M", help="path length with --scenario"
     )
     parser.add_argument(
         "--calibration", default=None, metavar="FILE", help="calibration TOML instead of the recorded one"
