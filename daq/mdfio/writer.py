@@ -53,6 +53,7 @@ WINDOW_UNITS = {
     "pressure_ok": "",
     "slip_ok": "",
     "verdict": "",
+    "measured_verdict": "",
     "faults": "",
 }
 _FRAME_FIELDS = ("BusChannel", "ID", "IDE", "DLC", "DataLength", "DataBytes", "Dir")
@@ -190,7 +191,7 @@ def _window_signals(windows: WindowBatch, timestamps: np.ndarray, signal_class: 
             continue
         values = np.asarray(getattr(windows, column))
         values = values.astype(np.uint8) if values.dtype == bool else values
-        conversion = verdict_text if column == "verdict" else None
+        conversion = verdict_text if column in ("verdict", "measured_verdict") else None
         signals.append(
             signal_class(values, timestamps, unit=WINDOW_UNITS[column], name=column, conversion=conversion)
         )

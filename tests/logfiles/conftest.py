@@ -20,7 +20,7 @@ FIGURES = (
     "slip_mean",
     "frames_received",
     "frames_lost",
-    "verdict_windows",
+    "mobility",
     "distance_m",
 )
 

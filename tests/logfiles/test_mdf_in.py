@@ -55,7 +55,7 @@ def test_a_python_can_mf4writer_file_analyses_as_its_mcap_twin(tmp_path, capsys,
                 writer.on_message_received(message)
     mf4, mcap = (_figures(capsys, files[s], "--scenario", SCENARIO) for s in (".mf4", ".mcap"))
     assert mf4["frames_received"] == len(frames)
-    keys = ("tractive_force_kn_mean", "slip_mean", "verdict_windows", "frames_lost", "distance_m")
+    keys = ("tractive_force_kn_mean", "slip_mean", "mobility", "frames_lost", "distance_m")
     assert {k: mf4[k] for k in keys} == {k: mcap[k] for k in keys}
 
 

@@ -51,9 +51,10 @@ def test_every_derived_column_is_a_channel_with_its_unit(exported, run_frames):
     for column in columns:
         assert mdf.get(column, index, raw=True).unit == WINDOW_UNITS[column], column
     summary = json.loads(RUN.with_suffix(".json").read_text())
-    verdicts = mdf.get("verdict", index).samples  # the text table applied
-    counts = {name: int(np.count_nonzero(verdicts == name.encode())) for name in VERDICTS}
-    assert counts == summary["verdict_windows"]
+    for column, side in (("verdict", "model"), ("measured_verdict", "measured")):
+        verdicts = mdf.get(column, index).samples  # the text table applied
+        counts = {name: int(np.count_nonzero(verdicts == name.encode())) for name in VERDICTS}
+        assert counts == summary["mobility"]["windows"][side], column
     frames, reader = frames_of(RUN)
     analysis = analyze(frames, *recorded_setup(reader), keep_windows=True)
     reader.close()
