@@ -14,7 +14,8 @@ from bridge.publisher import Publisher
 from bridge.rig import Rig
 from model.scenario import load_scenario
 
-# tests/reliability/reliability_harness.py (fuzzers and the cantools reference classification) is
+# tests/reliability/reliability_harness.py (fuzzers and the cantools reference classification) and
+# lgp30_cli.py (the installed command) are
 # shared by the reliability and decoder tests and by bench/reliability_campaign.py
 sys.path.insert(0, str(Path(__file__).resolve().parent / "reliability"))
 

@@ -3,17 +3,16 @@
 from __future__ import annotations
 
 import subprocess
-import sys
 from pathlib import Path
 
 import cantools
+from lgp30_cli import LGP30
 
 from bridge.dbc import dbc_text
 from daq.cli import main
 
 DATA = Path(__file__).parent / "data"
 REPO = Path(__file__).resolve().parents[2]
-LGP30 = Path(sys.executable).parent / "lgp30"
 
 
 def test_prints_the_dbc_file(capsys):
@@ -43,7 +42,7 @@ def test_table_matches_the_golden_catalogue(capsys):
 
 def test_table_through_the_installed_command():
     result = subprocess.run(
-        [str(LGP30), "dbc", "--table"], capture_output=True, text=True, check=False, timeout=60
+        [*LGP30, "dbc", "--table"], capture_output=True, text=True, check=False, timeout=60
     )
     assert result.returncode == 0, result.stderr
     assert "0x130 K3GNDisplay  DLC 8  cycle 100 ms  from K3GNGateway" in result.stdout

@@ -158,22 +158,53 @@ def test_closed_or_vanished_interface_raises_bus_error(codec):
     down.shutdown()
 
 
-def test_realtime_pacing_over_one_second(codec):
-    bus = RecordingBus()
-    publisher = Publisher(bus, realtime=True, codec=codec, epoch_ns=0)
+class SteppingClock:
+    """A monotonic clock [ns] that moves only when read (``step_ns`` a read) or slept on."""
+
+    def __init__(self, step_ns: int = 1_000) -> None:
+        self.now_ns = 0
+        self.step_ns = step_ns
+
+    def __call__(self) -> int:
+        self.now_ns += self.step_ns
+        return self.now_ns
+
+    def sleep(self, seconds: float) -> None:
+        self.now_ns += round(seconds * 1e9)
+
+
+class StallingBus(RecordingBus):
+    """A bus that stamps each frame with ``clock`` and stalls ``stall_ns`` after frame ``stall_after``."""
+
+    def __init__(self, clock: SteppingClock, stall_after: int, stall_ns: int) -> None:
+        super().__init__()
+        self.clock, self.stall_after, self.stall_ns = clock, stall_after, stall_ns
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        self.sent_at_ns.append(self.clock.now_ns)
+        self.sent.append(msg)
+        if len(self.sent) == self.stall_after + 1:
+            self.clock.now_ns += self.stall_ns
+
+
+def test_realtime_sends_at_absolute_deadlines_and_catches_up_after_a_stall(codec, monkeypatch):
+    """Deterministic (injected clock; the wall-clock figures are bench P3's): never early, on time
+    to the clock's resolution, and a 25 ms stall makes the next frames late without shifting the rest."""
+    clock = SteppingClock()
+    monkeypatch.setattr(time, "sleep", clock.sleep)
+    bus = StallingBus(clock, stall_after=30, stall_ns=25_000_000)
+    publisher = Publisher(bus, realtime=True, codec=codec, epoch_ns=0, clock_ns=clock)
     for k in range(101):
         publisher.send("RadarSpeed", _values(codec, "RadarSpeed"), k * 10_000_000)
-    deadlines = [publisher.start_monotonic_ns + k * 10_000_000 for k in range(101)]
     bus.shutdown()
-    late_ns = np.array(bus.sent_at_ns) - np.array(deadlines)
-    print(
-        f"\nreal-time pacing over 1 s: mean {late_ns.mean() / 1e3:.1f} us, "
-        f"max {late_ns.max() / 1e3:.1f} us, last {late_ns[-1] / 1e3:.1f} us late"
-    )
+    late_ns = np.array(bus.sent_at_ns) - (publisher.start_monotonic_ns + 10_000_000 * np.arange(101))
     assert late_ns.min() >= 0  # never early
-    assert late_ns.max() < 20_000_000  # generous: a loaded 2-core machine
-    assert np.median(late_ns) < 10_000_000  # no accumulated drift (the figures are bench P3's)
-    assert publisher.max_late_ns >= 0
+    reads = 10 * clock.step_ns  # a few reads of the clock a frame
+    on_time = np.r_[0:31, 33:101]
+    assert late_ns[on_time].max() <= reads  # on the deadline
+    assert 15_000_000 <= late_ns[31] <= 15_000_000 + reads  # due 10 ms into the stall
+    assert 5_000_000 <= late_ns[32] <= 5_000_000 + reads  # sent at once: catching up
+    assert publisher.max_late_ns == late_ns.max()
 
 
 def test_schedule_due_messages(db):

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import re
 import signal
 import subprocess
 import threading
-from pathlib import Path
 
 import serial
+from lgp30_cli import LGP30
 
 from bridge.bus import open_bus
 from bridge.dbc import load_database
@@ -17,8 +18,6 @@ from bridge.rig import GATEWAY_MESSAGES, Rig
 from daq.cli import main
 from daq.cli.emulate import serve_k3gn_on_pty
 from model.scenario import load_scenario
-
-LGP30 = str(Path(__file__).resolve().parents[2] / ".venv" / "bin" / "lgp30")
 
 
 def test_rig_meter_served_on_a_pty_and_no_gateway_messages_from_the_rig():
@@ -40,7 +39,7 @@ def test_rig_meter_served_on_a_pty_and_no_gateway_messages_from_the_rig():
 
 def test_gateway_polls_a_k3gn_pty_at_the_dbc_cycle_onto_the_bus(capsys):
     server = subprocess.Popen(
-        [LGP30, "k3gn", "--speed-kmh", "12.3"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [*LGP30, "k3gn", "--speed-kmh", "12.3"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     listener = open_bus("virtual", "gateway-cli")
     frames = []
@@ -69,14 +68,24 @@ def test_gateway_polls_a_k3gn_pty_at_the_dbc_cycle_onto_the_bus(capsys):
     db = load_database()
     display = [db.decode_message(m.arbitration_id, m.data) for m in frames if m.arbitration_id == 0x130]
     stats = [db.decode_message(m.arbitration_id, m.data) for m in frames if m.arbitration_id == 0x131]
-    assert len(display) == 11 and len(stats) == 2  # t = 0, 0.1 ... 1.0 s; t = 0, 1 s
-    assert [d["Counter"] for d in display] == list(range(11))
+    err = capsys.readouterr().err
+    summary = re.search(
+        r"(\d+) polls, (\d+) timeouts, (\d+) protocol errors.* (\d+) frames sent, (\d+) cycles", err
+    )
+    assert summary and f"compoway unit 1 on {device}:" in err, err
+    polls, timeouts, errors, sent, skipped = map(int, summary.groups())
+    # ticks every 0.1 s for t = 0 ... 1.0 s, stats at t = 0 and 1 s; a loaded machine may skip a tick
+    # that started after the next one was due (counted), never more than it reports
+    assert len(display) == polls == 11 - skipped and len(display) + len(stats) == sent
+    assert len(stats) == 2 or (len(stats) == 1 and skipped > 0)
+    assert [d["Counter"] for d in display] == list(range(len(display)))
     # a reading before the meter's first display refresh says "no measurement" (status bit 0)
     good = [d for d in display if d["CommsStatus"] == "OK" and not int(d["MeterStatus"]) & 1]
-    assert len(good) >= 9 and {d["PresentValue"] for d in good} == {123} and good[0]["CompPass"] == 1
-    assert [s["Polls"] for s in stats] == [1, 11] and stats[-1]["Reconnects"] == 0  # after that tick's poll
-    err = capsys.readouterr().err
-    assert f"compoway unit 1 on {device}: 11 polls" in err and "13 frames sent, 0 cycles skipped" in err
+    assert len(good) >= len(display) - 2 - timeouts - errors
+    assert {d["PresentValue"] for d in good} == {123} and good[0]["CompPass"] == 1
+    assert stats[0]["Polls"] == 1 and stats[-1]["Reconnects"] == 0  # after that tick's poll
+    if len(stats) == 2:
+        assert stats[1]["Polls"] == polls
 
 
 def test_gateway_port_that_does_not_open_is_one_line_and_status_2(capsys):

@@ -5,22 +5,21 @@ from __future__ import annotations
 import signal
 import subprocess
 import time
-from pathlib import Path
 
 import pytest
 import serial
+from lgp30_cli import LGP30
 
 from bridge.k3gn_gateway import CommsStatus, K3GNGateway
 from daq.cli import main
 from sensors.k3gn.modbus import encode_read_holding, with_crc
 
-LGP30 = str(Path(__file__).resolve().parents[2] / ".venv" / "bin" / "lgp30")
 READ_PV = b"\x02010000101C00002000001\x03\x42"
 
 
 def start(*options: str) -> tuple[subprocess.Popen, str]:
     proc = subprocess.Popen(
-        [LGP30, "k3gn", *options], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [*LGP30, "k3gn", *options], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     path = proc.stdout.readline().strip()
     time.sleep(0.25)  # the first display refresh (100 ms)

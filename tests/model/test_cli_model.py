@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from lgp30_cli import LGP30
 
 from daq.cli import main
 from model.kinematics import contact_length
@@ -14,14 +15,11 @@ from model.pressure import ground_pressure
 from model.resistance import bulldozing, compaction
 
 ROOT = Path(__file__).resolve().parents[2]
-LGP30 = ROOT / ".venv" / "bin" / "lgp30"
 
 
 @pytest.fixture(scope="module")
 def cases():
-    out = subprocess.run(
-        [str(LGP30), "model", "--json"], capture_output=True, text=True, check=True, cwd=ROOT
-    )
+    out = subprocess.run([*LGP30, "model", "--json"], capture_output=True, text=True, check=True, cwd=ROOT)
     return json.loads(out.stdout)["cases"]
 
 

@@ -6,13 +6,13 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from lgp30_cli import LGP30
 
 from daq.cli._setup import calibration_for, comparison_for, site_of
 from daq.pipeline import Pipeline
 from model.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
-LGP30 = ROOT / ".venv" / "bin" / "lgp30"
 
 
 @pytest.fixture
@@ -32,7 +32,7 @@ def lgp30():
 
     def run(*args: str, timeout: float = 60, **kwargs) -> subprocess.CompletedProcess:
         return subprocess.run(
-            [str(LGP30), *args], cwd=ROOT, capture_output=True, text=True, timeout=timeout, **kwargs
+            [*LGP30, *args], cwd=ROOT, capture_output=True, text=True, timeout=timeout, **kwargs
         )
 
     return run

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
 import signal
 import subprocess
 import time
@@ -22,7 +23,7 @@ SLACK_S = 0.4
 
 def _start(path, *extra: str) -> subprocess.Popen:
     return subprocess.Popen(
-        [str(LGP30), "run", "--realtime", "--record", str(path), "--json", *extra],
+        [*LGP30, "run", "--realtime", "--record", str(path), "--json", *extra],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -80,7 +81,7 @@ def test_sigint_and_sigterm_finish_with_a_summary_and_a_complete_file(tmp_path, 
 def test_full_disk_is_one_clear_error_and_a_readable_file(tmp_path):
     path = tmp_path / "full.mcap"
     limit_blocks = 300  # ulimit -f: 300 KiB, reached after a few chunks; Python ignores SIGXFSZ -> EFBIG
-    command = f"ulimit -f {limit_blocks}; exec {LGP30} run --record {path} --json --distance 100"
+    command = f"ulimit -f {limit_blocks}; exec {shlex.join(LGP30)} run --record {path} --json --distance 100"
     done = subprocess.run(["bash", "-c", command], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()

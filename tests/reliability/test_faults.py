@@ -41,7 +41,7 @@ def faulty_run(tmp_path_factory):
     )
     record = folder / "faulty.mcap"
     done = subprocess.run(
-        [str(LGP30), "run", "--scenario", str(scenario), "--json", "--record", str(record)],
+        [*LGP30, "run", "--scenario", str(scenario), "--json", "--record", str(record)],
         cwd=ROOT,
         capture_output=True,
         text=True,

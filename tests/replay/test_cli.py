@@ -5,15 +5,13 @@ from __future__ import annotations
 import json
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
+from lgp30_cli import LGP30
 
 from daq.cli import main
-
-LGP30 = Path(sys.executable).parent / "lgp30"
 
 
 def test_replays_onto_the_named_virtual_channel_and_counts(tmp_path, build, collector, capsys):
@@ -119,7 +117,7 @@ def _wait_for_handler(proc: subprocess.Popen, signum: int, timeout_s: float = 30
 def test_signal_stops_cleanly_with_the_count(tmp_path, build, signum):
     path = build.write_recording(tmp_path / "run.mcap", build.rig_like(2.0))
     proc = subprocess.Popen(
-        [str(LGP30), "replay", str(path), "--rate", "0.05", "--json"],  # 40 s of playing
+        [*LGP30, "replay", str(path), "--rate", "0.05", "--json"],  # 40 s of playing
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
