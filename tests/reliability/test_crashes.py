@@ -33,21 +33,43 @@ def _start(path, *extra: str) -> subprocess.Popen:
 
 def _frames(path) -> tuple[np.ndarray, object]:
     with RecordingReader(path) as reader:
-        t_ns = np.concatenate([b.t_ns for b in reader.iter_frames()])
+        t_ns = np.concatenate([np.zeros(0, np.int64), *(b.t_ns for b in reader.iter_frames())])
         return t_ns, reader.report
+
+
+def _size_changes(path, child: subprocess.Popen, count: int, limit_s: float = 120) -> list[int]:
+    """Wall times [ns] of the first ``count`` changes of ``path``'s size (header, then each chunk).
+
+    A readiness check, not a timing assertion: ``limit_s`` only stops a run that never gets there.
+    """
+    changes, size, deadline = [], 0, time.monotonic() + limit_s
+    while len(changes) < count and time.monotonic() < deadline and child.poll() is None:
+        new = path.stat().st_size if path.exists() else 0
+        if new != size:
+            changes.append(time.time_ns())
+            size = new
+        time.sleep(0.01)
+    assert len(changes) == count, f"{path}: {len(changes)} writes before the run ended or stalled"
+    return changes
+
+
+def _wait_for_frames(path, child: subprocess.Popen, limit_s: float = 120) -> None:
+    """Return once ``path`` holds recorded frames (a readiness check; ``limit_s`` stops a stalled run)."""
+    size, deadline = 0, time.monotonic() + limit_s
+    while time.monotonic() < deadline and child.poll() is None:
+        new = path.stat().st_size if path.exists() else 0
+        if new != size and _frames(path)[0].size:
+            return
+        size = new
+        time.sleep(0.01)
+    raise AssertionError(f"{path}: no frame recorded before the run ended or stalled")
 
 
 @pytest.mark.slow
 def test_sigkill_mid_run_loses_at_most_one_flush_interval(tmp_path):
     path = tmp_path / "killed.mcap"
     child = _start(path)
-    flushes, size, deadline = [], 0, time.monotonic() + 20
-    while len(flushes) < 4 and time.monotonic() < deadline:  # a few chunks on disk, then kill
-        new = path.stat().st_size if path.exists() else 0
-        if new != size:
-            flushes.append(time.time_ns())
-            size = new
-        time.sleep(0.01)
+    flushes = _size_changes(path, child, 4)  # a few chunks on disk, then kill
     time.sleep(0.5)
     killed_at = time.time_ns()
     child.send_signal(signal.SIGKILL)
@@ -66,7 +88,7 @@ def test_sigkill_mid_run_loses_at_most_one_flush_interval(tmp_path):
 def test_sigint_and_sigterm_finish_with_a_summary_and_a_complete_file(tmp_path, signum):
     path = tmp_path / "stopped.mcap"
     child = _start(path)
-    time.sleep(4.0)
+    _wait_for_frames(path, child)  # ready: the running logger has written frames
     child.send_signal(signum)
     out, err = child.communicate(timeout=30)
     assert child.returncode == 0, err
