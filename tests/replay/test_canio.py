@@ -149,7 +149,13 @@ def _python_m_can_round_trip(tmp_path, build, env=None) -> None:
         stderr=subprocess.PIPE,
         env=env,
     )
-    time.sleep(3.0)  # start-up
+    deadline = time.monotonic() + 60  # ready: the logger has opened its file (a Recorder writes the header)
+    while (
+        not (logged.exists() and logged.stat().st_size)
+        and proc.poll() is None
+        and time.monotonic() < deadline
+    ):
+        time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=10)
     assert proc.returncode == 0, err
