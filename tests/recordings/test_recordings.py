@@ -1,16 +1,25 @@
-"""The shipped sample recordings: reproducible byte for byte, and analysed to their live summaries."""
+"""The shipped sample recordings: reproducible on any CPU, and analysed to their live summaries."""
 
 from __future__ import annotations
 
+import ast
+import contextlib
+import io
 import json
+import os
+import re
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from bridge.frames import FrameBatch
 from daq.cli import main
 from daq.mcapio import RecordingReader
+from daq.mcapio.writer import BUS_STATS_TOPIC, DERIVED_TOPICS, EVENT_TOPIC
 
 RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
 SHIPPED = sorted(RECORDINGS.glob("*.mcap"))
@@ -41,28 +50,106 @@ def test_analyze_reproduces_the_live_summary(mcap, capsys):
     assert abs(offline["stuck_events"] - truth["stuck_events"]) <= 2
 
 
-@pytest.mark.slow
-def test_regenerating_a_recording_gives_the_same_bytes(tmp_path):
-    name = "26kn-15pct-12kmh"
-    out = tmp_path / f"{name}.mcap"
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "daq",
-            "run",
-            "--scenario",
-            name,
-            "--record",
-            str(out),
-            "--no-decoded",
-            "--json",
-        ],
+#: derived float values of a run made on another CPU may differ by this many units in the last place:
+#: numpy evaluates float64 exp/log/pow/... with other code where AVX-512 is present (SVML), while
+#: raw frames and everything else are bit-exact (docs/recording-format.md, "Reproducibility")
+MAX_ULP = 16
+#: derived columns that are exact differences of two others, checked as such rather than in ULP
+#: (cancellation makes their ULP count relative to their own size unbounded)
+DIFFERENCES = {"/derived/TractiveState": {"residual_n": ("tractive_force_n", "model_force_n")}}
+#: every channel a recording made with ``--no-decoded`` holds besides the raw frames
+DERIVED = (*DERIVED_TOPICS, BUS_STATS_TOPIC, EVENT_TOPIC)
+
+
+def _record(out: Path, *options: str, env: dict[str, str] | None = None) -> dict:
+    """``lgp30 run --record out --no-decoded --json`` with ``options`` in a fresh interpreter; its summary."""
+    done = subprocess.run(
+        [sys.executable, "-m", "daq", "run", "--record", str(out), "--no-decoded", "--json", *options],
         check=True,
         capture_output=True,
+        text=True,
         timeout=300,
+        env=env,
     )
-    assert out.read_bytes() == (RECORDINGS / f"{name}.mcap").read_bytes()
+    return json.loads(done.stdout)
+
+
+def _without_version(metadata: dict[str, dict[str, str]]) -> dict[str, dict[str, str]]:
+    """The metadata less the package version (which the file header also names)."""
+    return {name: {k: v for k, v in values.items() if k != "version"} for name, values in metadata.items()}
+
+
+def _assert_floats_close(made: np.ndarray, reference: np.ndarray, what: str) -> None:
+    nan = np.isnan(reference)
+    np.testing.assert_array_equal(np.isnan(made), nan, err_msg=f"{what}: NaN at other places")
+    np.testing.assert_array_max_ulp(made[~nan], reference[~nan], maxulp=MAX_ULP)
+
+
+def assert_same_run(made: Path, reference: Path) -> None:
+    """Raw frames, metadata (less the version), attachments and every integer, boolean and string
+    column bit-exact; derived floats within :data:`MAX_ULP`, differences exact."""
+    with RecordingReader(made) as a, RecordingReader(reference) as b:
+        frames_a, frames_b = (
+            FrameBatch.concat(list(a.iter_frames())),
+            FrameBatch.concat(list(b.iter_frames())),
+        )
+        for name in FrameBatch.__dataclass_fields__:
+            np.testing.assert_array_equal(getattr(frames_a, name), getattr(frames_b, name), err_msg=name)
+        assert _without_version(a.metadata) == _without_version(b.metadata)
+        assert a.attachments == b.attachments
+        for topic in DERIVED:
+            columns, expected = a.read_topic(topic), b.read_topic(topic)
+            assert columns.keys() == expected.keys(), topic
+            for key, values in columns.items():
+                what = f"{topic} {key}"
+                assert values.dtype == expected[key].dtype and values.shape == expected[key].shape, what
+                if key in DIFFERENCES.get(topic, {}):
+                    left, right = DIFFERENCES[topic][key]
+                    np.testing.assert_array_equal(values, columns[left] - columns[right], err_msg=what)
+                elif values.dtype.kind == "f":
+                    _assert_floats_close(values, expected[key], what)
+                else:
+                    np.testing.assert_array_equal(values, expected[key], err_msg=what)
+
+
+def _summary_less_recording(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k != "recording"}
+
+
+@pytest.mark.slow
+def test_regenerating_a_recording_gives_the_same_run(tmp_path):
+    """The shipped recording again, on whatever CPU and package version: see :func:`assert_same_run`,
+    and the summary to its printed digits."""
+    name = "26kn-15pct-12kmh"
+    summary = _record(tmp_path / f"{name}.mcap", "--scenario", name)
+    assert_same_run(tmp_path / f"{name}.mcap", RECORDINGS / f"{name}.mcap")
+    shipped = json.loads((RECORDINGS / f"{name}.json").read_text())
+    assert _summary_less_recording(summary) == _summary_less_recording(shipped)
+
+
+def _simd_features_found() -> list[str]:
+    """The SIMD feature groups numpy found on this CPU beyond its build baseline (``numpy.show_runtime``)."""
+    text = io.StringIO()
+    with contextlib.redirect_stdout(text), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "threadpoolctl not found"
+        np.show_runtime()
+    found = re.search(r"'found': (\[[^]]*\])", text.getvalue())
+    assert found, text.getvalue()
+    return ast.literal_eval(found.group(1))
+
+
+@pytest.mark.slow
+def test_a_run_is_the_same_with_simd_features_disabled(tmp_path):
+    """The same short run with numpy's dispatch to every found SIMD feature on, and off."""
+    found = _simd_features_found()
+    if not found:
+        pytest.skip("numpy found no SIMD feature beyond its baseline on this CPU: nothing to disable")
+    options = ("--scenario", "26kn-15pct-12kmh", "--distance", "30")
+    plain = _record(tmp_path / "plain.mcap", *options)
+    env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": " ".join(found)}
+    baseline = _record(tmp_path / "baseline.mcap", *options, env=env)
+    assert_same_run(tmp_path / "baseline.mcap", tmp_path / "plain.mcap")
+    assert _summary_less_recording(baseline) == _summary_less_recording(plain)
 
 
 def test_a_recording_carries_its_setup_and_opens_in_rerun():
