@@ -23,7 +23,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "reliability"))
 
-from reliability_harness import CanFuzzer, reference_counts, serial_inputs  # noqa: E402
+from reliability_harness import CanFuzzer, ReferenceJumps, reference_counts, serial_inputs  # noqa: E402
 
 from bridge.bus import open_bus  # noqa: E402
 from bridge.dbc import load_database  # noqa: E402
@@ -52,9 +52,10 @@ def can_pipeline(n_frames: int, rng: np.random.Generator) -> dict:
     db, fuzzer, pipeline = load_database(), CanFuzzer(rng), _pipeline()
     expected: Counter[str] = Counter()
     sent = windows = 0
+    jumps = ReferenceJumps(db)
     while sent < n_frames:
         batch = fuzzer.batch(min(int(rng.integers(1, 16384)), n_frames - sent))
-        expected += reference_counts(db, batch)[0]
+        expected += reference_counts(db, batch, jumps)[0]
         sent += len(batch)
         out = pipeline.process(batch)
         windows += 0 if out is None else len(out)
@@ -67,7 +68,7 @@ def can_bus(n_frames: int, rng: np.random.Generator) -> dict:
     import can
 
     db, frames = load_database(), CanFuzzer(rng).batch(n_frames)
-    expected = reference_counts(db, frames)[0]
+    expected = reference_counts(db, frames, ReferenceJumps(db))[0]
     channel = f"reliability-campaign-{time.monotonic_ns()}"
     sender, receiver_bus = open_bus("virtual", channel), open_bus("virtual", channel)
     pipeline = _pipeline()

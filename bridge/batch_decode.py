@@ -10,6 +10,8 @@ Every frame ends in exactly one place, so ``received == decoded + sum(rejected)`
 - ``unknown_id``: an 11-bit data frame whose ID the DBC does not define;
 - ``wrong_dlc``: DLC differs from the DBC's message length;
 - ``out_of_range``: a signal's raw value lies outside the grid points of the DBC's ``[min, max]``;
+- ``implausible_jump``: not set here but by :class:`bridge.counters.JumpFilter`, which needs the
+  frames before (a cumulative pulse count that moved faster than the instrument can count);
 - decoded: everything else.
 """
 
@@ -26,7 +28,7 @@ from bridge.dbc import load_database
 from bridge.frames import MAX_CLASSIC_DLC, BusStatistics, FrameBatch
 
 #: rejection reasons, in the order frames are classified
-REJECT_REASONS = ("malformed", "unknown_id", "wrong_dlc", "out_of_range")
+REJECT_REASONS = ("malformed", "unknown_id", "wrong_dlc", "out_of_range", "implausible_jump")
 #: per-frame status code of each rejection reason (0 = decoded)
 STATUS = {reason: code for code, reason in enumerate(REJECT_REASONS, start=1)}
 

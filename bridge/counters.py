@@ -1,49 +1,48 @@
-"""Lost-frame counting from each message's 4-bit rolling counter, vectorised and streaming.
+"""Lost-frame counting from each message's 4-bit rolling counter, and implausible pulse-count jumps.
 
 For consecutive frames of one message with counters ``c0, c1`` and times ``t0, t1`` [ns]:
 
-    r      = (c1 - c0 - 1) mod 16                 frames lost, as far as the counter can tell
-    n_t    = round((t1 - t0) / cycle) - 1         frames lost, as far as the time gap can tell
-    lost   = r + 16 k,  k = max(0, floor((n_t - r + 2) / 16))
+    r      = (c1 - c0 - 1) mod 16                 frames certainly lost (the counter's residue)
+    n_t    = round((t1 - t0) / cycle) - 1         frames missing, as far as the time gap can tell
+    unresolved  where  n_t - r + 2 >= 16
 
-i.e. the loss consistent with the counter residue, plus whole counter wraps only where the time gap
-shows at least 14 further cycles. Bursts longer than 16 frames are counted exactly while the arrival
-jitter stays within 2 cycles; a sender that stalls for fewer than 14 cycles (frames stamped on arrival,
-as SocketCAN does) is not mistaken for loss. Between the two the counter alone cannot tell.
+``frames_lost`` counts ``r`` only: every one of those frames is certainly gone. A gap whose time
+shows at least 14 cycles beyond the residue is *unresolved*: the 4-bit counter cannot tell 16 k
+further lost frames from a sender that stalled and then sent on (frames stamped on arrival, as
+SocketCAN does, or a slow emulated CPU), so such gaps are counted apart, never as loss.
+
+:class:`JumpFilter` rejects frames whose cumulative ``PulseCount`` moved faster than the instrument
+can count: more than the DBC's largest ``PulseRate`` allows over the time since the last accepted
+frame plus one cycle (the cycle covers a late sender whose frames arrive bunched).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 
 import numpy as np
 from cantools.database.can import Database
 
-from bridge.batch_decode import DecodedBatch
+from bridge.batch_decode import STATUS, DecodedBatch, DecodedMessage
 from bridge.dbc import cycle_time_ns, load_database
 from model.errors import ParameterError
 
 #: modulus of the DBC's rolling ``Counter`` signals (4 bits)
 COUNTER_MODULUS = 16
-#: a time gap counts as a further counter wrap only from ``modulus - WRAP_SLACK`` cycles beyond the
-#: residue on, so a sender stall of up to 13 cycles (frames stamped on arrival) is not taken for loss
+#: a gap is unresolved from ``modulus - WRAP_SLACK`` cycles beyond the residue on (arrival jitter of
+#: up to 2 cycles does not make a resolved gap unresolved)
 WRAP_SLACK = 2
 #: name of the rolling-counter signal in every message
 COUNTER_SIGNAL = "Counter"
+#: cumulative pulse count and pulse rate signals of the counting instruments (radar, wheel pickup)
+PULSE_COUNT_SIGNAL, PULSE_RATE_SIGNAL = "PulseCount", "PulseRate"
 
 
-def lost_per_gap(
-    t_ns: np.ndarray, counter: np.ndarray, cycle_ns: int, modulus: int = COUNTER_MODULUS
-) -> np.ndarray:
-    """Frames lost in each gap between consecutive frames (length ``len(t_ns) - 1``), int64.
-
-    Parameters
-    ----------
-    t_ns : arrival times [ns], in arrival order
-    counter : rolling counter values, same length
-    cycle_ns : the message's cycle time [ns]
-    modulus : counter modulus (16 for a 4-bit counter)
-    """
+def _residue_and_cycles(
+    t_ns: np.ndarray, counter: np.ndarray, cycle_ns: int, modulus: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per gap: the counter's residue ``r`` and the frames missing by the time gap ``n_t``."""
     if cycle_ns <= 0:
         raise ParameterError(f"cycle_ns={cycle_ns} must be > 0")
     t = np.asarray(t_ns, dtype=np.int64)
@@ -52,8 +51,30 @@ def lost_per_gap(
         raise ParameterError(f"t_ns and counter differ in shape: {t.shape} != {c.shape}")
     residue = np.mod(np.diff(c) - 1, modulus)
     from_time = (np.diff(t) + cycle_ns // 2) // cycle_ns - 1
-    wraps = np.maximum(0, np.floor_divide(from_time - residue + WRAP_SLACK, modulus))
-    return residue + modulus * wraps
+    return residue, from_time
+
+
+def lost_per_gap(
+    t_ns: np.ndarray, counter: np.ndarray, cycle_ns: int, modulus: int = COUNTER_MODULUS
+) -> np.ndarray:
+    """Frames certainly lost in each gap between consecutive frames (length ``len(t_ns) - 1``), int64.
+
+    Parameters
+    ----------
+    t_ns : arrival times [ns], in arrival order
+    counter : rolling counter values, same length
+    cycle_ns : the message's cycle time [ns]
+    modulus : counter modulus (16 for a 4-bit counter)
+    """
+    return _residue_and_cycles(t_ns, counter, cycle_ns, modulus)[0]
+
+
+def unresolved_per_gap(
+    t_ns: np.ndarray, counter: np.ndarray, cycle_ns: int, modulus: int = COUNTER_MODULUS
+) -> np.ndarray:
+    """Per gap (as :func:`lost_per_gap`): True where the time gap may hide whole counter wraps."""
+    residue, from_time = _residue_and_cycles(t_ns, counter, cycle_ns, modulus)
+    return from_time - residue + WRAP_SLACK >= modulus
 
 
 class CounterTracker:
@@ -62,8 +83,10 @@ class CounterTracker:
     def __init__(self, cycle_ns: Mapping[str, int], modulus: int = COUNTER_MODULUS) -> None:
         self.cycle_ns = dict(cycle_ns)
         self.modulus = modulus
-        #: frames lost so far, per message
+        #: frames certainly lost so far, per message
         self.lost: dict[str, int] = dict.fromkeys(self.cycle_ns, 0)
+        #: gaps the counter cannot resolve (loss of 16 k frames, or a sender stall), per message
+        self.unresolved: dict[str, int] = dict.fromkeys(self.cycle_ns, 0)
         self._last: dict[str, tuple[int, int]] = {}
 
     @classmethod
@@ -77,7 +100,8 @@ class CounterTracker:
         return int(self.gaps(message, t_ns, counter)[1].sum())
 
     def gaps(self, message: str, t_ns: np.ndarray, counter: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Like :meth:`update`, but per gap: (time of the frame after each lossy gap [ns], frames lost)."""
+        """Like :meth:`update`, but per gap: (time of the frame after each lossy or unresolved gap [ns],
+        frames certainly lost in it)."""
         if message not in self.cycle_ns:
             raise ParameterError(f"message={message!r} has no cycle time (known: {', '.join(self.cycle_ns)})")
         t = np.asarray(t_ns, dtype=np.int64)
@@ -88,9 +112,11 @@ class CounterTracker:
             t0, c0 = self._last[message]
             t, c = np.concatenate(([t0], t)), np.concatenate(([c0], c))
         lost = lost_per_gap(t, c, self.cycle_ns[message], self.modulus)
+        unresolved = unresolved_per_gap(t, c, self.cycle_ns[message], self.modulus)
         self._last[message] = (int(t[-1]), int(c[-1]))
         self.lost[message] += int(lost.sum())
-        lossy = lost > 0
+        self.unresolved[message] += int(np.count_nonzero(unresolved))
+        lossy = (lost > 0) | unresolved
         return t[1:][lossy], lost[lossy]
 
     def update_decoded(self, batch: DecodedBatch) -> int:
@@ -100,3 +126,102 @@ class CounterTracker:
             for name, decoded in batch.messages.items()
             if COUNTER_SIGNAL in decoded.signals and name in self.cycle_ns
         )
+
+
+@dataclasses.dataclass(frozen=True)
+class PulseLimit:
+    """How fast one message's cumulative pulse count can move: at most ``max_rate_hz``."""
+
+    max_rate_hz: float
+    cycle_ns: int
+    modulus: int
+
+
+class JumpFilter:
+    """Rejects frames whose cumulative pulse count jumped faster than the instrument can count.
+
+    A frame is plausible after a reference frame when its count moved forward, modulo the signal's
+    wrap, by at most ``max_rate_hz * (|dt| + cycle) + 1`` pulses (``dt`` [s] between the two frames;
+    for a frame stamped earlier than the reference, a late one, the count must be that much lower).
+    The reference is the last accepted frame, so one corrupt frame is rejected alone; a frame that is
+    implausible after it but plausible after the rejected frame just before (the count restarted)
+    is accepted and becomes the reference. State is carried across batches, so the result does not
+    depend on how frames were batched.
+    """
+
+    def __init__(self, limits: Mapping[str, PulseLimit]) -> None:
+        self.limits = dict(limits)
+        self._reference: dict[str, tuple[int, int]] = {}
+        self._rejected_last: dict[str, tuple[int, int]] = {}
+
+    @classmethod
+    def from_database(cls, db: Database | None = None) -> JumpFilter:
+        """Limits for every message of ``db`` with PulseCount and PulseRate: the rate's DBC maximum."""
+        db = load_database() if db is None else db
+        limits = {}
+        for message in db.messages:
+            signals = {s.name: s for s in message.signals}
+            if PULSE_COUNT_SIGNAL in signals and PULSE_RATE_SIGNAL in signals:
+                limits[message.name] = PulseLimit(
+                    max_rate_hz=float(signals[PULSE_RATE_SIGNAL].maximum),
+                    cycle_ns=cycle_time_ns(message),
+                    modulus=2 ** signals[PULSE_COUNT_SIGNAL].length,
+                )
+        return cls(limits)
+
+    @staticmethod
+    def _plausible(
+        limit: PulseLimit, t0: np.ndarray, c0: np.ndarray, t1: np.ndarray, c1: np.ndarray
+    ) -> np.ndarray:
+        """Whether counts ``c1`` at ``t1`` can follow ``c0`` at ``t0`` (a late frame, ``t1 < t0``,
+        must count correspondingly fewer pulses)."""
+        dt = t1 - t0
+        step = np.mod(np.where(dt >= 0, c1 - c0, c0 - c1), limit.modulus)
+        return step <= limit.max_rate_hz * (np.abs(dt) + limit.cycle_ns) / 1e9 + 1
+
+    def _accepted(self, name: str, t: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """Which frames of one message to keep (updates the carried state)."""
+        limit = self.limits[name]
+        reference = self._reference.get(name, (int(t[0]), int(c[0])))
+        previous = np.concatenate(([reference[0]], t[:-1])), np.concatenate(([reference[1]], c[:-1]))
+        if name not in self._rejected_last and self._plausible(limit, *previous, t, c).all():
+            self._reference[name] = (int(t[-1]), int(c[-1]))
+            return np.ones(t.size, bool)
+        keep = np.zeros(t.size, bool)
+        rejected_last = self._rejected_last.pop(name, None)
+        for i, (ti, ci) in enumerate(zip(t.tolist(), c.tolist(), strict=True)):
+            one_t, one_c = np.array([ti]), np.array([ci])
+            if self._plausible(limit, *reference, one_t, one_c)[0] or (
+                rejected_last is not None and self._plausible(limit, *rejected_last, one_t, one_c)[0]
+            ):
+                keep[i], reference, rejected_last = True, (ti, ci), None
+            else:
+                rejected_last = (ti, ci)
+        self._reference[name] = reference
+        if rejected_last is not None:
+            self._rejected_last[name] = rejected_last
+        return keep
+
+    def apply(self, batch: DecodedBatch) -> DecodedBatch:
+        """``batch`` less the implausible frames, counted under ``implausible_jump``."""
+        messages, status, rejected = dict(batch.messages), batch.status, dict(batch.rejected)
+        for name in self.limits.keys() & messages.keys():
+            message = messages[name]
+            if not len(message):
+                continue
+            keep = self._accepted(name, message.t_ns, message.signals[PULSE_COUNT_SIGNAL].astype(np.int64))
+            if keep.all():
+                continue
+            if status is batch.status:
+                status = status.copy()
+            status[message.rows[~keep]] = STATUS["implausible_jump"]
+            rejected["implausible_jump"] = rejected.get("implausible_jump", 0) + int(np.count_nonzero(~keep))
+            messages[name] = DecodedMessage(
+                name=name,
+                rows=message.rows[keep],
+                t_ns=message.t_ns[keep],
+                signals={k: v[keep] for k, v in message.signals.items()},
+            )
+        if status is batch.status:
+            return batch
+        return dataclasses.replace(batch, messages=messages, status=status, rejected=rejected)

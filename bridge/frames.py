@@ -62,9 +62,17 @@ class BusStatistics:
     received: int = 0
     decoded: int = 0
     rejected: dict[str, int] = field(
-        default_factory=lambda: {"unknown_id": 0, "wrong_dlc": 0, "out_of_range": 0, "malformed": 0}
+        default_factory=lambda: {
+            "unknown_id": 0,
+            "wrong_dlc": 0,
+            "out_of_range": 0,
+            "malformed": 0,
+            "implausible_jump": 0,
+        }
     )
-    lost: dict[str, int] = field(default_factory=dict)  # per message, from rolling-counter gaps
+    lost: dict[str, int] = field(default_factory=dict)  # per message, certainly lost (counter residues)
+    #: per message, rolling-counter gaps that may hide whole counter wraps (or a sender stall)
+    unresolved: dict[str, int] = field(default_factory=dict)
     error_frames: int = 0
     queue_overflow: int = 0
 
@@ -75,6 +83,10 @@ class BusStatistics:
     @property
     def lost_total(self) -> int:
         return sum(self.lost.values())
+
+    @property
+    def unresolved_total(self) -> int:
+        return sum(self.unresolved.values())
 
 
 def frames_from_messages(messages: Iterable[can.Message]) -> FrameBatch:

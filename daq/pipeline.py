@@ -1,6 +1,7 @@
 """The logger's processing path, shared by the live logger and the offline analysis.
 
-frames (columnar batches) -> DBC decode with reject counts -> rolling-counter loss -> windows of
+frames (columnar batches) -> DBC decode with reject counts (implausible pulse-count jumps included)
+-> rolling-counter loss -> windows of
 engineering values -> model comparison -> sinks (MCAP, Rerun) and the summary. The result depends only
 on the frames, not on how they were batched, so ``lgp30 analyze`` reproduces a live run exactly.
 """
@@ -13,7 +14,7 @@ from typing import Protocol
 import numpy as np
 
 from bridge.batch_decode import BatchDecoder, DecodedBatch
-from bridge.counters import COUNTER_SIGNAL, CounterTracker
+from bridge.counters import COUNTER_SIGNAL, CounterTracker, JumpFilter
 from daq.busstats import BusSnapshots
 from daq.calibration import Calibration
 from daq.comparison import ModelComparison
@@ -74,6 +75,7 @@ class Pipeline:
         self.decoder = decoder or BatchDecoder()
         self.stats = BusStatistics()
         self.counters = CounterTracker.from_database()
+        self.jumps = JumpFilter.from_database()
         self.windows = WindowAccumulator(calibration)
         self.summary = SummaryAccumulator(calibration.period_s)
         self._events: dict[str, list[np.ndarray]] = {"error_frames": [], "frames_lost": []}
@@ -85,7 +87,7 @@ class Pipeline:
         """Take one batch of frames; returns the windows it closed (if any)."""
         if len(frames) == 0:
             return None
-        decoded = self.decoder.decode(frames)
+        decoded = self.jumps.apply(self.decoder.decode(frames))
         decoded.add_to(self.stats)
         if decoded.error_frames:
             self._events["error_frames"].append(frames.t_ns[frames.is_error])
@@ -96,6 +98,7 @@ class Pipeline:
                 self._events["frames_lost"].append(lost[name][0])
                 self.windows.add(name, {"t_ns": message.t_ns, **message.signals})
         self.stats.lost = {k: v for k, v in self.counters.lost.items() if v}
+        self.stats.unresolved = {k: v for k, v in self.counters.unresolved.items() if v}
         self._snapshots.add(frames, decoded, lost)
         for sink in self.sinks:
             sink.write_frames(frames, decoded)

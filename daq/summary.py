@@ -114,6 +114,7 @@ class SummaryAccumulator:
             "frames_received": stats.received,
             "frames_decoded": stats.decoded,
             "frames_lost": stats.lost_total,
+            "counter_gaps_unresolved": stats.unresolved_total,
             "frames_rejected": stats.rejected_total,
             "rejected_by_reason": dict(stats.rejected),
             "lost_by_message": dict(stats.lost),
@@ -139,11 +140,17 @@ def _round(x: float, digits: int) -> float | None:
 
 
 #: counters the table shows only when something happened: summary key -> label
-_IF_ANY = {"error_frames": "error frames", "queue_overflow": "queue overflow", "frames_late": "frames late"}
+_IF_ANY = {
+    "counter_gaps_unresolved": "counter gaps unresolved",
+    "error_frames": "error frames",
+    "queue_overflow": "queue overflow",
+    "frames_late": "frames late",
+}
 
 
 def format_table(summary: dict) -> str:
-    """A human-readable table of the summary (error frames, overflow and late frames when any)."""
+    """A human-readable table of the summary (unresolved counter gaps, error frames, overflow and
+    late frames when any)."""
 
     def fmt(v: object, unit: str = "") -> str:
         return "n/a" if v is None else f"{v}{unit}"

@@ -6,6 +6,7 @@ uint64 rejected_unknown_id
 uint64 rejected_wrong_dlc
 uint64 rejected_out_of_range
 uint64 rejected_malformed
+uint64 rejected_implausible_jump
 uint64 lost
 uint64 error_frames
 uint64 queue_overflow

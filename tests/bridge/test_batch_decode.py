@@ -104,7 +104,13 @@ def test_hand_built_frames_are_classified(db, codec):
         (0x110, False, False, False, 8, bad_quality),  # Quality 101 > 100
     ]
     decoded = BatchDecoder(db).decode(_batch(rows))
-    assert decoded.rejected == {"malformed": 3, "unknown_id": 1, "wrong_dlc": 1, "out_of_range": 1}
+    assert decoded.rejected == {
+        "malformed": 3,
+        "unknown_id": 1,
+        "wrong_dlc": 1,
+        "out_of_range": 1,
+        "implausible_jump": 0,  # needs the frames before: bridge.counters.JumpFilter
+    }
     assert decoded.error_frames == 1
     radar_out = decoded.messages["RadarSpeed"]
     assert radar_out.rows.tolist() == [0]
@@ -162,6 +168,6 @@ def test_per_frame_status_matches_the_counts(db, codec):
     )
     decoded = BatchDecoder(db).decode(frames)
     assert decoded.status.tolist() == [0, STATUS["malformed"], STATUS["unknown_id"], STATUS["wrong_dlc"]]
-    assert np.bincount(decoded.status, minlength=5)[1:].tolist() == [
+    assert np.bincount(decoded.status, minlength=len(REJECT_REASONS) + 1)[1:].tolist() == [
         decoded.rejected[r] for r in REJECT_REASONS
     ]

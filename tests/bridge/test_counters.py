@@ -1,4 +1,5 @@
-"""Lost-frame counting from rolling counters: injected losses are counted exactly."""
+"""Lost-frame counting from rolling counters (certain loss exact, unresolved gaps apart) and the
+rejection of implausible pulse-count jumps, on hand-built frames."""
 
 from __future__ import annotations
 
@@ -9,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bridge.batch_decode import BatchDecoder
-from bridge.counters import CounterTracker, lost_per_gap
+from bridge.batch_decode import STATUS, BatchDecoder
+from bridge.counters import CounterTracker, JumpFilter, PulseLimit, lost_per_gap, unresolved_per_gap
 from daq.records import FrameBatch
 from model.errors import ParameterError
 
@@ -36,26 +37,46 @@ def test_single_loss():
     assert np.flatnonzero(lost).tolist() == [16]  # the gap between frames 16 and 18
 
 
-@pytest.mark.parametrize("burst", range(1, 41))
-def test_bursts_of_1_to_40_are_exact(burst):
+@pytest.mark.parametrize("burst", range(1, 16))
+def test_bursts_of_1_to_15_are_exact(burst):
     t, c = _stream(200, set(range(60, 60 + burst)))
     assert lost_per_gap(t, c, CYCLE).sum() == burst
+    assert not unresolved_per_gap(t, c, CYCLE).any()
 
 
-@pytest.mark.parametrize("burst", [15, 16, 17, 31, 32, 33, 40])
-def test_bursts_are_exact_with_arrival_jitter(burst):
+@pytest.mark.parametrize("burst", range(16, 41))
+def test_bursts_of_16_or_more_count_the_residue_and_one_unresolved_gap(burst):
+    t, c = _stream(200, set(range(60, 60 + burst)))
+    assert lost_per_gap(t, c, CYCLE).sum() == burst % 16  # certainly lost
+    assert unresolved_per_gap(t, c, CYCLE).tolist() == [k == 59 for k in range(len(t) - 1)]
+
+
+@pytest.mark.parametrize("burst", [1, 7, 13, 14, 15, 16, 17, 31, 32, 33, 40])
+def test_bursts_with_arrival_jitter(burst):
     rng = np.random.default_rng([7, burst])
     jitter = rng.integers(-CYCLE // 3, CYCLE // 3, size=200)
     t, c = _stream(200, set(range(60, 60 + burst)), jitter)
-    assert lost_per_gap(t, c, CYCLE).sum() == burst
+    assert lost_per_gap(t, c, CYCLE).sum() == burst % 16
+    assert unresolved_per_gap(t, c, CYCLE).sum() == (burst >= 16)
 
 
-def test_counter_alone_is_ambiguous_but_the_time_gap_resolves_it():
-    # a burst of 16 looks like no loss to the counter alone: (c1 - c0 - 1) mod 16 == 0
+def test_a_burst_of_16_is_an_unresolved_gap_not_a_loss():
+    # a burst of 16 looks like no loss to the counter: (c1 - c0 - 1) mod 16 == 0; only time shows a gap
     t, c = _stream(40, set(range(10, 26)))
     gap = int(np.flatnonzero(np.diff(t) > CYCLE)[0])
     assert (c[gap + 1] - c[gap] - 1) % 16 == 0
-    assert lost_per_gap(t, c, CYCLE)[gap] == 16
+    assert lost_per_gap(t, c, CYCLE)[gap] == 0 and unresolved_per_gap(t, c, CYCLE)[gap]
+
+
+def _runs(drop: set[int]) -> list[int]:
+    """Lengths of the runs of consecutive dropped frame numbers."""
+    runs: list[int] = []
+    for k in sorted(drop):
+        if runs and k - 1 in drop:
+            runs[-1] += 1
+        else:
+            runs.append(1)
+    return runs
 
 
 @settings(max_examples=200, deadline=None)
@@ -68,7 +89,9 @@ def test_tracker_across_batches_equals_injected_loss(drop, cuts):
     tracker = CounterTracker({"RadarSpeed": CYCLE})
     edges = sorted({0, len(t), *(min(x, len(t)) for x in cuts)})
     total = sum(tracker.update("RadarSpeed", t[a:b], c[a:b]) for a, b in itertools.pairwise(edges))
-    assert total == tracker.lost["RadarSpeed"] == len(drop)
+    runs = _runs(drop)
+    assert total == tracker.lost["RadarSpeed"] == sum(n % 16 for n in runs)
+    assert tracker.unresolved["RadarSpeed"] == sum(n >= 16 for n in runs)
 
 
 def test_loss_at_a_batch_boundary_is_counted_once():
@@ -122,9 +145,108 @@ def test_a_sender_stall_without_loss_is_not_counted():
     assert lost_per_gap(t, counter, cycle).tolist() == [0, 0, 0, 0]
 
 
-def test_a_long_burst_needs_the_time_gap_to_show_the_wrap():
+def test_a_long_burst_is_its_residue_and_an_unresolved_gap():
     cycle = 10_000_000
-    # 18 frames lost: the counter says 2, the time gap (20 cycles) shows one more wrap
+    # 18 frames lost: the counter says 2 for certain; the time gap (20 cycles) may hide one more wrap
     t = np.array([0, 1, 20]) * cycle
     counter = np.array([0, 1, (1 + 19) % 16])
-    assert lost_per_gap(t, counter, cycle).tolist() == [0, 18]
+    assert lost_per_gap(t, counter, cycle).tolist() == [0, 2]
+    assert unresolved_per_gap(t, counter, cycle).tolist() == [False, True]
+
+
+def test_a_slow_sender_that_stalls_and_sends_its_backlog_loses_nothing():
+    """As under TCG: the sender falls 30 cycles behind, then sends the late frames at once (stamped on
+    arrival, 50 us apart); every frame arrived, so nothing is lost, and the stall is one unresolved gap."""
+    k = np.arange(100)
+    backlog = (k >= 40) & (k < 70)
+    arrival = np.where(k < 40, k * CYCLE, k * CYCLE + 1_500_000)  # after the backlog: on cycle again
+    arrival[backlog] = 70 * CYCLE + (k[backlog] - 40) * 50_000
+    assert np.all(np.diff(arrival) > 0)
+    tracker = CounterTracker({"RadarSpeed": CYCLE})
+    assert tracker.update("RadarSpeed", arrival, k % 16) == 0
+    assert tracker.lost["RadarSpeed"] == 0 and tracker.unresolved["RadarSpeed"] == 1
+
+
+def _radar_frames(counts: list[int], t_ns: list[int], codec) -> FrameBatch:
+    """RadarSpeed frames built with the DBC: the given cumulative counts at the given times."""
+    radar = codec["RadarSpeed"]
+    payloads = [
+        radar.encode(
+            dict(PulseCount=n, PulseRate=433.3, LastEdgeAge=0.001, Quality=90, SignalValid=1, Counter=i % 16)
+        )
+        for i, n in enumerate(counts)
+    ]
+    n = len(counts)
+    return FrameBatch(
+        t_ns=np.array(t_ns, np.int64),
+        arbitration_id=np.full(n, radar.frame_id, np.uint32),
+        is_extended=np.zeros(n, bool),
+        is_remote=np.zeros(n, bool),
+        is_error=np.zeros(n, bool),
+        dlc=np.full(n, 8, np.uint8),
+        data=np.frombuffer(b"".join(payloads), np.uint8).reshape(n, 8),
+    )
+
+
+def _kept_counts(
+    jumps: JumpFilter, frames: FrameBatch, cuts: list[int] = ()
+) -> tuple[list[int], int, list[int]]:
+    """(kept PulseCounts, frames rejected as implausible, per-frame status) over batches cut at ``cuts``."""
+    decoder, kept, rejected, status = BatchDecoder(), [], 0, []
+    edges = sorted({0, len(frames), *(min(x, len(frames)) for x in cuts)})
+    for a, b in itertools.pairwise(edges):
+        decoded = jumps.apply(decoder.decode(frames.slice(a, b)))
+        kept += decoded.messages["RadarSpeed"].signals["PulseCount"].astype(int).tolist()
+        rejected += decoded.rejected["implausible_jump"]
+        status += decoded.status.tolist()
+        assert decoded.received == decoded.decoded + sum(decoded.rejected.values())
+    return kept, rejected, status
+
+
+def test_jump_limits_come_from_the_dbc_pulse_rate_range():
+    limits = JumpFilter.from_database().limits
+    assert set(limits) == {"RadarSpeed", "WheelPickup"}
+    assert limits["RadarSpeed"] == PulseLimit(max_rate_hz=6553.5, cycle_ns=CYCLE, modulus=65536)
+
+
+def test_a_cansend_frame_700_pulses_ahead_is_rejected_alone(codec):
+    """``cansend`` of a radar frame 700 pulses ahead 10 ms after the last (70 kHz, the DBC's rate
+    range ends at 6553.5 Hz): rejected and counted, the next frames go on from the last good count."""
+    counts = [1000 + 4 * k for k in range(10)]
+    times = [k * CYCLE for k in range(10)]
+    counts.insert(5, counts[4] + 700)
+    times.insert(5, times[4] + 2_000_000)
+    kept, rejected, status = _kept_counts(JumpFilter.from_database(), _radar_frames(counts, times, codec))
+    assert rejected == 1 and kept == [1000 + 4 * k for k in range(10)]
+    assert status == [0] * 5 + [STATUS["implausible_jump"]] + [0] * 5
+
+
+def test_a_restarted_count_costs_one_frame_and_a_wrap_is_no_jump(codec):
+    counts = [65530, 65534, 2, 6, 10, 500, 504, 508]  # wraps at 65536, then the sensor restarts at 500
+    kept, rejected, _ = _kept_counts(
+        JumpFilter.from_database(), _radar_frames(counts, [k * CYCLE for k in range(8)], codec)
+    )
+    assert rejected == 1 and kept == [65530, 65534, 2, 6, 10, 504, 508]
+
+
+def test_a_late_frame_with_its_lower_count_is_kept_and_a_count_ahead_in_the_past_is_not(codec):
+    counts, times = [100, 104, 108, 112, 106, 116], [0, 1, 2, 3, 1, 4]
+    times = [k * CYCLE for k in times]
+    kept, rejected, _ = _kept_counts(JumpFilter.from_database(), _radar_frames(counts, times, codec))
+    assert rejected == 0 and kept == counts
+    counts[4] = 900  # stamped before the last frame, yet 788 pulses ahead of it
+    kept, rejected, _ = _kept_counts(JumpFilter.from_database(), _radar_frames(counts, times, codec))
+    assert rejected == 1 and kept == [100, 104, 108, 112, 116]
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    jumps=st.dictionaries(st.integers(1, 118), st.integers(100, 60_000), max_size=8),
+    cuts=st.lists(st.integers(0, 120), max_size=6),
+)
+def test_jump_rejection_does_not_depend_on_batching(codec, jumps, cuts):
+    counts = [(4 * k + jumps.get(k, 0)) % 65536 for k in range(120)]
+    frames = _radar_frames(counts, [k * CYCLE for k in range(120)], codec)
+    assert _kept_counts(JumpFilter.from_database(), frames, cuts) == _kept_counts(
+        JumpFilter.from_database(), frames
+    )

@@ -56,6 +56,7 @@ def test_summary_keys_and_zero_loss(live_run):
     keys = [
         "frames_received",
         "frames_lost",
+        "counter_gaps_unresolved",
         "frames_rejected",
         "distance_m",
         "duration_s",
@@ -69,7 +70,7 @@ def test_summary_keys_and_zero_loss(live_run):
     ]
     assert set(keys) <= set(summary)
     assert summary["frames_received"] == summary["truth"]["frames_sent"] > 10_000
-    assert summary["frames_lost"] == 0 and summary["frames_rejected"] == 0
+    assert summary["frames_lost"] == summary["counter_gaps_unresolved"] == summary["frames_rejected"] == 0
     assert summary["recording"] == str(mcap)
     assert 55 < summary["distance_m"] < 61
 

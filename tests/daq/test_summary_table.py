@@ -43,3 +43,13 @@ def test_error_frames_overflow_and_late_frames_show_when_any():
     lines = format_table({**CLEAN, "error_frames": 12, "frames_late": 30}).splitlines()
     assert lines[5:7] == ["error frames         12", "frames late          30"]
     assert not any(line.startswith("queue overflow") for line in lines)
+
+
+def test_unresolved_counter_gaps_show_apart_from_lost_frames():
+    lines = format_table({**CLEAN, "frames_lost": 3, "counter_gaps_unresolved": 2}).splitlines()
+    assert lines[3:6] == [
+        "frames lost              3",
+        "frames rejected          0",
+        "counter gaps unresolved  2",
+    ]
+    assert "counter gaps" not in format_table({**CLEAN, "counter_gaps_unresolved": 0})

@@ -9,6 +9,8 @@ The reference classification (:func:`reference_class`) is written from the DBC c
 without the vectorised decoder's code: remote, error, 29-bit or DLC > 8 frames are ``malformed``; an
 11-bit data frame whose ID the DBC lacks is ``unknown_id``; a DLC other than the message's length is
 ``wrong_dlc``; a signal whose physical value lies outside the DBC's ``[min, max]`` is ``out_of_range``;
+with a :class:`ReferenceJumps` (which needs the frames before), a radar or pickup frame whose
+cumulative PulseCount moved faster than the DBC's largest PulseRate is ``implausible_jump``;
 everything else is ``decoded``.
 """
 
@@ -36,6 +38,7 @@ FRAME_MIX = {
     "dlc_over_8": 0.03,  # DLC 9..15 (a CAN FD length code on a classic bus)
 }
 DECODED = "decoded"
+PULSE_COUNT, PULSE_RATE = "PulseCount", "PulseRate"
 _MAX_DLC_CODE = 15
 #: relative tolerance on a DBC range when checking a physical value (float rounding of scale * raw)
 _RANGE_TOLERANCE = 1e-9
@@ -78,7 +81,9 @@ class CanFuzzer:
     """Fuzzed :class:`FrameBatch` es on a monotonic clock (mean spacing ``spacing_ns``).
 
     Valid frames of each message carry a per-message rolling counter that usually steps by 1 and
-    sometimes jumps (the loss counter's input); values are drawn uniformly inside the DBC ranges.
+    sometimes jumps (the loss counter's input), and a cumulative PulseCount (radar, pickup) that
+    usually steps by 0-3 pulses and sometimes jumps by 100 or more; other values are drawn uniformly
+    inside the DBC ranges.
     """
 
     def __init__(self, rng: np.random.Generator, spacing_ns: int = 50_000, t0_ns: int = 10**18) -> None:
@@ -91,6 +96,7 @@ class CanFuzzer:
         self.ids = np.array([m.frame_id for m in self.messages], np.uint32)
         self.lengths = {m.frame_id: m.length for m in self.messages}
         self.counters = dict.fromkeys(self.lengths, 0)
+        self.pulses = dict.fromkeys(self.lengths, 0)
         known = set(int(i) for i in self.ids)
         self.unknown_ids = np.array([i for i in range(0x800) if i not in known] + [0x800, 0xFFF, 0x1FFFFFFF])
 
@@ -145,6 +151,11 @@ class CanFuzzer:
         counts = (self.counters[frame_id] + np.cumsum(jumps)) % 16
         self.counters[frame_id] = int(counts[-1])
         raws[names.index("Counter")] = counts
+        if PULSE_COUNT in names:
+            steps = np.where(rng.random(n) < 0.02, rng.integers(100, 60_000, n), rng.integers(0, 4, n))
+            pulses = (self.pulses[frame_id] + np.cumsum(steps)) % 65536
+            self.pulses[frame_id] = int(pulses[-1])
+            raws[names.index(PULSE_COUNT)] = pulses
         if push_out:
             narrow = [
                 i
@@ -205,8 +216,55 @@ def reference_class(db: Database, *frame: object) -> tuple[str, str | None]:
     return kind, name
 
 
-def reference_counts(db: Database, frames: FrameBatch) -> tuple[Counter[str], Counter[str]]:
-    """Counts per class and decoded frames per message of a batch, by :func:`reference_class`."""
+class ReferenceJumps:
+    """The implausible-jump rule, one frame at a time from the contract (``bridge/counters.py``): a
+    frame whose PulseCount moved (modulo its wrap; backwards for a frame stamped earlier) by more than
+    ``max PulseRate * (|dt| + cycle) + 1`` since the last accepted frame of its message is rejected,
+    unless that holds after the rejected frame just before it (the count restarted)."""
+
+    def __init__(self, db: Database) -> None:
+        self.limits = {}
+        for m in db.messages:
+            signals = {s.name: s for s in m.signals}
+            if PULSE_COUNT in signals and PULSE_RATE in signals:
+                cycle_s = m.cycle_time / 1e3
+                self.limits[m.name] = (
+                    float(signals[PULSE_RATE].maximum),
+                    cycle_s,
+                    2 ** signals[PULSE_COUNT].length,
+                )
+        self.accepted: dict[str, tuple[int, int]] = {}
+        self.rejected: dict[str, tuple[int, int]] = {}
+
+    def _fits(self, name: str, before: tuple[int, int] | None, t_ns: int, count: int) -> bool:
+        if before is None:
+            return False
+        rate, cycle_s, wrap = self.limits[name]
+        moved = (count - before[1]) % wrap if t_ns >= before[0] else (before[1] - count) % wrap
+        return moved <= rate * (abs(t_ns - before[0]) / 1e9 + cycle_s) + 1
+
+    def accept(self, name: str, t_ns: int, count: int) -> bool:
+        """Whether the frame of ``name`` at ``t_ns`` with PulseCount ``count`` is plausible."""
+        if name not in self.limits:
+            return True
+        first = name not in self.accepted
+        if (
+            first
+            or self._fits(name, self.accepted[name], t_ns, count)
+            or self._fits(name, self.rejected.get(name), t_ns, count)
+        ):
+            self.accepted[name] = (t_ns, count)
+            self.rejected.pop(name, None)
+            return True
+        self.rejected[name] = (t_ns, count)
+        return False
+
+
+def reference_counts(
+    db: Database, frames: FrameBatch, jumps: ReferenceJumps | None = None
+) -> tuple[Counter[str], Counter[str]]:
+    """Counts per class and decoded frames per message of a batch, by :func:`reference_decode`
+    (and ``jumps``, carried from batch to batch, when given)."""
     classes: Counter[str] = Counter()
     per_message: Counter[str] = Counter()
     rows = zip(
@@ -218,8 +276,11 @@ def reference_counts(db: Database, frames: FrameBatch) -> tuple[Counter[str], Co
         (bytes(row) for row in frames.data),
         strict=True,
     )
-    for row in rows:
-        kind, name = reference_class(db, *row)
+    for t_ns, row in zip(frames.t_ns.tolist(), rows, strict=True):
+        kind, name, values = reference_decode(db, *row)
+        plausible = name is None or jumps is None or jumps.accept(name, t_ns, int(values.get(PULSE_COUNT, 0)))
+        if not plausible:
+            kind, name = "implausible_jump", None
         classes[kind] += 1
         if name is not None:
             per_message[name] += 1

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from reliability_harness import CanFuzzer, reference_class, reference_counts
+from reliability_harness import CanFuzzer, ReferenceJumps, reference_class, reference_counts
 
 from bridge.batch_decode import BatchDecoder
 from bridge.bus import open_bus
@@ -55,10 +55,10 @@ def test_fuzzed_frames_through_the_pipeline_are_counted_exactly(make_pipeline):
     fuzzer = CanFuzzer(rng)
     pipeline = make_pipeline()
     expected, per_message, errors, windows = Counter(), Counter(), 0, []
-    sent = 0
+    sent, jumps = 0, ReferenceJumps(DB)
     while sent < CI_FRAMES:
         batch = fuzzer.batch(min(int(rng.integers(1, 8192)), CI_FRAMES - sent))
-        classes, decoded = reference_counts(DB, batch)
+        classes, decoded = reference_counts(DB, batch, jumps)
         expected += classes
         per_message += decoded
         errors += int(batch.is_error.sum())
@@ -147,7 +147,7 @@ def _frames_as_messages(frames: FrameBatch) -> list[can.Message]:
 
 def test_fuzzed_frames_through_a_virtual_bus_and_the_receive_thread(make_pipeline):
     frames = CanFuzzer(np.random.default_rng(5)).batch(20_000)
-    expected, _ = reference_counts(DB, frames)
+    expected, _ = reference_counts(DB, frames, ReferenceJumps(DB))
     channel = f"reliability-{threading.get_ident()}"
     sender, receiver_bus = open_bus("virtual", channel), open_bus("virtual", channel)
     pipeline = make_pipeline()
