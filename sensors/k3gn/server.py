@@ -3,7 +3,9 @@
 :class:`SerialServer` reads what arrives, feeds the protocol state machine, waits the send-wait
 time before each response, and ends Modbus frames after the 3.5-character silent interval
 (1.75 ms above 19200 bit/s, as the Modbus RTU specification fixes). :class:`PtyPort` is the master
-side of a pseudo-terminal with the pyserial subset the server uses.
+side of a pseudo-terminal with the pyserial subset the server uses; its writes never block: like an
+RS-485 transmitter on a line nobody listens to, what the pty's buffer cannot take is dropped
+(counted in :attr:`PtyPort.dropped_bytes`), so the meter keeps serving while no client reads.
 """
 
 from __future__ import annotations
@@ -50,20 +52,30 @@ class PtyPort:
     def __init__(self, timeout: float = 0.005) -> None:
         self._master, self._slave = os.openpty()
         tty.setraw(self._slave)
+        os.set_blocking(self._master, False)
         self.device_path = os.ttyname(self._slave)
         self.timeout: float | None = timeout
+        #: bytes of responses dropped because nobody drained the pty
+        self.dropped_bytes = 0
 
     def read(self, size: int = 1) -> bytes:
         """Up to ``size`` bytes, waiting at most :attr:`timeout` for the first."""
         ready, _, _ = select.select([self._master], [], [], self.timeout)
-        return os.read(self._master, size) if ready else b""
+        if not ready:
+            return b""
+        try:
+            return os.read(self._master, size)
+        except BlockingIOError:  # readable, then taken: nothing after all
+            return b""
 
     def write(self, data: bytes) -> int:
-        """Write all of ``data``."""
-        view = memoryview(data)
-        while view:
-            view = view[os.write(self._master, view) :]
-        return len(data)
+        """Write what the pty takes now, without waiting; the rest is dropped. Returns bytes written."""
+        try:
+            written = os.write(self._master, data)
+        except BlockingIOError:
+            written = 0
+        self.dropped_bytes += len(data) - written
+        return written
 
     @property
     def in_waiting(self) -> int:
