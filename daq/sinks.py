@@ -86,12 +86,13 @@ class RecorderSink:
     """The pipeline's output into an MCAP :class:`~daq.mcapio.Recorder`.
 
     ``aligned`` (offline and fast runs): frames, windows and bus statistics are handed to the recorder
-    in groups of whole seconds of frame time, always in the same order, so that the file's bytes
-    depend only on the frames, not on how they were batched. Live recording passes everything
+    in groups of whole periods (0.5 s) of frame time, always in the same order, each group written
+    out as chunks of its own, so that the file's bytes depend only on the frames, not on how they
+    were batched, and a killed run loses at most about one period. Live recording passes everything
     straight through (its chunks close by wall clock anyway).
     """
 
-    def __init__(self, recorder: Recorder, *, aligned: bool = False, period_ns: int = 1_000_000_000) -> None:
+    def __init__(self, recorder: Recorder, *, aligned: bool = False, period_ns: int = 500_000_000) -> None:
         self.recorder = recorder
         self.aligned = aligned
         self.period_ns = period_ns
@@ -141,6 +142,7 @@ class RecorderSink:
         self._stats = self._stats[len(due) :]
         for t_ns, stats in due:
             self.recorder.write_bus_statistics(t_ns, stats)
+        self.recorder.write_chunks()
 
     def poll(self) -> None:
         self.recorder.poll()

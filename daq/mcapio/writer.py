@@ -5,10 +5,11 @@ frames, DBC-decoded and derived channels go into chunks of their own (:data:`LAN
 reader of one kind skips the others' chunks by the summary's chunk index without decompressing
 them. A chunk's records region is compressed with zstandard and written with its Message Index
 records and flushed to the OS as soon as the chunk closes: when its first message is
-``flush_interval_s`` old (in message time, or by ``clock`` in live mode) or its records reach
-``chunk_size``. A crash so loses at most about one interval of each kind. :meth:`Recorder.close`
-writes the summary (schemas, channels, statistics, chunk/attachment/metadata indexes, summary
-offsets) and the footer; the file layout is described in ``docs/recording-format.md``.
+``flush_interval_s`` (0.5 s) old (in message time, or by ``clock`` in live mode), when its records
+reach ``chunk_size``, or when :meth:`Recorder.write_chunks` says so (the aligned sink does at the end
+of each half second of frame time). A crash so loses at most about one interval of each kind.
+:meth:`Recorder.close` writes the summary (schemas, channels, statistics, chunk/attachment/metadata
+indexes, summary offsets) and the footer; the file layout is described in ``docs/recording-format.md``.
 """
 
 from __future__ import annotations
@@ -110,7 +111,7 @@ class Recorder:
         dbc_path: str | os.PathLike[str] | None = None,
         scenario_toml: str | None = None,
         metadata: Mapping[str, Mapping[str, str]] | None = None,
-        flush_interval_s: float = 1.0,
+        flush_interval_s: float = 0.5,
         chunk_size: int = 4 << 20,
         clock: Callable[[], int] | None = None,
         compression_level: int = 1,
@@ -295,14 +296,18 @@ class Recorder:
         """Write the current chunk if it is due (call regularly in live mode when frames pause)."""
         self._close_if_due()
 
+    def write_chunks(self) -> None:
+        """Close and write every open chunk now (at the end of a group of whole periods)."""
+        for lane in range(len(LANES)):
+            self._close_chunk(lane)
+
     def close(self) -> None:
         """Write the pending chunk, the summary and the footer, and close the file (idempotent)."""
         if self._closed:
             return
         try:
             if self._failure is None:
-                for lane in range(len(LANES)):
-                    self._close_chunk(lane)
+                self.write_chunks()
                 self._write(rec.data_end())
                 self._write_summary()
                 self._flush()

@@ -9,6 +9,7 @@ from collections import defaultdict
 import can
 import numpy as np
 import pytest
+from stepping_clock import SteppingClock
 
 from bridge.bus import open_bus
 from bridge.dbc import cycle_time_ns
@@ -156,21 +157,6 @@ def test_closed_or_vanished_interface_raises_bus_error(codec):
             "TorqueAmpConfig", _values(codec, "TorqueAmpConfig"), 0
         )
     down.shutdown()
-
-
-class SteppingClock:
-    """A monotonic clock [ns] that moves only when read (``step_ns`` a read) or slept on."""
-
-    def __init__(self, step_ns: int = 1_000) -> None:
-        self.now_ns = 0
-        self.step_ns = step_ns
-
-    def __call__(self) -> int:
-        self.now_ns += self.step_ns
-        return self.now_ns
-
-    def sleep(self, seconds: float) -> None:
-        self.now_ns += round(seconds * 1e9)
 
 
 class StallingBus(RecordingBus):

@@ -12,6 +12,7 @@ from pathlib import Path
 import cantools
 import numpy as np
 import pytest
+from mcap.reader import make_reader
 
 from bridge.batch_decode import BatchDecoder
 from daq.analyze import recorded_setup
@@ -19,6 +20,7 @@ from daq.cli._sinks import DBC_FILE
 from daq.comparison import ModelComparison
 from daq.mcapio import Recorder, RecordingReader
 from daq.mcapio.dbc_channels import decoded_types
+from daq.mcapio.writer import LANES
 from daq.pipeline import Pipeline
 from daq.records import FrameBatch
 from daq.sinks import RecorderSink
@@ -78,3 +80,15 @@ def test_the_recorder_given_decoded_messages_writes_what_it_would_decode(tmp_pat
         with Recorder(path, dbc_path=DBC_FILE, clock=lambda: 0, chunk_size=64 << 10) as recorder:
             recorder.write_frames(frames, messages)  # small chunks: many pieces of the batch
     assert paths[0].read_bytes() == paths[1].read_bytes()
+
+
+def test_aligned_chunks_hold_at_most_one_half_second_of_frame_time(tmp_path, source):
+    """Each half second of frame time is written out as chunks of its own (a kill loses about one)."""
+    path = tmp_path / "rec.mcap"
+    _record(path, source, 2048)
+    with path.open("rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    period = RecorderSink(None, aligned=True).period_ns  # type: ignore[arg-type]
+    assert period == 500_000_000 and len(chunks) > 3 * len(LANES)
+    for chunk in chunks:  # windows are stamped at their end: 0.1 ... 0.5 s is the first half second's
+        assert chunk.message_end_time - chunk.message_start_time <= period, chunk

@@ -88,7 +88,7 @@ def test_windows_round_trip_through_the_derived_channels(tmp_path, batches):
         recorder.write_windows(batch)
     with RecordingReader(path) as reader:
         got = list(reader.iter_windows())
-    assert len(got) == 4  # 4 s of windows, 1 s chunks
+    assert len(got) == 8  # 4 s of windows, 0.5 s chunks (the default flush interval)
     for name in batch.column_names():
         joined = np.concatenate([getattr(g, name) for g in got])
         np.testing.assert_array_equal(joined, getattr(batch, name), err_msg=name)

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import threading
+import time
 
 import can
 import numpy as np
 import pytest
+from stepping_clock import SteppingClock
 
 from daq.replay import IdFilter, ReplayStats, open_frames, parse_id_filter, replay
 from daq.replay.stats import LatenessHistogram
@@ -47,14 +49,40 @@ def test_1x_timing_against_the_recorded_times(two_seconds, collector):
     assert np.all(np.diff(arrival) >= -1e-3)
 
 
-def test_rate_scales_the_timing(tmp_path, build, collector):
+class StampingBus(can.BusABC):
+    """A bus that keeps each frame's send time on ``clock`` [ns]."""
+
+    def __init__(self, clock: SteppingClock) -> None:
+        super().__init__(channel="stamping")
+        self.clock = clock
+        self.sent_at_ns: list[int] = []
+
+    def send(self, msg, timeout=None):
+        self.sent_at_ns.append(self.clock.now_ns)
+
+    def _recv_internal(self, timeout):
+        return None, False
+
+
+@pytest.fixture
+def fake_time(monkeypatch) -> tuple[SteppingClock, StampingBus]:
+    """A stepping clock that ``time.sleep`` advances (deterministic pacing), and a bus stamping with it."""
+    clock = SteppingClock()
+    monkeypatch.setattr(time, "sleep", clock.sleep)
+    bus = StampingBus(clock)
+    yield clock, bus
+    bus.shutdown()
+
+
+def test_rate_scales_the_timing(tmp_path, build, fake_time):
+    clock, bus = fake_time
     batch = build.rig_like(1.0)
     source = open_frames(build.write_recording(tmp_path / "run.mcap", batch))
-    bus = collector(preserve_timestamps=False)
-    stats = replay(source, bus.sender, rate=10)
-    arrival = np.array([m.timestamp for m in bus.drain()])
-    assert 0.0989 < arrival[-1] - arrival[0] < 0.3  # 0.999 s recorded / 10
-    assert 0.0989 < stats.wall_ns / 1e9 < 0.3
+    stats = replay(source, bus, rate=10, clock_ns=clock)
+    arrival = np.array(bus.sent_at_ns)
+    recorded = (batch.t_ns - batch.t_ns[0]) / 10
+    assert np.all(np.abs(arrival - arrival[0] - recorded) < 20 * clock.step_ns)  # on time, to a few reads
+    assert recorded[-1] <= stats.wall_ns < recorded[-1] + 1_000_000
     assert stats.recorded_ns == pytest.approx(batch.t_ns[-1] - batch.t_ns[0], abs=1_000)
 
 
@@ -119,16 +147,17 @@ def test_loop_repeats_the_file_and_zero_loops_until_stopped(tmp_path, build, col
     assert stats.interrupted and stats.sent == 5 * len(batch) + 7 and stats.passes == 6
 
 
-def test_paced_loop_starts_the_next_pass_where_the_last_one_ended(tmp_path, build, collector):
+def test_paced_loop_starts_the_next_pass_where_the_last_one_ended(tmp_path, build, fake_time):
+    clock, bus = fake_time
     batch = build.rig_like(0.5)
     source = open_frames(build.write_recording(tmp_path / "run.mcap", batch))
-    bus = collector(preserve_timestamps=False)
-    replay(source, bus.sender, rate=5, loops=2)
-    arrival = np.array([m.timestamp for m in bus.drain()])
+    replay(source, bus, rate=5, loops=2, clock_ns=clock)
+    arrival = np.array(bus.sent_at_ns)
     assert arrival.size == 2 * len(batch)
-    span = (batch.t_ns[-1] - batch.t_ns[0]) / 1e9 / 5
-    assert span - 0.001 < arrival[len(batch)] - arrival[0] < span + 0.1
-    assert 2 * span - 0.001 < arrival[-1] - arrival[0] < 2 * span + 0.1
+    span = (batch.t_ns[-1] - batch.t_ns[0]) / 5
+    slack = 20 * clock.step_ns  # a few reads of the clock
+    assert abs(arrival[len(batch)] - arrival[0] - span) < slack
+    assert abs(arrival[-1] - arrival[0] - 2 * span) < slack
 
 
 def test_start_and_end_select_recorded_time_from_the_first_frame(tmp_path, build, collector):
@@ -142,10 +171,11 @@ def test_start_and_end_select_recorded_time_from_the_first_frame(tmp_path, build
     assert abs(offsets[0] - 20_000_000) < 1_000 and abs(offsets[-1] - 50_000_000) < 1_000
 
 
-def test_start_begins_playing_at_once(tmp_path, build, collector):
+def test_start_begins_playing_at_once(tmp_path, build, fake_time):
+    clock, bus = fake_time
     source = open_frames(build.write_recording(tmp_path / "run.mcap", build.rig_like(1.0)))
-    stats = replay(source, collector().sender, start_s=0.8)
-    assert stats.wall_ns < 0.9e9 and stats.skipped > 0  # 0.2 s to play; waiting for 0.8 s would not
+    stats = replay(source, bus, start_s=0.8, clock_ns=clock)
+    assert stats.wall_ns < 0.21e9 and stats.skipped > 0  # 0.2 s to play; waiting for 0.8 s would not
 
 
 def test_filters_by_id_and_mask(tmp_path, build, collector):
