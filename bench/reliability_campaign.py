@@ -25,6 +25,7 @@ sys.path.insert(0, str(ROOT / "tests" / "reliability"))
 
 from reliability_harness import CanFuzzer, ReferenceJumps, reference_counts, serial_inputs  # noqa: E402
 
+from bridge.batch_decode import REJECT_REASONS  # noqa: E402
 from bridge.bus import open_bus  # noqa: E402
 from bridge.dbc import load_database  # noqa: E402
 from daq.cli._setup import calibration_for, comparison_for, site_of  # noqa: E402
@@ -36,6 +37,8 @@ from sensors.k3gn.compowayf import encode_command, encode_read  # noqa: E402
 from sensors.k3gn.modbus import encode_read_holding, with_crc  # noqa: E402
 
 REPORT = ROOT / "docs" / "reliability.md"
+#: the report's text from this line on is written by hand and kept when the campaign rewrites the rest
+KEPT_FROM = "<!-- reliability: written by hand below, kept by bench/reliability_campaign.py -->"
 SEED = 2009
 ECHO = encode_command(1, "0801", "ABC")
 ECHO_REPLY = b"\x0201000008010000ABC\x03\x4b"
@@ -111,6 +114,7 @@ def _outcome(pipeline: Pipeline, expected: Counter[str], sent: int) -> dict:
         "reference": dict(expected),
         "exact": exact,
         "lost": stats.lost_total,
+        "unresolved": stats.unresolved_total,
         "error_frames": stats.error_frames,
     }
 
@@ -152,8 +156,8 @@ def _guarded(name: str, job, *args) -> tuple[dict, str | None]:
 def report(
     can_fast: dict, can_slow: dict, ser: dict, crashes: list[str], seconds: float, command: str
 ) -> str:
-    """``docs/reliability.md``."""
-    reasons = ("malformed", "unknown_id", "wrong_dlc", "out_of_range")
+    """The generated part of ``docs/reliability.md``."""
+    reasons = REJECT_REASONS
     lines = [
         "# Reliability campaign",
         "",
@@ -167,19 +171,26 @@ def report(
         "",
         "## CAN input",
         "",
-        "| path | frames | decoded | " + " | ".join(reasons) + " | counts exact | lost (counter gaps) |",
-        "|---|---|---|" + "---|" * len(reasons) + "---|---|",
+        "| path | frames | decoded | "
+        + " | ".join(reasons)
+        + " | counts exact | lost (counter residues) | counter gaps unresolved |",
+        "|---|---|---|" + "---|" * len(reasons) + "---|---|---|",
     ]
     for name, r in (("Pipeline.process", can_fast), ("virtual bus + receive thread", can_slow)):
         if r:
             rejected = " | ".join(str(r["rejected"][k]) for k in reasons)
             exact = "yes" if r["exact"] else "**no**"
-            lines.append(f"| {name} | {r['frames']} | {r['decoded']} | {rejected} | {exact} | {r['lost']} |")
+            lines.append(
+                f"| {name} | {r['frames']} | {r['decoded']} | {rejected} | {exact} | {r['lost']} "
+                f"| {r['unresolved']} |"
+            )
     lines += [
         "",
         "Data lost by the logger: received - decoded - rejected = 0 on both paths when the counts are exact;",
-        f"receive-queue overflow: {can_slow.get('overflow', 'n/a')}. 'lost' is what the rolling counters",
-        "report for the fuzzer's counter jumps and off-cycle timing, not frames the logger dropped.",
+        f"receive-queue overflow: {can_slow.get('overflow', 'n/a')}. 'lost' and 'unresolved' are what the",
+        "rolling counters report for the fuzzer's counter jumps and off-cycle timing, not frames the logger",
+        "dropped. `implausible_jump`: radar and pickup frames whose PulseCount moved faster than the DBC's",
+        "PulseRate range allows (the fuzzer's valid frames jump by 100 pulses or more 2 % of the time).",
         "",
         "## Serial input (K3GN servers)",
         "",
@@ -213,7 +224,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: {result}", flush=True)
     given = sys.argv[1:] if argv is None else argv
     command = " ".join([".venv/bin/python bench/reliability_campaign.py", *given])
-    args.output.write_text(report(*results, crashes, time.perf_counter() - start, command), encoding="utf-8")
+    text = report(*results, crashes, time.perf_counter() - start, command)
+    previous = args.output.read_text(encoding="utf-8") if args.output.exists() else ""
+    if KEPT_FROM in previous:
+        text += "\n" + previous[previous.index(KEPT_FROM) :]
+    args.output.write_text(text, encoding="utf-8")
     failed = crashes or not all(r.get("exact", True) for r in results[:2]) or results[2].get("unanswered")
     return 1 if failed else 0
 

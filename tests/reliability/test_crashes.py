@@ -15,10 +15,10 @@ from conftest import LGP30, ROOT
 
 from daq.mcapio import RecordingReader
 
-#: the recorder writes a chunk once its first message is this old [s] (lgp30 run's default)
-FLUSH_INTERVAL_S = 1.0
-#: allowance for scheduling on a loaded 2-core machine [s]
-SLACK_S = 0.4
+#: the recorder writes each half second of frame time out as chunks (lgp30 run's RecorderSink)
+FLUSH_INTERVAL_S = 0.5
+#: allowance for the windows' lag and scheduling on a loaded 2-core machine [s]
+SLACK_S = 0.5
 
 
 def _start(path, *extra: str) -> subprocess.Popen:
