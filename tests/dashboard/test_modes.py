@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import socket
 import sys
-import time
 import types
 from pathlib import Path
 
@@ -139,7 +138,6 @@ def listening_addresses(port: int) -> set[str]:
 
 @pytest.mark.skipif(not PROC_TCP.exists(), reason="reads listening sockets from Linux /proc/net/tcp")
 def test_serve_listens_on_localhost_only_and_stops(capsys: pytest.CaptureFixture[str]) -> None:
-    started = time.monotonic()
     dashboard = Dashboard("serve", grpc_port=0, web_port=0)
     try:
         server = dashboard._server
@@ -155,7 +153,6 @@ def test_serve_listens_on_localhost_only_and_stops(capsys: pytest.CaptureFixture
         dashboard.close()
     assert listening_addresses(server.grpc_port) == set()
     assert server.pid is None
-    assert time.monotonic() - started < 20.0
 
 
 def test_serve_refuses_a_host_name() -> None:

@@ -7,8 +7,6 @@ report every failed poll by its cause, count it, and read fresh values again onc
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 import serial
@@ -34,8 +32,6 @@ ECHO_REPLY = b"\x0201000008010000ABC\x03\x4b"
 MODBUS_ECHO = with_crc(bytes.fromhex("01 08 00 00 12 34"))
 COMPOWAY_FRAMES = [encode_read(1, 0xC0, 0x0001, 2), encode_command(1, "0503"), ECHO]
 MODBUS_FRAMES = [encode_read_holding(1, 0x0002, 4), with_crc(bytes.fromhex("01 06 00 00 00 01")), MODBUS_ECHO]
-#: a feed of one chunk (at most 64 bytes) must return within this [s] (a hang, not a GC pause)
-MAX_FEED_S = 0.5
 
 
 def _services() -> K3GNServices:
@@ -47,26 +43,18 @@ def _services() -> K3GNServices:
 
 def test_compoway_server_answers_a_valid_frame_after_every_garbage_chunk():
     server = CompowayFServer(_services(), 1)
-    slowest = 0.0
     for chunk in serial_inputs(np.random.default_rng(1), COMPOWAY_FRAMES, CI_CHUNKS):
-        start = time.perf_counter()
-        server.feed(chunk)
-        slowest = max(slowest, time.perf_counter() - start)
+        server.feed(chunk)  # the slowest feed is the campaign's figure (bench/reliability_campaign.py)
         # an unfinished frame may take the first STX as its BCC; the second echo is always answered
         assert server.feed(ECHO + ECHO).endswith(ECHO_REPLY)
-    assert slowest < MAX_FEED_S
 
 
 def test_modbus_server_answers_a_valid_frame_after_every_garbage_chunk_and_the_gap():
     server = ModbusServer(_services(), 1)
-    slowest = 0.0
     for chunk in serial_inputs(np.random.default_rng(2), MODBUS_FRAMES, CI_CHUNKS):
-        start = time.perf_counter()
         server.feed(chunk)
         server.silence()
-        slowest = max(slowest, time.perf_counter() - start)
         assert server.feed(MODBUS_ECHO) + server.silence() == MODBUS_ECHO
-    assert slowest < MAX_FEED_S
 
 
 FAULT_STATUS = {
