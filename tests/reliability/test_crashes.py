@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
 import signal
 import subprocess
 import time
@@ -14,15 +15,15 @@ from conftest import LGP30, ROOT
 
 from daq.mcapio import RecordingReader
 
-#: the recorder writes a chunk once its first message is this old [s] (lgp30 run's default)
-FLUSH_INTERVAL_S = 1.0
-#: allowance for scheduling on a loaded 2-core machine [s]
-SLACK_S = 0.4
+#: the recorder writes each half second of frame time out as chunks (lgp30 run's RecorderSink)
+FLUSH_INTERVAL_S = 0.5
+#: allowance for the windows' lag and scheduling on a loaded 2-core machine [s]
+SLACK_S = 0.5
 
 
 def _start(path, *extra: str) -> subprocess.Popen:
     return subprocess.Popen(
-        [str(LGP30), "run", "--realtime", "--record", str(path), "--json", *extra],
+        [*LGP30, "run", "--realtime", "--record", str(path), "--json", *extra],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -32,21 +33,43 @@ def _start(path, *extra: str) -> subprocess.Popen:
 
 def _frames(path) -> tuple[np.ndarray, object]:
     with RecordingReader(path) as reader:
-        t_ns = np.concatenate([b.t_ns for b in reader.iter_frames()])
+        t_ns = np.concatenate([np.zeros(0, np.int64), *(b.t_ns for b in reader.iter_frames())])
         return t_ns, reader.report
+
+
+def _size_changes(path, child: subprocess.Popen, count: int, limit_s: float = 120) -> list[int]:
+    """Wall times [ns] of the first ``count`` changes of ``path``'s size (header, then each chunk).
+
+    A readiness check, not a timing assertion: ``limit_s`` only stops a run that never gets there.
+    """
+    changes, size, deadline = [], 0, time.monotonic() + limit_s
+    while len(changes) < count and time.monotonic() < deadline and child.poll() is None:
+        new = path.stat().st_size if path.exists() else 0
+        if new != size:
+            changes.append(time.time_ns())
+            size = new
+        time.sleep(0.01)
+    assert len(changes) == count, f"{path}: {len(changes)} writes before the run ended or stalled"
+    return changes
+
+
+def _wait_for_frames(path, child: subprocess.Popen, limit_s: float = 120) -> None:
+    """Return once ``path`` holds recorded frames (a readiness check; ``limit_s`` stops a stalled run)."""
+    size, deadline = 0, time.monotonic() + limit_s
+    while time.monotonic() < deadline and child.poll() is None:
+        new = path.stat().st_size if path.exists() else 0
+        if new != size and _frames(path)[0].size:
+            return
+        size = new
+        time.sleep(0.01)
+    raise AssertionError(f"{path}: no frame recorded before the run ended or stalled")
 
 
 @pytest.mark.slow
 def test_sigkill_mid_run_loses_at_most_one_flush_interval(tmp_path):
     path = tmp_path / "killed.mcap"
     child = _start(path)
-    flushes, size, deadline = [], 0, time.monotonic() + 20
-    while len(flushes) < 4 and time.monotonic() < deadline:  # a few chunks on disk, then kill
-        new = path.stat().st_size if path.exists() else 0
-        if new != size:
-            flushes.append(time.time_ns())
-            size = new
-        time.sleep(0.01)
+    flushes = _size_changes(path, child, 4)  # a few chunks on disk, then kill
     time.sleep(0.5)
     killed_at = time.time_ns()
     child.send_signal(signal.SIGKILL)
@@ -65,7 +88,7 @@ def test_sigkill_mid_run_loses_at_most_one_flush_interval(tmp_path):
 def test_sigint_and_sigterm_finish_with_a_summary_and_a_complete_file(tmp_path, signum):
     path = tmp_path / "stopped.mcap"
     child = _start(path)
-    time.sleep(4.0)
+    _wait_for_frames(path, child)  # ready: the running logger has written frames
     child.send_signal(signum)
     out, err = child.communicate(timeout=30)
     assert child.returncode == 0, err
@@ -80,7 +103,7 @@ def test_sigint_and_sigterm_finish_with_a_summary_and_a_complete_file(tmp_path, 
 def test_full_disk_is_one_clear_error_and_a_readable_file(tmp_path):
     path = tmp_path / "full.mcap"
     limit_blocks = 300  # ulimit -f: 300 KiB, reached after a few chunks; Python ignores SIGXFSZ -> EFBIG
-    command = f"ulimit -f {limit_blocks}; exec {LGP30} run --record {path} --json --distance 100"
+    command = f"ulimit -f {limit_blocks}; exec {shlex.join(LGP30)} run --record {path} --json --distance 100"
     done = subprocess.run(["bash", "-c", command], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
