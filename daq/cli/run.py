@@ -6,6 +6,8 @@ import argparse
 import os
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 from bridge.bus import open_bus
 from bridge.publisher import Publisher
@@ -39,6 +41,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    print_summary(run_chain(args), args.json)
+    return 0
+
+
+def run_chain(args: argparse.Namespace, stop: threading.Event | None = None) -> dict:
+    """One run of the whole chain as ``args`` (this module's options) ask; returns its summary.
+
+    ``stop`` ends the run early when set; without it SIGINT/SIGTERM do (in the main thread).
+    ``lgp30 campaign`` runs each (scenario, seed) through this same function.
+    """
     setup = RunSetup.from_args(args)
     calibration = setup.calibration
     channel = f"lgp30-run-{os.getpid()}-{time.monotonic_ns()}"
@@ -53,12 +65,14 @@ def run(args: argparse.Namespace) -> int:
         sender.shutdown()
         receiver_bus.shutdown()
         raise
-    stop, sent = threading.Event(), {}
+    signals = stop_on_signals if stop is None else _no_signals
+    stop = threading.Event() if stop is None else stop
+    halt, sent = threading.Event(), {}  # halt: the logger has ended, so must the rig
     failure: list[BaseException] = []
 
     def emulate() -> None:
         try:
-            while not rig.done and not stop.is_set():
+            while not rig.done and not stop.is_set() and not halt.is_set():
                 rig.step()
         except BaseException as exc:  # reported by the main thread
             failure.append(exc)
@@ -67,11 +81,11 @@ def run(args: argparse.Namespace) -> int:
 
     thread = threading.Thread(target=emulate, name="lgp30-rig", daemon=True)
     try:
-        with stop_on_signals(stop):
+        with signals(stop):
             thread.start()
             log_bus(receiver_bus, pipeline, stop=stop, expected_frames=lambda: sent.get("frames"))
     finally:
-        stop.set()
+        halt.set()
         if thread.is_alive():
             thread.join()
         try:
@@ -89,5 +103,10 @@ def run(args: argparse.Namespace) -> int:
         "frames_sent": publisher.frames_sent,
         "stuck_events": sum(1 for _, kind, _ in rig.run.events if kind == "stuck"),
     }
-    print_summary(summary, args.json)
-    return 0
+    return summary
+
+
+@contextmanager
+def _no_signals(stop: threading.Event) -> Iterator[None]:
+    """The caller owns ``stop``: signals are left alone."""
+    yield
