@@ -83,8 +83,6 @@ def run_local(
     workers: int,
 ) -> None:
     """Run ``tasks`` on ``workers`` processes; Ctrl-C stops the runs under way and raises."""
-    if workers < 1:
-        raise ParameterError(f"--workers: must be at least 1, got {workers}")
     stop = multiprocessing.get_context().Event()
     with ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(stop,)) as pool:
         pending: set[Future] = {pool.submit(run_task, t, settings, record_dir) for t in tasks}

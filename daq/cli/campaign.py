@@ -18,6 +18,7 @@ from pathlib import Path
 
 from daq.campaign import execute, figures, store, table
 from daq.campaign.plan import MATRICES, Settings, plan
+from model.errors import ParameterError
 
 NAME = "campaign"
 HELP = "run many (scenario, seed) pairs through the whole chain: table, figures and runs needed"
@@ -71,13 +72,15 @@ def run(args: argparse.Namespace) -> int:
     settings = Settings(args.distance, calibration, args.protocol)
     scenarios = args.scenarios or list(MATRICES[args.matrix or "papers"])
     tasks = plan(scenarios, args.seeds, args.seed_list, settings)
+    workers = execute.default_workers() if args.workers is None else args.workers
+    if workers < 1:
+        raise ParameterError(f"--workers: must be at least 1, got {workers}")
     runs = store.CampaignStore(args.out, settings, force=args.force)
     results = {t.key: r for t in tasks if (r := runs.load(t)) is not None}
     todo = [t for t in tasks if t.key not in results]
     record_dir = args.out.resolve() / "recordings" if args.record else None
     if record_dir is not None:
         record_dir.mkdir(parents=True, exist_ok=True)
-    workers = args.workers or execute.default_workers()
     where = f"Dask at {args.dask}" if args.dask else f"{workers} worker(s)"
     print(
         f"lgp30 campaign: {len(tasks)} runs, {len(results)} stored in {args.out}, "

@@ -1,0 +1,130 @@
+"""``lgp30 campaign`` as a user runs it: same numbers as ``lgp30 run``, resume, failures, outputs."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+#: a short path keeps each run well under a second of CPU
+DISTANCE = ["--distance", "5"]
+
+
+def lgp30(*argv: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "daq", *argv], capture_output=True, text=True, cwd=cwd, timeout=300
+    )
+
+
+def test_a_campaign_run_has_the_summary_of_lgp30_run(tmp_path: Path) -> None:
+    out = tmp_path / "c"
+    done = lgp30(
+        "campaign",
+        "--scenarios",
+        "26kn-15pct-6kmh",
+        "--seed-list",
+        "7",
+        *DISTANCE,
+        "--out",
+        str(out),
+        "--json",
+    )
+    assert done.returncode == 0, done.stderr
+    single = lgp30("run", "--scenario", "26kn-15pct-6kmh", "--seed", "7", *DISTANCE, "--json", "--no-record")
+    assert single.returncode == 0, single.stderr
+    stored = json.loads((out / "runs" / "26kn-15pct-6kmh-seed7.json").read_text())
+    assert stored["summary"] == json.loads(single.stdout)
+    (row,) = json.loads(done.stdout)["scenarios"]
+    assert row["force_kn_mean"] == stored["summary"]["tractive_force_kn_mean"]
+
+
+def test_an_interrupted_campaign_resumes_with_the_rest(tmp_path: Path) -> None:
+    out = tmp_path / "c"
+    argv = ["campaign", "--scenarios", "26kn-15pct-12kmh", "--seeds", "5", "--workers", "1", *DISTANCE]
+    child = subprocess.Popen(
+        [sys.executable, "-m", "daq", *argv, "--out", str(out)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    runs = out / "runs"
+    deadline = time.monotonic() + 120
+    while len(list(runs.glob("*.json"))) < 2:  # readiness: two runs stored
+        assert child.poll() is None and time.monotonic() < deadline, child.communicate()
+        time.sleep(0.02)
+    child.send_signal(signal.SIGINT)
+    _, err = child.communicate(timeout=60)
+    assert child.returncode == 130, err
+    assert "the same command resumes" in err and "Traceback" not in err
+    stored = {p.name: p.stat().st_mtime_ns for p in runs.glob("*.json")}
+    assert 2 <= len(stored) < 5
+    assert not list(runs.glob(".*.tmp"))  # no half-written run left behind
+
+    again = lgp30(*argv, "--out", str(out), "--json")
+    assert again.returncode == 0, again.stderr
+    report = json.loads(again.stdout)["campaign"]
+    assert report["runs_stored_before"] == len(stored)
+    assert report["runs_run"] == 5 - len(stored)
+    assert {p.name: p.stat().st_mtime_ns for p in runs.glob("*.json") if p.name in stored} == stored
+    assert len(list(runs.glob("*.json"))) == 5
+
+
+def test_a_failed_run_is_reported_and_the_rest_is_tabled(tmp_path: Path) -> None:
+    broken = tmp_path / "broken.toml"
+    broken.write_text(
+        'name = "broken"\nbase = "26kn-15pct-12kmh"\n'
+        '[[faults]]\ntarget = "torque"\nfault = "no_such_fault"\nstart_s = 1.0\nend_s = 2.0\n'
+    )
+    out = tmp_path / "c"
+    done = lgp30(
+        "campaign", "--scenarios", "26kn-0pct-12kmh", str(broken), *DISTANCE, "--out", str(out), "--json"
+    )
+    assert done.returncode == 1
+    result = json.loads(done.stdout)
+    (failure,) = result["failures"]
+    assert failure["run"] == "broken-seed2009" and "no_such_fault" in failure["error"]
+    assert [r["scenario"] for r in result["scenarios"]] == ["26kn-0pct-12kmh"]
+    assert "failed: no_such_fault" not in done.stderr and "Traceback" not in done.stderr
+    assert pq.read_table(out / "campaign.parquet").to_pylist() == result["scenarios"]
+    csv_lines = (out / "campaign.csv").read_text().splitlines()
+    assert len(csv_lines) == 2 and csv_lines[1].startswith("26kn-0pct-12kmh,26.0,0.0,12.0,undrained,1,0,")
+    for png in ("force-deflation.png", "force-speed.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_directory_that_is_not_a_campaigns_is_refused_unless_forced(tmp_path: Path) -> None:
+    (tmp_path / "notes.txt").write_text("mine")
+    argv = ["campaign", "--scenarios", "26kn-15pct-12kmh", *DISTANCE, "--out", str(tmp_path)]
+    refused = lgp30(*argv)
+    assert refused.returncode == 2
+    assert refused.stderr.strip().splitlines() == [
+        f"lgp30 campaign: error: --out: {tmp_path} is not a campaign directory (it holds 'notes.txt'); "
+        "choose another or add --force"
+    ]
+    assert lgp30(*argv, "--force").returncode == 0
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+    other = lgp30("campaign", "--scenarios", "26kn-15pct-12kmh", "--distance", "6", "--out", str(tmp_path))
+    assert other.returncode == 2 and "other settings" in other.stderr
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--scenarios", "no-such-scenario"], "no-such-scenario"),
+        (["--seeds", "0"], "--seeds: must be at least 1, got 0"),
+        (["--workers", "0"], "--workers: must be at least 1, got 0"),
+    ],
+)
+def test_bad_input_is_one_line(tmp_path: Path, argv: list[str], message: str) -> None:
+    done = lgp30("campaign", *DISTANCE, "--out", str(tmp_path / "c"), *argv)
+    assert done.returncode == 2
+    (line,) = done.stderr.strip().splitlines()[-1:]
+    assert line.startswith("lgp30 campaign: error:") and message in line
