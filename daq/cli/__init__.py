@@ -1,51 +1,102 @@
 """The ``lgp30`` command line.
 
-Each subcommand is a module of this package that defines ``NAME``, ``HELP``,
-``add_arguments(parser)`` and ``run(args) -> int``; modules are found at start-up,
-so adding a subcommand is adding a file. Errors a user can cause are
-:class:`model.errors.Lgp30Error` and end as one line on stderr with the error's
-exit status; interrupts end with status 130.
+Each subcommand is a module of this package named after it (``daq/cli/<NAME>.py``) that defines
+``NAME``, ``HELP`` (a string literal), ``add_arguments(parser)`` and ``run(args) -> int``; adding a
+subcommand is adding such a file. Modules are found by file name and their ``HELP`` is read from
+the source, so start-up imports none of them: only the chosen subcommand is imported and only its
+parser is built (``lgp30 --help`` and ``--version`` import no subcommand). Errors a user can cause
+are :class:`model.errors.Lgp30Error` and end as one line on stderr with the error's exit status;
+interrupts end with status 130.
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
 import importlib
 import pkgutil
 import sys
-from collections.abc import Sequence
-from types import ModuleType
+from collections.abc import Collection, Sequence
+from dataclasses import dataclass
+from pathlib import Path
 
-from daq import __version__
 from model.errors import Lgp30Error
 
 
-def _subcommands() -> list[ModuleType]:
-    modules = []
-    for info in pkgutil.iter_modules(__path__):
-        if not info.name.startswith("_"):
-            modules.append(importlib.import_module(f"{__name__}.{info.name}"))
-    return sorted(modules, key=lambda m: m.NAME)
+@dataclass(frozen=True)
+class Subcommand:
+    """A subcommand module, imported only when its parser is built or it runs."""
+
+    NAME: str
+    HELP: str
+
+    def add_arguments(self, parser: argparse.ArgumentParser) -> None:
+        importlib.import_module(f"{__name__}.{self.NAME}").add_arguments(parser)
+
+    def run(self, args: argparse.Namespace) -> int:
+        return importlib.import_module(f"{__name__}.{self.NAME}").run(args)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with one subparser per subcommand module."""
+def _help_of(path: Path) -> str:
+    """The ``HELP = "..."`` string literal of a module's source (without importing it)."""
+    for node in ast.parse(path.read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "HELP" for t in node.targets):
+            return ast.literal_eval(node.value)
+    raise LookupError(f"{path}: a subcommand module needs HELP = '...'")  # pragma: no cover
+
+
+def _subcommands() -> list[Subcommand]:
+    """Every subcommand module of this package (not the ``_``-prefixed helpers), by name."""
+    found = [
+        Subcommand(info.name, _help_of(Path(info.module_finder.path) / f"{info.name}.py"))
+        for info in pkgutil.iter_modules(__path__)
+        if not info.name.startswith("_")
+    ]
+    return sorted(found, key=lambda c: c.NAME)
+
+
+def _version() -> str:
+    from daq import __version__
+
+    return f"lgp30 {__version__}"
+
+
+class _VersionAction(argparse.Action):
+    """``--version``, with the installed version looked up only when asked for."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: object) -> None:
+        super().__init__(option_strings, dest, nargs=0, help="show program's version number and exit")
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: object) -> None:
+        parser.exit(message=_version() + "\n")
+
+
+def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentParser:
+    """The top-level parser with one subparser per subcommand; only those in ``commands`` (all when
+    None) get their arguments, which imports their modules."""
     parser = argparse.ArgumentParser(
         prog="lgp30",
         description="Virtual instrumentation rig and DAQ for LGP-30 traction tests on peat.",
     )
-    parser.add_argument("--version", action="version", version=f"lgp30 {__version__}")
+    parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in _subcommands():
-        child = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
-        module.add_arguments(child)
-        child.set_defaults(_run=module.run, _parser=child)
+    for command in _subcommands():
+        child = sub.add_parser(command.NAME, help=command.HELP, description=command.HELP)
+        if commands is None or command.NAME in commands:
+            command.add_arguments(child)
+        child.set_defaults(_run=command.run, _parser=child)
     return parser
+
+
+def _chosen(argv: Sequence[str]) -> set[str]:
+    """The subcommand named in ``argv``: its first word that is not an option (none: empty)."""
+    return {next((a for a in argv if not a.startswith("-")), "")} - {""}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``lgp30``; returns the exit status."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_chosen(argv))
     args = parser.parse_args(argv)
     try:
         return int(args._run(args) or 0)

@@ -16,10 +16,10 @@ import time
 from collections import Counter
 from pathlib import Path
 
-from daq.campaign import execute, figures, store, table
 from daq.campaign.plan import MATRICES, Settings, plan
 from model.errors import ParameterError
 
+# the runs, the statistics and the figures are imported by run(): ``lgp30 campaign --help`` stays light
 NAME = "campaign"
 HELP = "run many (scenario, seed) pairs through the whole chain: table, figures and runs needed"
 
@@ -68,6 +68,7 @@ def _progress(total: int, initial: int):
 
 
 def run(args: argparse.Namespace) -> int:
+    from daq.campaign import execute, store, table
     calibration = None if args.calibration is None else os.path.abspath(args.calibration)
     settings = Settings(args.distance, calibration, args.protocol)
     scenarios = args.scenarios or list(MATRICES[args.matrix or "papers"])
@@ -142,6 +143,7 @@ def run(args: argparse.Namespace) -> int:
 
 def write_outputs(root: Path, rows: list[dict], comparisons: list[dict]) -> dict[str, str]:
     """The table as CSV and Parquet and the two figures (each through a temporary file); their paths."""
+    from daq.campaign import figures, store, table
     files = {
         name: root / name
         for name in ("campaign.csv", "campaign.parquet", "force-deflation.png", "force-speed.png")
