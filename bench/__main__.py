@@ -15,7 +15,15 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from bench import bench_analyze, bench_emulator, bench_live, bench_model, bench_replay
+from bench import (
+    bench_analyze,
+    bench_campaign,
+    bench_emulator,
+    bench_live,
+    bench_model,
+    bench_replay,
+    bench_startup,
+)
 from bench.measure import machine
 
 #: the files whose table (between the markers) ``--write-readme`` replaces
@@ -161,12 +169,53 @@ def _p5(r: dict) -> list[Row]:
     ]
 
 
+def _p6(r: dict) -> list[Row]:
+    cpu = r["cpu_s"]
+    rows: list[Row] = [
+        (
+            "P6",
+            "start-up CPU: `lgp30 --version` / `lgp30 --help`",
+            f"{cpu['--version']:.3f} s / {cpu['--help']:.3f} s (eager import of every subcommand "
+            f"{cpu['eager']:.3f} s; `python -c pass` {cpu['python']:.3f} s)",
+            "< 0.25 s CPU",
+            max(cpu["--version"], cpu["--help"]) < 0.25,
+        )
+    ]
+    names = [k for k in cpu if k not in ("python", "eager", "--version", "--help")]
+    rows.append(
+        (
+            "P6",
+            "start-up CPU: `lgp30 <subcommand> --help` (its imports and parser)",
+            ", ".join(f"{name} {cpu[name]:.2f} s" for name in names),
+            "",
+            None,
+        )
+    )
+    return rows
+
+
+def _p7(r: dict) -> list[Row]:
+    return [
+        (
+            "P7",
+            f"`lgp30 campaign --matrix papers --seeds {r['seeds']}`, {r['runs']} runs, "
+            f"{r['workers']} workers",
+            f"{r['wall_s']:.0f} s wall (the runs alone: {r['runs_wall_sum_s']:.0f} s wall, "
+            f"{r['runs_cpu_sum_s']:.0f} s CPU; median run {r['run_wall_median_s']:.1f} s)",
+            "< 120 s",
+            r["wall_s"] < 120,
+        )
+    ]
+
+
 BENCHES: dict[str, tuple[Callable[[bool], dict], Callable[[dict], list[Row]]]] = {
     "P1": (bench_analyze.run, _p1),
     "P2": (bench_live.run, _p2),
     "P3": (bench_emulator.run, _p3),
     "P4": (bench_model.run, _p4),
     "P5": (bench_replay.run, _p5),
+    "P6": (bench_startup.run, _p6),
+    "P7": (bench_campaign.run, _p7),
 }
 
 

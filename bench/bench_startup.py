@@ -1,0 +1,51 @@
+"""Bench P6: start-up of the ``lgp30`` command, per subcommand, in CPU time.
+
+Each figure is the CPU time (user + system, ``resource.getrusage`` of the children) of a fresh
+``python -m daq ...`` process, the median of :data:`REPEATS`: ``--version``, ``--help``, and
+``<subcommand> --help`` for every subcommand (its module imported and its parser built). Beside
+them, in the same run: Python's own start-up (``python -c pass``) and the eager path the command
+line used before discovery was lazy (every subcommand imported and every parser built:
+``daq.cli.build_parser()``).
+
+Run: ``.venv/bin/python -m bench.bench_startup [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from bench.measure import run_measured
+from daq.cli import _subcommands
+
+REPEATS = 5
+
+
+def _cpu_s(command: list[str], repeats: int) -> float:
+    return float(np.median([run_measured(command)["cpu_s"] for _ in range(repeats)]))
+
+
+def run(quick: bool = False) -> dict:
+    repeats = 2 if quick else REPEATS
+    python = [sys.executable]
+    commands = {
+        "python": [*python, "-c", "pass"],
+        "eager": [*python, "-c", "import daq.cli; daq.cli.build_parser()"],
+        "--version": [*python, "-m", "daq", "--version"],
+        "--help": [*python, "-m", "daq", "--help"],
+    }
+    commands |= {c.NAME: [*python, "-m", "daq", c.NAME, "--help"] for c in _subcommands()}
+    return {"repeats": repeats, "cpu_s": {name: _cpu_s(cmd, repeats) for name, cmd in commands.items()}}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    print(json.dumps(run(parser.parse_args().quick), indent=2))
+
+
+if __name__ == "__main__":
+    main()
