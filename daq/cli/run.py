@@ -9,7 +9,11 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
+import can
+
 from bridge.bus import open_bus
+from bridge.frames import frames_from_messages
+from bridge.handover import HandOverBus
 from bridge.publisher import Publisher
 from bridge.rig import Rig, TruthWindows
 from daq.cli._setup import (
@@ -21,17 +25,26 @@ from daq.cli._setup import (
 from daq.cli._sinks import add_record_arguments, open_pipeline
 from daq.dashboard import add_rerun_arguments
 from daq.live import log_bus, stop_on_signals
+from daq.pipeline import Pipeline
 
 NAME = "run"
 HELP = "run the emulated rig and the logger together on the embedded virtual bus (the main job)"
 
 #: simulated time zero of fast runs: 2009-01-01T00:00:00Z, fixed so that runs are reproducible
 FAST_EPOCH_NS = 1_230_768_000 * 10**9
+#: frames handed to the logger at a time in fast mode (the result does not depend on it)
+HAND_OVER_FRAMES = 8192
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scenario_arguments(parser)
     add_pace_arguments(parser, realtime=False)
+    parser.add_argument(
+        "--via-bus",
+        action="store_true",
+        help="in fast mode too, send the frames over python-can's virtual bus to a receive thread "
+        "(as in real time) instead of handing them to the logger directly; the same numbers",
+    )
     parser.add_argument(
         "--protocol", choices=("compoway", "modbus"), default="compoway", help="K3GN protocol"
     )
@@ -49,24 +62,69 @@ def run_chain(args: argparse.Namespace, stop: threading.Event | None = None) -> 
     """One run of the whole chain as ``args`` (this module's options) ask; returns its summary.
 
     ``stop`` ends the run early when set; without it SIGINT/SIGTERM do (in the main thread).
-    ``lgp30 campaign`` runs each (scenario, seed) through this same function.
+    ``lgp30 campaign`` runs each (scenario, seed) through this same function. In fast mode the
+    rig hands its frames to the logger directly (:mod:`bridge.handover`); in real time, or with
+    ``--via-bus``, they travel over python-can's virtual bus to a receive thread.
     """
     setup = RunSetup.from_args(args)
     calibration = setup.calibration
     channel = f"lgp30-run-{os.getpid()}-{time.monotonic_ns()}"
     epoch_ns = time.time_ns() // 10**9 * 10**9 if args.realtime else FAST_EPOCH_NS
-    sender, receiver_bus = open_bus("virtual", channel), open_bus("virtual", channel)
+    direct = not (args.realtime or args.via_bus)
+    if direct:
+        sender, receiver_bus = HandOverBus(channel), None
+    else:
+        sender, receiver_bus = open_bus("virtual", channel), open_bus("virtual", channel)
+    buses = [b for b in (sender, receiver_bus) if b is not None]
     truth = TruthWindows(calibration.period_ns, epoch_ns, {})
     try:  # the rig checks the scenario's faults before a recording is opened
         publisher = Publisher(sender, realtime=args.realtime, epoch_ns=epoch_ns)
         rig = Rig(setup.scenario, publisher, protocol=args.protocol, on_truth=truth.add)
         pipeline = open_pipeline(args, setup, channel="virtual", live=False)
     except BaseException:
-        sender.shutdown()
-        receiver_bus.shutdown()
+        for bus in buses:
+            bus.shutdown()
         raise
     signals = stop_on_signals if stop is None else _no_signals
     stop = threading.Event() if stop is None else stop
+    try:
+        with signals(stop):
+            if direct:
+                _hand_over(rig, sender, pipeline, stop)
+            else:
+                _over_bus(rig, publisher, receiver_bus, pipeline, stop)
+    finally:
+        try:
+            summary = pipeline.finish(setup.recording)
+        finally:
+            for bus in buses:
+                bus.shutdown()
+    force_n = truth.mean_force_n(pipeline.summary.force_windows, calibration.gate_windows)
+    slip = truth.mean_slip(pipeline.summary.slip_windows, calibration.gate_windows)
+    summary["truth"] = {
+        "tractive_force_kn_mean": round(force_n / 1e3, 4),
+        "slip_mean": round(slip, 5),
+        "frames_sent": publisher.frames_sent,
+        "stuck_events": sum(1 for _, kind, _ in rig.run.events if kind == "stuck"),
+    }
+    return summary
+
+
+def _hand_over(rig: Rig, bus: HandOverBus, pipeline: Pipeline, stop: threading.Event) -> None:
+    """Step the rig and hand the logger its frames every :data:`HAND_OVER_FRAMES`, in this thread."""
+    while not rig.done and not stop.is_set():
+        rig.step()
+        if len(bus) >= HAND_OVER_FRAMES:
+            pipeline.process(frames_from_messages(bus.take()))
+    rest = bus.take()
+    if rest:
+        pipeline.process(frames_from_messages(rest))
+
+
+def _over_bus(
+    rig: Rig, publisher: Publisher, bus: can.BusABC, pipeline: Pipeline, stop: threading.Event
+) -> None:
+    """The rig in a thread onto the virtual bus, the logger receiving in this one."""
     halt, sent = threading.Event(), {}  # halt: the logger has ended, so must the rig
     failure: list[BaseException] = []
 
@@ -81,29 +139,14 @@ def run_chain(args: argparse.Namespace, stop: threading.Event | None = None) -> 
 
     thread = threading.Thread(target=emulate, name="lgp30-rig", daemon=True)
     try:
-        with signals(stop):
-            thread.start()
-            log_bus(receiver_bus, pipeline, stop=stop, expected_frames=lambda: sent.get("frames"))
+        thread.start()
+        log_bus(bus, pipeline, stop=stop, expected_frames=lambda: sent.get("frames"))
     finally:
         halt.set()
         if thread.is_alive():
             thread.join()
-        try:
-            summary = pipeline.finish(setup.recording)
-        finally:
-            sender.shutdown()
-            receiver_bus.shutdown()
     if failure:
         raise failure[0]
-    force_n = truth.mean_force_n(pipeline.summary.force_windows, calibration.gate_windows)
-    slip = truth.mean_slip(pipeline.summary.slip_windows, calibration.gate_windows)
-    summary["truth"] = {
-        "tractive_force_kn_mean": round(force_n / 1e3, 4),
-        "slip_mean": round(slip, 5),
-        "frames_sent": publisher.frames_sent,
-        "stuck_events": sum(1 for _, kind, _ in rig.run.events if kind == "stuck"),
-    }
-    return summary
 
 
 @contextmanager
