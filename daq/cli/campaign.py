@@ -11,9 +11,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
+import threading
 import time
 from collections import Counter
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from daq.campaign.plan import MATRICES, Settings, plan
@@ -69,6 +73,7 @@ def _progress(total: int, initial: int):
 
 def run(args: argparse.Namespace) -> int:
     from daq.campaign import execute, store, table
+
     calibration = None if args.calibration is None else os.path.abspath(args.calibration)
     settings = Settings(args.distance, calibration, args.protocol)
     scenarios = args.scenarios or list(MATRICES[args.matrix or "papers"])
@@ -103,10 +108,11 @@ def run(args: argparse.Namespace) -> int:
             bar.set_postfix(failures=len(failures))
 
         try:
-            if args.dask:
-                execute.run_dask(todo, settings, record_dir, on_result, args.dask)
-            else:
-                execute.run_local(todo, settings, record_dir, on_result, workers)
+            with _sigterm_interrupts():
+                if args.dask:
+                    execute.run_dask(todo, settings, record_dir, on_result, args.dask)
+                else:
+                    execute.run_local(todo, settings, record_dir, on_result, workers)
         except KeyboardInterrupt:
             bar.write(
                 f"lgp30 campaign: {len(results)} of {len(tasks)} runs stored in {args.out}; "
@@ -141,9 +147,27 @@ def run(args: argparse.Namespace) -> int:
     return 1 if failures else 0
 
 
+@contextmanager
+def _sigterm_interrupts() -> Iterator[None]:
+    """SIGTERM ends the campaign as Ctrl-C does (the runs under way stopped, the stored ones kept)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def write_outputs(root: Path, rows: list[dict], comparisons: list[dict]) -> dict[str, str]:
     """The table as CSV and Parquet and the two figures (each through a temporary file); their paths."""
     from daq.campaign import figures, store, table
+
     files = {
         name: root / name
         for name in ("campaign.csv", "campaign.parquet", "force-deflation.png", "force-speed.png")

@@ -45,7 +45,8 @@ def test_a_campaign_run_has_the_summary_of_lgp30_run(tmp_path: Path) -> None:
     assert row["force_kn_mean"] == stored["summary"]["tractive_force_kn_mean"]
 
 
-def test_an_interrupted_campaign_resumes_with_the_rest(tmp_path: Path) -> None:
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_campaign_resumes_with_the_rest(tmp_path: Path, signum: int) -> None:
     out = tmp_path / "c"
     argv = ["campaign", "--scenarios", "26kn-15pct-12kmh", "--seeds", "5", "--workers", "1", *DISTANCE]
     child = subprocess.Popen(
@@ -60,7 +61,7 @@ def test_an_interrupted_campaign_resumes_with_the_rest(tmp_path: Path) -> None:
     while len(list(runs.glob("*.json"))) < 2:  # readiness: two runs stored
         assert child.poll() is None and time.monotonic() < deadline, child.communicate()
         time.sleep(0.02)
-    child.send_signal(signal.SIGINT)
+    child.send_signal(signum)
     _, err = child.communicate(timeout=60)
     assert child.returncode == 130, err
     assert "the same command resumes" in err and "Traceback" not in err
