@@ -86,7 +86,15 @@ def test_a_failed_run_is_reported_and_the_rest_is_tabled(tmp_path: Path) -> None
     )
     out = tmp_path / "c"
     done = lgp30(
-        "campaign", "--scenarios", "26kn-0pct-12kmh", str(broken), *DISTANCE, "--out", str(out), "--json"
+        "campaign",
+        "--scenarios",
+        "26kn-0pct-12kmh",
+        str(broken),
+        *DISTANCE,
+        "--out",
+        str(out),
+        "--record",
+        "--json",
     )
     assert done.returncode == 1
     result = json.loads(done.stdout)
@@ -97,6 +105,9 @@ def test_a_failed_run_is_reported_and_the_rest_is_tabled(tmp_path: Path) -> None
     assert pq.read_table(out / "campaign.parquet").to_pylist() == result["scenarios"]
     csv_lines = (out / "campaign.csv").read_text().splitlines()
     assert len(csv_lines) == 2 and csv_lines[1].startswith("26kn-0pct-12kmh,26.0,0.0,12.0,undrained,1,0,")
+    stored = json.loads((out / "runs" / "26kn-0pct-12kmh-seed2009.json").read_text())
+    recording = out / "recordings" / "26kn-0pct-12kmh-seed2009.mcap"
+    assert stored["summary"]["recording"] == str(recording.resolve()) and recording.stat().st_size > 0
     for png in ("force-deflation.png", "force-speed.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
