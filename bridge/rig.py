@@ -9,6 +9,7 @@ scenario are switched on and off at their times. Same scenario and seed: the sam
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 from functools import cache
@@ -68,7 +69,7 @@ class TruthWindows:
         end = ((self.epoch_ns + truth.t_ns) // self.period_ns + 1) * self.period_ns
         row = self.sums.setdefault(end, [0.0, 0.0, 0])
         row[_FORCE] += truth.tractive_force_n
-        row[_SLIP] += truth.slip if np.isfinite(truth.slip) else 0.0
+        row[_SLIP] += truth.slip if math.isfinite(truth.slip) else 0.0
         row[_STEPS] += 1
 
     def mean_force_n(self, window_ends: list[int], gate: int) -> float:
@@ -168,7 +169,7 @@ class Rig:
 
     def step(self) -> Truth:
         """One physics step: driver, plant, instruments, and the frames that are due."""
-        display = self.meter.display if self.meter.online and np.isfinite(self.meter.display) else None
+        display = self.meter.display if self.meter.online and math.isfinite(self.meter.display) else None
         throttle = self.run.driver.command(self.t_ns, display)
         truth = self.run.step(throttle)
         t = self.t_ns = truth.t_ns
