@@ -124,6 +124,16 @@ def _p3(r: dict) -> list[Row]:
         ),
         (
             "P3",
+            f"whole chain `lgp30 run --no-record` fast mode, {r['chain']['frames'] // 1000} k frames: "
+            "hand-over / `--via-bus`",
+            f"{r['chain']['hand_over_frames_per_s'] / 1e3:.1f} k / "
+            f"{r['chain']['via_bus_frames_per_s'] / 1e3:.1f} k frames/s wall: "
+            f"**{r['chain']['ratio']:.2f}x** ({r['chain']['ratio_cpu']:.2f}x CPU)",
+            ">= 200 k frames/s",
+            r["chain"]["hand_over_frames_per_s"] >= 200e3 and r["chain"]["same_frames"],
+        ),
+        (
+            "P3",
             "bounds of fast mode: `VirtualBus.send` alone; plant + driver alone",
             f"{b['send_us']:.1f} us a frame (at most {1e3 / b['send_us']:.0f} k frames/s); "
             f"{b['plant_step_us']:.1f} us a step (at most "

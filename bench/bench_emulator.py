@@ -9,6 +9,8 @@
 - fast mode: ``Rig.step()`` in a loop with a fast publisher, onto a virtual bus with a listener
   (as ``lgp30 run``) and onto a null bus (no bus cost), frames/s of each; and where the time of a
   step goes (cProfile, cumulative per part).
+- the whole chain: ``lgp30 run --no-record`` in-process, fast mode's direct hand-over of the
+  frames to the logger against ``--via-bus`` (the path before it), interleaved in the same run;
 - bounds of fast mode: python-can's ``VirtualBus.send`` alone per frame (a prepared message onto a
   bus with a listener), and the plant with its driver alone per physics step (no instruments, no
   frames); each caps the frames/s whatever the rest costs.
@@ -22,16 +24,19 @@ import argparse
 import cProfile
 import json
 import pstats
+import threading
 import time
+from collections.abc import Callable
 
 import can
 import numpy as np
 
-from bench.measure import timed
+from bench.measure import interleaved, timed
 from bridge.bus import open_bus
 from bridge.dbc import load_database
 from bridge.publisher import Publisher
 from bridge.rig import Rig
+from daq.cli import run as run_command
 from model.plant import FieldRun
 from model.scenario import load_scenario
 
@@ -177,6 +182,36 @@ def step_profile(steps: int) -> dict[str, float]:
     return shares
 
 
+def whole_chain(distance_m: float, repeats: int) -> dict:
+    """``lgp30 run --no-record`` in-process (rig, instruments, K3GN, logger, model): fast mode's direct
+    hand-over against ``--via-bus`` (python-can's virtual bus and a receive thread), in turns."""
+    parser = argparse.ArgumentParser()
+    run_command.add_arguments(parser)
+    frames = {}
+
+    def chain(*extra: str) -> Callable[[], None]:
+        args = parser.parse_args(["--distance", repr(distance_m), "--no-record", *extra])
+
+        def work() -> None:
+            frames[extra] = run_command.run_chain(args, stop=threading.Event())["frames_received"]
+
+        return work
+
+    works = {"hand_over": chain(), "via_bus": chain("--via-bus")}
+    for work in works.values():  # warm-up: imports and the model's set-up are not the chain's cost
+        work()
+    t = interleaved(works, repeats)
+    n = frames[()]
+    return {
+        "frames": n,
+        "same_frames": frames[()] == frames[("--via-bus",)],
+        **{f"{k}_frames_per_s": n / v.wall_s for k, v in t.items()},
+        **{f"{k}_frames_per_cpu_s": n / v.cpu_s for k, v in t.items()},
+        "ratio": t["via_bus"].wall_s / t["hand_over"].wall_s,
+        "ratio_cpu": t["via_bus"].cpu_s / t["hand_over"].cpu_s,
+    }
+
+
 def run(quick: bool = False) -> dict:
     """Jitter of a few real-time seconds; fast-mode rates (median of runs); the step profile."""
     steps = 5_000 if quick else 20_000
@@ -191,6 +226,7 @@ def run(quick: bool = False) -> dict:
         "frames_per_step": null["frames"] / steps,
         "bounds": bounds(50_000 if quick else 200_000, steps),
         "profile_share": step_profile(steps // 2),
+        "chain": whole_chain(20.0 if quick else 60.0, 3),
     }
 
 
