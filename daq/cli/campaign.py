@@ -19,9 +19,13 @@ from collections import Counter
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from daq.campaign.plan import MATRICES, Settings, plan
 from model.errors import ParameterError
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 # the runs, the statistics and the figures are imported by run(): ``lgp30 campaign --help`` stays light
 NAME = "campaign"
@@ -65,7 +69,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
 
-def _progress(total: int, initial: int):
+def _progress(total: int, initial: int) -> tqdm:
+    """The progress bar on stderr (runs done, ETA, failures); off where stderr is not a terminal."""
     from tqdm import tqdm
 
     return tqdm(total=total, initial=initial, unit="run", desc="campaign", file=sys.stderr, disable=None)
