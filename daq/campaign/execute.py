@@ -16,10 +16,18 @@ import threading
 import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 from daq.campaign.plan import Settings, Task
-from model.errors import ParameterError
+from model.errors import Lgp30Error, ParameterError
+
+
+class CampaignError(Lgp30Error):
+    """The campaign cannot go on (its stored runs are kept); exit status 1."""
+
+    exit_code = 1
+
 
 #: set in each local worker process by the pool's initializer: the campaign's stop flag
 _stop: threading.Event | None = None
@@ -64,9 +72,11 @@ def run_task(task: Task, settings: Settings, record_dir: Path | None) -> dict:
 
 
 def _init_worker(stop: threading.Event) -> None:
-    """In each worker: Ctrl-C is the parent's to handle; it sets ``stop``, which ends the runs."""
+    """In each worker: Ctrl-C is the parent's to handle; it sets ``stop``, which ends the runs.
+    SIGTERM ends a worker at once (the parent then reports a broken pool)."""
     global _stop
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _stop = stop
 
 
@@ -91,6 +101,12 @@ def run_local(
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:
                     on_result(future.result())
+        except BrokenProcessPool:
+            stop.set()
+            raise CampaignError(
+                "a worker process died (killed, or out of memory); the runs stored so far are kept "
+                "and the same command resumes"
+            ) from None
         except BaseException:
             stop.set()
             for future in pending:

@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
             bar.set_postfix(failures=len(failures))
 
         try:
-            with _sigterm_interrupts():
+            with _signals_interrupt():
                 if args.dask:
                     execute.run_dask(todo, settings, record_dir, on_result, args.dask)
                 else:
@@ -153,8 +153,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 @contextmanager
-def _sigterm_interrupts() -> Iterator[None]:
-    """SIGTERM ends the campaign as Ctrl-C does (the runs under way stopped, the stored ones kept)."""
+def _signals_interrupt() -> Iterator[None]:
+    """SIGINT and SIGTERM end the campaign as Ctrl-C does (the runs under way stopped, the stored
+    ones kept), even where the shell started it with SIGINT ignored (a background job)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -162,11 +163,12 @@ def _sigterm_interrupts() -> Iterator[None]:
     def interrupt(signum: int, frame: object) -> None:
         raise KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGTERM, interrupt)
+    previous = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def write_outputs(root: Path, rows: list[dict], comparisons: list[dict]) -> dict[str, str]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -140,3 +141,32 @@ def test_bad_input_is_one_line(tmp_path: Path, argv: list[str], message: str) ->
     assert done.returncode == 2
     (line,) = done.stderr.strip().splitlines()[-1:]
     assert line.startswith("lgp30 campaign: error:") and message in line
+
+
+def test_a_killed_worker_ends_the_campaign_on_one_line_and_it_resumes(tmp_path: Path) -> None:
+    out = tmp_path / "c"
+    argv = ["campaign", "--scenarios", "26kn-15pct-12kmh", "--seeds", "3", "--workers", "1", *DISTANCE]
+    child = subprocess.Popen(
+        [sys.executable, "-m", "daq", *argv, "--out", str(out)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    children = Path(f"/proc/{child.pid}/task/{child.pid}/children")
+    deadline = time.monotonic() + 120
+    while not (out / "runs").is_dir() or not children.read_text().split():  # readiness: the worker
+        assert child.poll() is None and time.monotonic() < deadline, child.communicate()
+        time.sleep(0.02)
+    worker = int(children.read_text().split()[0])
+    os.kill(worker, signal.SIGKILL)
+    _, err = child.communicate(timeout=60)
+    assert child.returncode == 1
+    assert err.strip().splitlines()[-1] == (
+        "lgp30 campaign: error: a worker process died (killed, or out of memory); "
+        "the runs stored so far are kept and the same command resumes"
+    )
+    assert "Traceback" not in err
+    again = lgp30(*argv, "--out", str(out), "--json")
+    assert again.returncode == 0, again.stderr
+    assert len(list((out / "runs").glob("*.json"))) == 3
