@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
-from typing import NoReturn
 
 from model.parameters import tyre
 from model.schema import Bound
@@ -25,13 +24,6 @@ CRITICAL_SINKAGE_M = Bound("m", gt=0.0, le=tyre().diameter_m, reason="within the
 REPLAY_RATE = Bound("", gt=0.0, le=1000.0, reason="playback speed; --max for no pacing")
 LOOPS = Bound("", ge=0, le=1_000_000, reason="0 plays forever")
 RECORDING_S = Bound("s", ge=0.0, le=1e7, reason="within a recording (115 days)")
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one line on stderr (exit status 2), like Lgp30Error."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def number(bound: Bound) -> Callable[[str], float]:
