@@ -8,6 +8,8 @@ from pathlib import Path
 
 import bridge.dbc
 from daq.cli._setup import RunSetup, comparison_for, recording_metadata, scenario_toml
+from daq.comparison import SiteSetup
+from daq.curves import surveyed_curve
 from daq.dashboard import dashboard_from_args, parse_rerun_option
 from daq.mcapio import Recorder
 from daq.pipeline import Pipeline, Sink
@@ -39,8 +41,12 @@ def open_sinks(
     *,
     channel: str,
     live: bool,
+    site: SiteSetup | None = None,
 ) -> list[Sink]:
-    """The recorder (unless ``record_path`` is None) and the dashboard ``--rerun`` asks for."""
+    """The recorder (unless ``record_path`` is None) and the dashboard ``--rerun`` asks for.
+
+    With ``site`` the dashboard shows the path progress and the model's surveyed traction-slip curve.
+    """
     sinks: list[Sink] = []
     if record_path is not None:
         record_path.parent.mkdir(parents=True, exist_ok=True)
@@ -57,7 +63,11 @@ def open_sinks(
     default_rrd = None if record_path is None else record_path.with_suffix(".rrd")
     mode, _ = parse_rerun_option(args.rerun, default_rrd)
     if mode != "off":  # no dashboard, no rerun import
-        sinks.append(DashboardSink(dashboard_from_args(args, default_rrd)))
+        path_length = None if site is None else site.path_length_m
+        dashboard = dashboard_from_args(args, default_rrd, path_length_m=path_length)
+        if site is not None:
+            dashboard.log_model_curve(*surveyed_curve(site))
+        sinks.append(DashboardSink(dashboard))
     return sinks
 
 
@@ -66,6 +76,12 @@ def open_pipeline(args: argparse.Namespace, setup: RunSetup, *, channel: str, li
     calibration, site and scenario) and the model comparison for the scenario's site."""
     metadata = recording_metadata(setup.calibration, setup.site, setup.scenario)
     sinks = open_sinks(
-        args, setup.record_path, metadata, scenario_toml(setup.scenario), channel=channel, live=live
+        args,
+        setup.record_path,
+        metadata,
+        scenario_toml(setup.scenario),
+        channel=channel,
+        live=live,
+        site=setup.site,
     )
     return Pipeline(setup.calibration, comparison_for(setup.site), sinks)

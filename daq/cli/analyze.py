@@ -6,26 +6,26 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
 from daq.analyze import NothingReadableError, analyze, frames_of, recorded_setup
 from daq.calibration import Calibration
 from daq.cli._setup import calibration_for, print_summary, recording_metadata, scenario_from_args, site_of
 from daq.cli._sinks import open_sinks
-from daq.comparison import ModelComparison, SiteSetup
+from daq.comparison import SiteSetup
+from daq.curves import surveyed_curve
 from daq.dashboard import add_rerun_arguments
 from daq.mcapio import RecordingReader
 from daq.records import WindowBatch
 from model.errors import ParameterError
-from model.parameters import limits, terrain_statistics
-from model.predict import traction_curve
+from model.parameters import limits
 
 NAME = "analyze"
 HELP = "analyse a recording (MCAP, ASC, BLF, candump .log) offline through the logger pipeline"
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
+def add_input_arguments(parser: argparse.ArgumentParser) -> None:
+    """The recording and, for a file without them, its site set-up and calibration (also ``view``'s)."""
     parser.add_argument(
         "file", type=Path, help="recording: our MCAP, any MCAP with can_msgs/msg/Frame, or a python-can log"
     )
@@ -40,6 +40,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--topic", action="append", default=None, help="raw /can/* topic to read (repeatable)"
     )
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_input_arguments(parser)
     parser.add_argument("--record", type=Path, default=None, metavar="OUT.mcap", help="write a derived MCAP")
     parser.add_argument("--plot", type=Path, default=None, metavar="OUT.png", help="write the run's figure")
     add_rerun_arguments(parser)
@@ -60,13 +64,6 @@ def _setup(args: argparse.Namespace, reader: RecordingReader | None) -> tuple[Ca
     return calibration, site
 
 
-def _model_curve(site: SiteSetup) -> tuple[np.ndarray, np.ndarray]:
-    """The model's F(i) on the mean terrain of the site's condition."""
-    slips = np.linspace(0.02, 0.8, 80)
-    contact = ModelComparison(site).contact
-    return slips, traction_curve(slips, terrain_statistics(site.condition).mean, contact)
-
-
 def run(args: argparse.Namespace) -> int:
     path: Path = args.file
     if not path.exists():
@@ -76,7 +73,13 @@ def run(args: argparse.Namespace) -> int:
     frames, reader = frames_of(path, topics=args.topic)
     calibration, site = _setup(args, reader)
     sinks = open_sinks(
-        args, args.record, recording_metadata(calibration, site, None), None, channel="analyze", live=False
+        args,
+        args.record,
+        recording_metadata(calibration, site, None),
+        None,
+        channel="analyze",
+        live=False,
+        site=site,
     )
     if sys.stderr.isatty():
         frames = tqdm(frames, desc=path.name, unit=" batches", file=sys.stderr)
@@ -108,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
         plot_run(
             WindowBatch.concat(result.windows),
             args.plot,
-            model_curve=_model_curve(site),
+            model_curve=surveyed_curve(site),
             limits=limits(),
             title=path.stem,
         )

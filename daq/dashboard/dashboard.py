@@ -17,6 +17,8 @@ import rerun as rr
 
 from daq.dashboard import layout
 from daq.dashboard.options import MODES
+from daq.dashboard.plane import Plane
+from daq.dashboard.readout import readout_markdown
 from daq.dashboard.viewer import DashboardError, WebViewerServer, spawn_viewer
 from daq.records import FAULT_BITS, VERDICTS, BusStatistics, WindowBatch
 from model import parameters
@@ -27,6 +29,7 @@ LEVELS = ("TRACE", "DEBUG", "INFO", "WARN", "ERROR", "CRITICAL")
 
 _VERDICT_LEVELS = {"mobile": "INFO", "at_risk": "WARN", "immobile": "ERROR", "unknown": "WARN"}
 _NO_STATE = -1
+_CURVE_COLORS = {"surveyed": layout.RED, "identified": layout.PURPLE}
 
 #: (t_ns, distance_mm) of the rows of a batch.
 _Times = tuple[np.ndarray, np.ndarray]
@@ -48,6 +51,8 @@ class Dashboard:
     grpc_port, web_port : ports of ``serve`` (0 = a free one); ``grpc_port`` is the viewer port of
         ``spawn``.
     limits : mobility limits drawn as lines; default the papers' (:func:`model.parameters.limits`).
+    window_s : length of the plots' trailing time window [s].
+    path_length_m : length of the test path [m], for the progress read-out (None: not shown).
     """
 
     def __init__(
@@ -61,7 +66,11 @@ class Dashboard:
         grpc_port: int = 9876,
         web_port: int = 9090,
         limits: parameters.Limits | None = None,
+        window_s: float = layout.DEFAULT_WINDOW_S,
+        path_length_m: float | None = None,
     ) -> None:
+        if not (np.isfinite(window_s) and window_s > 0):
+            raise ParameterError(f"--rerun-window: must be a number of seconds > 0, got {window_s!r}")
         if mode not in MODES:
             raise ParameterError(f"--rerun: unknown mode {mode!r} (expected one of {', '.join(MODES)})")
         if mode == "save" and not path:
@@ -75,10 +84,12 @@ class Dashboard:
         self._last_distance_mm = 0
         self._last_bus: tuple[int, np.ndarray] | None = None
         self._limit_lines = layout.limit_lines(limits or parameters.limits())
+        self._path_length_m = path_length_m
+        self._plane = Plane()
         if mode == "off":
             return
         rec = rr.RecordingStream(application_id)
-        blueprint = layout.blueprint()
+        blueprint = layout.blueprint(window_s)
         if mode == "save":
             try:
                 rec.save(self.path, default_blueprint=blueprint)
@@ -115,6 +126,44 @@ class Dashboard:
         faults = rr.StateConfiguration(values=[layout.FAULT_ACTIVE], colors=[layout.RED])
         for name in FAULT_BITS:
             rec.log(f"{layout.FAULTS}/{name}", faults, static=True)
+        rec.log(layout.FAULT_PERIODS, faults, static=True)
+        self._log_plane_frame(rec)
+        measured = rr.Points2D.from_fields(colors=layout.BLUE, radii=rr.Radius.ui_points(2.5))
+        rec.log(f"{layout.PLANE}/measured", measured, static=True)
+
+    def _log_plane_frame(self, rec: rr.RecordingStream) -> None:
+        grid = rr.LineStrips2D(self._plane.frame(), colors=(200, 200, 200), radii=rr.Radius.ui_points(0.5))
+        rec.log(f"{layout.PLANE}/axes", grid, static=True)
+        points, labels = self._plane.tick_labels()
+        ticks = rr.Points2D(points, labels=labels, show_labels=True, colors=(90, 90, 90), radii=0.1)
+        rec.log(f"{layout.PLANE}/ticks", ticks, static=True)
+
+    def log_model_curve(self, slip: np.ndarray, force_n: np.ndarray, *, which: str = "surveyed") -> None:
+        """Draw a model traction-slip curve on the plane: ``slip`` [-], ``force_n`` [N], 1-D.
+
+        :which: ``"surveyed"`` (the model on the site's surveyed terrain, red; it also sets the
+            plane's force scale) or ``"identified"`` (the model with parameters identified from the
+            run, purple).
+        """
+        slip, force = np.asarray(slip, dtype=float), np.asarray(force_n, dtype=float)
+        if slip.ndim != 1 or slip.shape != force.shape:
+            raise ParameterError(
+                "log_model_curve: slip and force_n must be 1-D of equal length, "
+                f"got shapes {slip.shape} and {force.shape}"
+            )
+        if which not in _CURVE_COLORS:
+            raise ParameterError(
+                f"log_model_curve: which must be one of {', '.join(_CURVE_COLORS)}, got {which!r}"
+            )
+        if self._rec is None:
+            return
+        if which == "surveyed":
+            self._plane = Plane.for_curve(force)
+            self._log_plane_frame(self._rec)
+        strip = rr.LineStrips2D(
+            [self._plane.positions(slip, force)], colors=_CURVE_COLORS[which], radii=rr.Radius.ui_points(1.5)
+        )
+        self._rec.log(f"{layout.PLANE}/model_{which}", strip, static=True)
 
     # -- windows ------------------------------------------------------------------------------
 
@@ -131,7 +180,7 @@ class Dashboard:
         distance_mm = self._distance_mm(np.asarray(batch.distance_m, dtype=float))
         indexes = _indexes(t_ns, distance_mm)
         for series in layout.WINDOW_SERIES:
-            values = np.asarray(getattr(batch, series.column), dtype=float)
+            values = np.asarray(getattr(batch, series.column), dtype=float) * series.scale
             keep = np.isfinite(values)
             if series.valid is not None:
                 keep &= np.asarray(getattr(batch, series.valid), dtype=bool)
@@ -141,9 +190,25 @@ class Dashboard:
                 line.entity, indexes, rr.Scalars.columns(scalars=np.full(len(batch), line.value))
             )
 
+        self._log_plane_points(rec, batch, indexes)
+        self._log_readout(rec, batch, _indexes(t_ns[-1:], distance_mm[-1:]))
         at = (t_ns, distance_mm)
         events = self._log_verdict(rec, batch, at) + self._log_checks(rec, batch, at)
         self._send_events(sorted(events + self._log_faults(rec, batch, at)))
+
+    def _log_plane_points(self, rec: rr.RecordingStream, batch: WindowBatch, indexes: list) -> None:
+        slip = np.asarray(batch.slip, dtype=float)
+        force = np.asarray(batch.tractive_force_n, dtype=float)
+        keep = np.asarray(batch.force_valid, bool) & np.asarray(batch.slip_valid, bool)
+        keep &= np.isfinite(slip) & np.isfinite(force)
+        columns = rr.Points2D.columns(positions=self._plane.positions(slip[keep], force[keep]))
+        rec.send_columns(f"{layout.PLANE}/measured", indexes, columns.partition(keep.astype(np.int32)))
+
+    def _log_readout(self, rec: rr.RecordingStream, batch: WindowBatch, indexes: list) -> None:
+        """The current values as one markdown document at ``indexes`` (the batch's last window)."""
+        text = readout_markdown(batch, self._path_length_m)
+        document = rr.TextDocument.columns(text=[text], media_type=["text/markdown"])
+        rec.send_columns(layout.READOUT, indexes, document)
 
     def _log_verdict(self, rec: rr.RecordingStream, batch: WindowBatch, at: _Times) -> list[_Event]:
         codes = np.asarray(batch.verdict, dtype=np.int64)
@@ -174,6 +239,8 @@ class Dashboard:
                     events.append(
                         (t, f"fault {name} {'active' if code else 'cleared'}", "WARN" if code else "INFO")
                     )
+        any_fault = (bits != 0).astype(np.int64)  # one lane next to the verdict: the fault periods
+        self._send_changes(rec, layout.FAULT_PERIODS, any_fault, ("", layout.FAULT_ACTIVE), at)
         return events
 
     def _distance_mm(self, distance_m: np.ndarray) -> np.ndarray:

@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 from typing import TYPE_CHECKING
 
 from model.errors import ParameterError
+
+#: default length of the dashboard plots' trailing time window [s]
+DEFAULT_WINDOW_S = 60.0
 
 if TYPE_CHECKING:
     from daq.dashboard.dashboard import Dashboard
@@ -28,6 +32,13 @@ def add_rerun_arguments(parser: argparse.ArgumentParser, *, default: str = "off"
         default=[default],
         metavar="MODE",
         help=f"Rerun: spawn (a viewer), save PATH (.rrd), serve (web viewer) or off (default {default})",
+    )
+    group.add_argument(
+        "--rerun-window",
+        type=float,
+        default=DEFAULT_WINDOW_S,
+        metavar="S",
+        help=f"length of the plots' trailing time window [s] (default {DEFAULT_WINDOW_S:g})",
     )
     group.add_argument(
         "--rerun-bind",
@@ -61,9 +72,22 @@ def dashboard_from_args(
     default_save_path: str | os.PathLike[str] | None = None,
     *,
     recording_name: str = "lgp30 run",
+    path_length_m: float | None = None,
 ) -> Dashboard:
-    """The :class:`Dashboard` the options of :func:`add_rerun_arguments` ask for."""
+    """The :class:`Dashboard` the options of :func:`add_rerun_arguments` ask for.
+
+    ``run --rerun save`` without a PATH writes ``default_save_path`` and says so on stderr.
+    """
     from daq.dashboard.dashboard import Dashboard  # rerun is imported only when a dashboard is built
 
     mode, path = parse_rerun_option(args.rerun, default_save_path)
-    return Dashboard(mode, path, recording_name=recording_name, bind=args.rerun_bind)
+    if mode == "save" and len(args.rerun) == 1:
+        print(f"rerun: dashboard saved to {path}", file=sys.stderr)
+    return Dashboard(
+        mode,
+        path,
+        recording_name=recording_name,
+        bind=args.rerun_bind,
+        window_s=args.rerun_window,
+        path_length_m=path_length_m,
+    )

@@ -88,11 +88,19 @@ def _free_port(address: str) -> int:
 class WebViewerServer:
     """A ``rerun --serve-web`` process: a gRPC proxy and a web viewer, both bound to ``bind``.
 
-    :bind: IP address to listen on; :grpc_port:, :web_port: TCP ports (0 = pick a free one).
-    ``grpc_url`` is where an SDK streams to, ``web_url`` what a browser opens.
+    :bind: IP address to listen on; :grpc_port:, :web_port: TCP ports (0 = pick a free one);
+    :files: recordings (.rrd) the server loads and serves. ``grpc_url`` is where an SDK streams
+    to, ``web_url`` what a browser opens.
     """
 
-    def __init__(self, bind: str = "127.0.0.1", *, grpc_port: int = 9876, web_port: int = 9090) -> None:
+    def __init__(
+        self,
+        bind: str = "127.0.0.1",
+        *,
+        grpc_port: int = 9876,
+        web_port: int = 9090,
+        files: tuple[str | os.PathLike[str], ...] = (),
+    ) -> None:
         address = _check_bind(bind)
         for name, port in (("grpc_port", grpc_port), ("web_port", web_port)):
             if not 0 <= port <= 65535:
@@ -109,6 +117,7 @@ class WebViewerServer:
         self._log = tempfile.TemporaryFile()  # noqa: SIM115 - the server's output, closed by close()
         command = [rerun_executable(), "--serve-web", "--bind", bind]
         command += ["--port", str(self.grpc_port), "--web-viewer-port", str(self.web_port)]
+        command += [os.fspath(f) for f in files]
         process = subprocess.Popen(
             command, stdin=subprocess.DEVNULL, stdout=self._log, stderr=subprocess.STDOUT
         )

@@ -100,8 +100,8 @@ def test_invalid_windows_are_gaps_not_zeros(recording) -> None:
     slip = column_named(tables["/slip"], "scalars")
     force = column_named(tables["/traction/measured"], "scalars")
     assert slip[3] == [] and force[3] == []
-    assert slip[2] == [pytest.approx(0.2)]
-    assert force[4] == [pytest.approx(9000.0)]
+    assert slip[2] == [pytest.approx(20.0)]  # % (the window's slip is 0.20)
+    assert force[4] == [pytest.approx(9.0)]  # kN (9000 N)
     assert sum(1 for row in force if row == []) == 1
 
 
