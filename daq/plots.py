@@ -18,7 +18,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from daq.records import WindowBatch
+from daq.records import FAULT_BITS, WindowBatch
 from model import parameters
 from model.errors import ParameterError
 
@@ -30,6 +30,13 @@ LIMIT = "#d62728"
 CAUTION = "#e69f00"
 THEORETICAL = "#ff7f0e"
 K3GN = "#7f7f7f"
+FAULT = "#d62728"
+
+#: Percentiles [%] of the valid slips that set the slip panel's limits (a start-up spike outside
+#: them is cut at the edge instead of crushing the scale).
+SLIP_PERCENTILES = (1.0, 99.0)
+#: Fault bits during which the K3GN display, fed by the radar, shows nothing meaningful.
+K3GN_BLIND = FAULT_BITS["radar_invalid"] | FAULT_BITS["k3gn_comms"]
 
 KN_PER_N = 1e-3
 PCT = 100.0
@@ -56,6 +63,48 @@ def _style(ax: Axes, title: str | None = None) -> None:
 def _legend(ax: Axes, *, loc: str, ncols: int = 1) -> None:
     """A frameless legend inside ``ax`` that the layout ignores (a wide one must not shrink the axes)."""
     ax.legend(frameon=False, loc=loc, fontsize=8, ncols=ncols).set_in_layout(False)
+
+
+def _name_line(ax: Axes, y: float, text: str, color: str, *, above: bool) -> None:
+    """Name a horizontal limit line at its right end, just above or below it."""
+    ax.text(
+        0.99,
+        y,
+        text,
+        transform=ax.get_yaxis_transform(),
+        ha="right",
+        va="bottom" if above else "top",
+        fontsize=7,
+        color=color,
+        gid="limit_label",
+    )
+
+
+def fault_spans(w: WindowBatch) -> list[tuple[float, float]]:
+    """(start, end) distances [m] of the runs of consecutive windows with any fault flag set."""
+    distance = np.asarray(w.distance_m, dtype=float)
+    active = np.asarray(w.faults, dtype=np.uint32) != 0
+    edges = np.diff(np.concatenate(([0], active.astype(np.int8), [0])))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return [(float(distance[a]), float(distance[b])) for a, b in zip(starts, stops, strict=True)]
+
+
+def _shade_faults(ax: Axes, spans: list[tuple[float, float]], *, label: bool = False) -> None:
+    """Shade the fault periods; ``label`` names them once in the legend."""
+    for k, (start, end) in enumerate(spans):
+        name = "fault period" if label and k == 0 else None
+        ax.axvspan(
+            start, max(end, start + 0.5), color=FAULT, alpha=0.12, linewidth=0, label=name, gid="fault"
+        )
+
+
+def robust_slip_limits(slip: np.ndarray, critical: float) -> tuple[float, float]:
+    """Slip panel limits [%]: the 1st-99th percentile of the valid slips [-], widened to hold 0 and
+    the critical slip, with a 5-point margin."""
+    pct = np.asarray(slip, dtype=float) * PCT
+    pct = pct[np.isfinite(pct)]
+    low, high = np.percentile(pct, SLIP_PERCENTILES) if pct.size else (0.0, critical * PCT)
+    return min(float(low), 0.0) - 5.0, max(float(high), critical * PCT) + 5.0
 
 
 def _force_over_distance(ax: Axes, w: WindowBatch) -> None:
@@ -113,11 +162,12 @@ def _slip_and_sinkage(top: Axes, bottom: Axes, w: WindowBatch, limits: parameter
         distance, _masked(w.slip, w.slip_valid) * PCT, color=SLIP, linewidth=1.0, label="slip", gid="slip"
     )
     critical = limits.critical_slip * PCT
-    top.axhline(critical, color=LIMIT, linewidth=1.0, linestyle=":", label=f"critical slip {critical:g} %")
+    top.axhline(critical, color=LIMIT, linewidth=1.0, linestyle=":")
+    _name_line(top, critical, f"critical slip {critical:g} %", LIMIT, above=False)
+    top.set_ylim(*robust_slip_limits(_masked(w.slip, w.slip_valid), limits.critical_slip))
     top.set_ylabel("slip $i$ [%]")
     top.tick_params(labelbottom=False)
     _style(top, "(c) Slip and predicted sinkage against their limits")
-    _legend(top, loc="upper left", ncols=2)
 
     bottom.plot(
         distance,
@@ -128,18 +178,18 @@ def _slip_and_sinkage(top: Axes, bottom: Axes, w: WindowBatch, limits: parameter
         gid="sinkage",
     )
     critical = " / ".join(f"{z:.2f}" for z in limits.critical_sinkage_m)
-    for k, z in enumerate(limits.critical_sinkage_m):
-        label = f"critical sinkage {critical} m" if k == 0 else None
-        bottom.axhline(z, color=CAUTION, linewidth=0.9, linestyle="--", label=label)
+    for z in limits.critical_sinkage_m:
+        bottom.axhline(z, color=CAUTION, linewidth=0.9, linestyle="--")
     clearance = limits.ground_clearance_m
-    bottom.axhline(
-        clearance, color=LIMIT, linewidth=0.9, linestyle="--", label=f"ground clearance {clearance:.2f} m"
-    )
+    bottom.axhline(clearance, color=LIMIT, linewidth=0.9, linestyle="--")
+    # the limits are named on their lines, inside the panel (a legend here ran into the next panel)
+    _name_line(bottom, min(limits.critical_sinkage_m), f"critical sinkage {critical} m", CAUTION, above=False)
+    _name_line(bottom, clearance, f"ground clearance {clearance:.2f} m", LIMIT, above=True)
     bottom.set_ylim(0.0, clearance * 1.4)
     bottom.set_xlabel("travel distance [m]")
     bottom.set_ylabel("sinkage $z$ [m]")
     _style(bottom)
-    _legend(bottom, loc="upper left", ncols=3)
+    _legend(bottom, loc="upper left")
 
 
 def _speeds(ax: Axes, w: WindowBatch) -> None:
@@ -160,13 +210,14 @@ def _speeds(ax: Axes, w: WindowBatch) -> None:
         label="theoretical (wheel pickup)",
         gid="v_theoretical",
     )
+    blind = (np.asarray(w.faults, dtype=np.uint32) & K3GN_BLIND) != 0
     ax.plot(
         distance,
-        _masked(w.k3gn_display) * KMH_PER_MPS,
+        _masked(w.k3gn_display, ~blind) * KMH_PER_MPS,
         color=K3GN,
         linewidth=0.8,
         linestyle="--",
-        label="K3GN display",
+        label="K3GN display (gaps: radar dropout or K3GN off line)" if blind.any() else "K3GN display",
         gid="k3gn",
     )
     ax.set_xlabel("travel distance [m]")
@@ -183,10 +234,14 @@ def run_figure(
     limits: parameters.Limits | None = None,
     title: str = "LGP-30 traction run",
     size_in: tuple[float, float] = (12.0, 8.0),
+    verdicts: dict[str, str] | None = None,
 ) -> Figure:
     """The 2x2 figure of a run (see the module docstring); not drawn until saved.
 
+    Fault periods (windows with any fault flag) are shaded in the panels along the path.
+
     :model_curve: (slip [-], tractive force [N]) of the model's traction-slip curve, or None;
+    :verdicts: mobility verdicts to show under the title, e.g. ``{"model": "at_risk"}``;
     :limits: mobility limits, default the papers' (:func:`model.parameters.limits`);
     :size_in: figure width and height [in].
     """
@@ -209,8 +264,17 @@ def run_figure(
     _traction_slip(fig.add_subplot(grid[0, 1]), windows, model_curve, limits.critical_slip)
     along = grid[1, 0].subgridspec(2, 1, hspace=0.05)
     slip = fig.add_subplot(along[0], sharex=force)
-    _slip_and_sinkage(slip, fig.add_subplot(along[1], sharex=force), windows, limits)
-    _speeds(fig.add_subplot(grid[1, 1], sharex=force), windows)
+    sinkage = fig.add_subplot(along[1], sharex=force)
+    _slip_and_sinkage(slip, sinkage, windows, limits)
+    speeds = fig.add_subplot(grid[1, 1], sharex=force)
+    _speeds(speeds, windows)
+    spans = fault_spans(windows)
+    for ax in (force, slip, sinkage, speeds):
+        _shade_faults(ax, spans, label=ax is speeds)
+    if spans:
+        _legend(speeds, loc="best")
+    if verdicts:
+        title += "\n" + ", ".join(f"{k} verdict: {v}" for k, v in verdicts.items())
     fig.suptitle(title, fontsize=13, fontweight="bold")
     fig.supxlabel(_summary(windows), fontsize=9, color="0.35")
     return fig
@@ -243,9 +307,12 @@ def plot_run(
     title: str = "LGP-30 traction run",
     size_in: tuple[float, float] = (12.0, 8.0),
     dpi: int = 150,
+    verdicts: dict[str, str] | None = None,
 ) -> Path:
     """Write the run's figure to ``out_png`` (``size_in * dpi`` pixels); returns its path."""
-    fig = run_figure(windows, model_curve=model_curve, limits=limits, title=title, size_in=size_in)
+    fig = run_figure(
+        windows, model_curve=model_curve, limits=limits, title=title, size_in=size_in, verdicts=verdicts
+    )
     path = Path(out_png)
     fig.savefig(path, dpi=dpi, format="png")
     return path

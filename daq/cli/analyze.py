@@ -72,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"{path}: is a directory, not a recording")
     frames, reader = frames_of(path, topics=args.topic)
     calibration, site = _setup(args, reader)
+    scenario = reader.metadata.get("scenario", {}).get("name") if reader is not None else None
     sinks = open_sinks(
         args,
         args.record,
@@ -108,12 +109,14 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None and result.windows:
         from daq.plots import plot_run
 
-        plot_run(
+        written = plot_run(
             WindowBatch.concat(result.windows),
             args.plot,
             model_curve=surveyed_curve(site),
             limits=limits(),
-            title=path.stem,
+            title=f"{scenario} ({path.name})" if scenario else path.name,
+            verdicts={"model": result.summary["verdict"]},
         )
+        print(f"lgp30 analyze: figure written to {written}", file=sys.stderr)
     print_summary(result.summary, args.json)
     return 0

@@ -76,3 +76,29 @@ def test_empty_run_and_bad_model_curve_are_refused(make_windows) -> None:
         run_figure(make_windows(0), title="t")
     with pytest.raises(ParameterError, match="model_curve"):
         run_figure(make_windows(5), model_curve=(np.zeros(3), np.zeros(4)), title="t")
+
+
+def test_slip_scale_is_not_crushed_by_a_start_up_spike(make_windows) -> None:
+    windows = make_windows(200)
+    windows.slip[0] = -0.47  # the start-up spike of a real run
+    fig = run_figure(windows, title="t")
+    (slip_axes,) = [ax for ax in fig.axes if ax.get_ylabel().startswith("slip")]
+    low, high = slip_axes.get_ylim()
+    assert low == pytest.approx(-5.0) and high == pytest.approx(45.0)  # 0..critical 40 %, 5-point margin
+
+
+def test_fault_periods_are_shaded_and_the_k3gn_is_a_gap_during_a_radar_dropout(make_windows) -> None:
+    windows = make_windows(20, faults={5: "radar_invalid", 6: "radar_invalid", 12: "frames_lost"})
+    fig = run_figure(windows, title="t")
+    k3gn = line(fig, "k3gn").get_ydata()
+    assert np.isnan(k3gn[[5, 6]]).all() and np.isfinite(np.delete(k3gn, [5, 6])).all()
+    spans = [p for ax in fig.axes for p in ax.patches if p.get_gid() == "fault"]
+    assert len(spans) == 2 * 4  # two fault periods in each of the four panels along the path
+    assert "fault period" in [
+        t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().texts
+    ]
+
+
+def test_title_carries_the_verdicts(make_windows) -> None:
+    fig = run_figure(make_windows(5), title="26kn-15pct-12kmh", verdicts={"model": "at_risk"})
+    assert fig.get_suptitle() == "26kn-15pct-12kmh\nmodel verdict: at_risk"
