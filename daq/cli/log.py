@@ -13,7 +13,7 @@ import threading
 
 import can
 
-from bridge.bus import bus_error
+from bridge.bus import DEFAULT_VIRTUAL_CHANNEL, bus_error
 from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.cli._setup import (
     RunSetup,
@@ -59,7 +59,13 @@ def run(args: argparse.Namespace) -> int:
     setup = RunSetup.from_args(args, record_prefix="log-")
     bus = _open(args)
     interface = _interface(args)
-    channel = str(args.channel or interface)
+    channel = str(args.channel or (DEFAULT_VIRTUAL_CHANNEL if interface == "virtual" else interface))
+    if interface == "virtual":
+        _event(
+            "warning: python-can's virtual bus is in-process: frames sent by another process "
+            "(lgp30 emulate, lgp30 replay) never arrive here. Use SocketCAN (-i socketcan -c vcan0) "
+            "for two processes, or lgp30 run for rig and logger in one"
+        )
     stop = threading.Event()
     try:
         with stop_on_signals(stop):  # from here a SIGINT/SIGTERM stops cleanly, even during set-up

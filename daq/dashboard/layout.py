@@ -196,8 +196,14 @@ def blueprint(window_s: float = DEFAULT_WINDOW_S) -> rrb.Blueprint:
             time_ranges=data_range,
         )
 
-    lanes = rrb.StateTimelineView(
-        origin=VERDICT, name="Mobility verdict, its checks and the fault periods", time_view=time_axis
+    lanes = rrb.Horizontal(
+        rrb.StateTimelineView(
+            origin=VERDICT,
+            contents=["$origin", FAULT_PERIODS],
+            name="Mobility verdict (top) and fault periods",
+            time_view=time_axis,
+        ),
+        rrb.StateTimelineView(origin=CHECKS, name="Mobility checks", time_view=time_axis),
     )
     plane = rrb.Spatial2DView(
         origin=PLANE,
