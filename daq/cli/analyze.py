@@ -115,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
             model_curve=surveyed_curve(site),
             limits=limits(),
             title=f"{scenario} ({path.name})" if scenario else path.name,
-            verdicts={"model": result.summary["verdict"]},
+            verdicts={k: result.summary["mobility"][k] for k in ("measured", "model")},
         )
         print(f"lgp30 analyze: figure written to {written}", file=sys.stderr)
     print_summary(result.summary, args.json)

@@ -120,6 +120,7 @@ class Dashboard:
         rec.log(layout.BUS_LOAD, rr.SeriesLines(names="bus load [-]", colors=layout.BLUE), static=True)
         verdicts = rr.StateConfiguration(values=VERDICTS, colors=[layout.VERDICT_COLORS[v] for v in VERDICTS])
         rec.log(layout.VERDICT, verdicts, static=True)
+        rec.log(layout.MEASURED_VERDICT, verdicts, static=True)
         checks = rr.StateConfiguration(values=layout.CHECK_STATES, colors=[layout.GREEN, layout.RED])
         for name in layout.CHECK_COLUMNS:
             rec.log(f"{layout.CHECKS}/{name}", checks, static=True)
@@ -211,10 +212,17 @@ class Dashboard:
         rec.send_columns(layout.READOUT, indexes, document)
 
     def _log_verdict(self, rec: rr.RecordingStream, batch: WindowBatch, at: _Times) -> list[_Event]:
-        codes = np.asarray(batch.verdict, dtype=np.int64)
-        codes = np.where((codes >= 0) & (codes < len(VERDICTS)), codes, VERDICTS.index("unknown"))
-        changes = self._send_changes(rec, layout.VERDICT, codes, VERDICTS, at)
-        return [(t, f"verdict: {VERDICTS[code]}", _VERDICT_LEVELS[VERDICTS[code]]) for t, _, code in changes]
+        """The model's and the measured verdict lanes, with an event per change."""
+        events = []
+        for entity, column, prefix in (
+            (layout.VERDICT, batch.verdict, "verdict"),
+            (layout.MEASURED_VERDICT, batch.measured_verdict, "measured verdict"),
+        ):
+            codes = np.asarray(column, dtype=np.int64)
+            codes = np.where((codes >= 0) & (codes < len(VERDICTS)), codes, VERDICTS.index("unknown"))
+            changes = self._send_changes(rec, entity, codes, VERDICTS, at)
+            events += [(t, f"{prefix}: {VERDICTS[c]}", _VERDICT_LEVELS[VERDICTS[c]]) for t, _, c in changes]
+        return events
 
     def _log_checks(self, rec: rr.RecordingStream, batch: WindowBatch, at: _Times) -> list[_Event]:
         events = []

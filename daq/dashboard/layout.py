@@ -28,6 +28,8 @@ SLIP = "/slip"
 SINKAGE = "/sinkage"
 PRESSURE = "/pressure"
 VERDICT = "/verdict"
+#: The verdict from the measurement alone (:attr:`daq.records.WindowBatch.measured_verdict`).
+MEASURED_VERDICT = "/verdict/measured"
 CHECKS = "/verdict/checks"
 FAULTS = "/faults"
 #: One lane among the verdict's: 'active' while any fault flag is set (which one: the faults tab).
@@ -199,8 +201,8 @@ def blueprint(window_s: float = DEFAULT_WINDOW_S) -> rrb.Blueprint:
     lanes = rrb.Horizontal(
         rrb.StateTimelineView(
             origin=VERDICT,
-            contents=["$origin", FAULT_PERIODS],
-            name="Mobility verdict (top) and fault periods",
+            contents=["$origin", MEASURED_VERDICT, FAULT_PERIODS],
+            name="Mobility: model verdict (top), measured verdict, fault periods",
             time_view=time_axis,
         ),
         rrb.StateTimelineView(origin=CHECKS, name="Mobility checks", time_view=time_axis),

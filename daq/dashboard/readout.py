@@ -34,7 +34,7 @@ def verdict_name(codes: np.ndarray) -> str:
 
 
 def readout_markdown(batch: WindowBatch, path_length_m: float | None) -> str:
-    """Distance and path progress, speed, slip, measured and model force, the mobility verdict."""
+    """Distance and path progress, speed, slip, measured and model force, measured and model mobility."""
     distance = latest(batch.distance_m)
     progress = ""
     if distance is not None and path_length_m:
@@ -55,6 +55,7 @@ def readout_markdown(batch: WindowBatch, path_length_m: float | None) -> str:
         "",
         "| mobility | |",
         "|---|---|",
+        f"| measured | **{verdict_name(batch.measured_verdict)}** |",
         f"| model | **{verdict_name(batch.verdict)}** |",
     ]
     return "\n".join(lines) + "\n"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -9,9 +10,10 @@ import pytest
 import rerun as rr
 
 from daq.dashboard import Dashboard
-from daq.dashboard.layout import FAULT_PERIODS, PLANE, READOUT, blueprint
+from daq.dashboard.layout import FAULT_PERIODS, MEASURED_VERDICT, PLANE, READOUT, blueprint
 from daq.dashboard.plane import HEIGHT, WIDTH, Plane
 from daq.dashboard.readout import NO_VALUE, readout_markdown
+from daq.records import VERDICTS
 from model.errors import ParameterError
 
 from .test_save import column_named, read_recording
@@ -93,3 +95,17 @@ def test_time_plots_trail_the_cursor_by_the_window(tmp_path: Path) -> None:
             assert boundary.type_codes.to_pylist() == [cursor_relative] * len(bounds), field
             assert boundary.to_pylist() == [value] * len(bounds), field
     assert all(link == [1] for link in links), links  # LinkAxis.Independent
+
+
+def test_measured_and_model_verdicts_each_have_a_lane_and_a_readout(tmp_path: Path, make_windows) -> None:
+    batch = make_windows(6, verdicts=["mobile"] * 3 + ["at_risk"] * 3)
+    measured = np.asarray([VERDICTS.index("mobile")] * 5 + [VERDICTS.index("immobile")], dtype=np.uint8)
+    batch = dataclasses.replace(batch, measured_verdict=measured)
+    text = readout_markdown(batch, None)
+    assert "| measured | **immobile** |" in text and "| model | **at_risk** |" in text
+    path = tmp_path / "run.rrd"
+    with Dashboard("save", path) as dashboard:
+        dashboard.log_windows(batch)
+    tables = read_recording(path)
+    assert column_named(tables[MEASURED_VERDICT], "state") == [["mobile"], ["immobile"]]
+    assert column_named(tables["/verdict"], "state") == [["mobile"], ["at_risk"]]
