@@ -6,8 +6,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from tqdm import tqdm
-
 from daq.analyze import NothingReadableError, analyze, frames_of, recorded_setup
 from daq.calibration import Calibration
 from daq.cli._setup import calibration_for, print_summary, recording_metadata, scenario_from_args, site_of
@@ -16,6 +14,7 @@ from daq.comparison import SiteSetup
 from daq.curves import surveyed_curve
 from daq.dashboard import add_rerun_arguments
 from daq.mcapio import RecordingReader
+from daq.progress import counted, recorded_frames
 from daq.records import WindowBatch
 from model.errors import ParameterError
 from model.parameters import limits
@@ -83,7 +82,8 @@ def run(args: argparse.Namespace) -> int:
         site=site,
     )
     if sys.stderr.isatty():
-        frames = tqdm(frames, desc=path.name, unit=" batches", file=sys.stderr)
+        total = None if reader is None else recorded_frames(path, args.topic)
+        frames = counted(frames, total, path.name)
     result = analyze(
         frames, calibration, site, sinks=sinks, recording=str(path), keep_windows=args.plot is not None
     )

@@ -14,6 +14,7 @@ from tqdm import tqdm
 
 from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.live import stop_on_signals
+from daq.progress import recorded_frames
 from daq.replay import check_options, open_frames, parse_id_filter, replay
 from daq.replay.stats import ReplayStats
 from model.errors import Lgp30Error, ParameterError
@@ -79,7 +80,8 @@ def run(args: argparse.Namespace) -> int:
     check_options(**timing)
     id_filters = [parse_id_filter(text) for text in args.filter]
     mapping = dict(_mapping(item) for item in args.map)
-    source = open_frames(args.file, list(dict.fromkeys([*args.topic, *mapping])) or None)
+    topics = list(dict.fromkeys([*args.topic, *mapping])) or None
+    source = open_frames(args.file, topics)
     stop = threading.Event()
     show = not args.no_progress and sys.stderr.isatty()
     with ExitStack() as stack:
@@ -93,7 +95,16 @@ def run(args: argparse.Namespace) -> int:
             for channel in dict.fromkeys(mapping.values())
         }
         stack.enter_context(stop_on_signals(stop))
-        bar = stack.enter_context(tqdm(unit=" frames", file=sys.stderr, disable=not show, leave=False))
+        bar = stack.enter_context(
+            tqdm(
+                total=_total(args.file, topics, timing, id_filters) if show else None,
+                unit=" frames",
+                unit_scale=True,
+                file=sys.stderr,
+                disable=not show,
+                leave=False,
+            )
+        )
         stats = replay(
             source,
             default_bus,
@@ -113,6 +124,15 @@ def run(args: argparse.Namespace) -> int:
     if stats.sent == 0 and not stats.interrupted:
         raise NothingSentError(f"no frame of {source.name} was sent ({stats.skipped} read and skipped)")
     return 0
+
+
+def _total(path: str, topics: list[str] | None, timing: dict, id_filters: list) -> int | None:
+    """Frames the replay will send, for the bar's percentage and ETA: the MCAP summary's count times
+    the passes; None (a bare count) for a log, an endless --loop, or a --start/--end/--filter cut."""
+    if timing["loops"] == 0 or timing["start_s"] or timing["end_s"] is not None or id_filters:
+        return None
+    frames = recorded_frames(path, topics)
+    return None if frames is None else frames * timing["loops"]
 
 
 def _number(text: str, name: str, kind: Callable[[str], Any]) -> Any:
