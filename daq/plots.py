@@ -18,7 +18,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from daq.records import FAULT_BITS, WindowBatch
+from daq.records import K3GN_BLIND, WindowBatch
 from model import parameters
 from model.errors import ParameterError
 
@@ -35,8 +35,6 @@ FAULT = "#d62728"
 #: Percentiles [%] of the valid slips that set the slip panel's limits (a start-up spike outside
 #: them is cut at the edge instead of crushing the scale).
 SLIP_PERCENTILES = (1.0, 99.0)
-#: Fault bits during which the K3GN display, fed by the radar, shows nothing meaningful.
-K3GN_BLIND = FAULT_BITS["radar_invalid"] | FAULT_BITS["k3gn_comms"]
 
 KN_PER_N = 1e-3
 PCT = 100.0

@@ -13,7 +13,7 @@ import numpy as np
 
 from bridge.frames import BusStatistics, FrameBatch
 
-__all__ = ["FAULT_BITS", "VERDICTS", "BusStatistics", "FrameBatch", "WindowBatch"]
+__all__ = ["FAULT_BITS", "K3GN_BLIND", "VERDICTS", "BusStatistics", "FrameBatch", "WindowBatch"]
 
 
 #: Verdict codes of :attr:`WindowBatch.verdict` and :attr:`WindowBatch.measured_verdict`.
@@ -92,3 +92,6 @@ FAULT_BITS = {
     "error_frames": 1 << 7,
     "stale_input": 1 << 8,
 }
+
+#: Fault bits during which the K3GN display, fed by the radar, shows nothing meaningful (it reads 0).
+K3GN_BLIND = FAULT_BITS["radar_invalid"] | FAULT_BITS["k3gn_comms"]

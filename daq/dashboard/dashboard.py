@@ -20,7 +20,7 @@ from daq.dashboard.options import MODES
 from daq.dashboard.plane import Plane
 from daq.dashboard.readout import readout_markdown
 from daq.dashboard.viewer import DashboardError, WebViewerServer, spawn_viewer
-from daq.records import FAULT_BITS, VERDICTS, BusStatistics, WindowBatch
+from daq.records import FAULT_BITS, K3GN_BLIND, VERDICTS, BusStatistics, WindowBatch
 from model import parameters
 from model.errors import ParameterError
 
@@ -185,6 +185,8 @@ class Dashboard:
             keep = np.isfinite(values)
             if series.valid is not None:
                 keep &= np.asarray(getattr(batch, series.valid), dtype=bool)
+            if series.column == "k3gn_display":  # a gap, not 0, while the radar or the meter is out
+                keep &= (np.asarray(batch.faults, dtype=np.uint32) & K3GN_BLIND) == 0
             _send_scalars(rec, series.entity, indexes, values, keep)
         for line in self._limit_lines:
             rec.send_columns(

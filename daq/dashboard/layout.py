@@ -202,7 +202,7 @@ def blueprint(window_s: float = DEFAULT_WINDOW_S) -> rrb.Blueprint:
         rrb.StateTimelineView(
             origin=VERDICT,
             contents=["$origin", MEASURED_VERDICT, FAULT_PERIODS],
-            name="Mobility: model verdict (top), measured verdict, fault periods",
+            name="Mobility: model and measured verdicts, fault periods",
             time_view=time_axis,
         ),
         rrb.StateTimelineView(origin=CHECKS, name="Mobility checks", time_view=time_axis),

@@ -109,3 +109,11 @@ def test_measured_and_model_verdicts_each_have_a_lane_and_a_readout(tmp_path: Pa
     tables = read_recording(path)
     assert column_named(tables[MEASURED_VERDICT], "state") == [["mobile"], ["immobile"]]
     assert column_named(tables["/verdict"], "state") == [["mobile"], ["at_risk"]]
+
+
+def test_k3gn_is_a_gap_while_the_radar_is_out(tmp_path: Path, make_windows) -> None:
+    path = tmp_path / "run.rrd"
+    with Dashboard("save", path) as dashboard:
+        dashboard.log_windows(make_windows(8, faults={5: "radar_invalid", 6: "k3gn_comms"}))
+    k3gn = column_named(read_recording(path)["/vehicle/speed/k3gn"], "scalars")
+    assert k3gn[5] == [] and k3gn[6] == [] and k3gn[4] == [pytest.approx(9.6)]  # km/h
