@@ -110,6 +110,16 @@ class SummaryAccumulator:
         }
 
 
+def path_progress(distance_m: float | None, path_length_m: float) -> float | None:
+    """The logger's distance as a fraction of the path (the radar count has no sign: a driver who
+    reverses adds to it)."""
+    return None if distance_m is None else round(distance_m / path_length_m, 4)
+
+
+def _pct(fraction: float | None) -> str:
+    return "n/a" if fraction is None else f"{100 * fraction:.1f} %"
+
+
 def _round(x: float, digits: int) -> float | None:
     return None if not math.isfinite(x) else round(x, digits)
 
@@ -153,6 +163,8 @@ def format_table(summary: dict) -> str:
     rows = [
         ("distance", fmt(summary["distance_m"], " m")),
         ("duration", fmt(summary["duration_s"], " s")),
+        *([("stopped", str(summary["stop_reason"]))] if "stop_reason" in summary else []),
+        *([("path progress", _pct(summary["path_progress"]))] if "path_progress" in summary else []),
         ("frames received", fmt(summary["frames_received"])),
         ("frames lost", fmt(summary["frames_lost"])),
         ("frames rejected", fmt(summary["frames_rejected"])),
@@ -173,5 +185,7 @@ def format_table(summary: dict) -> str:
         rows.append(("truth: mean tractive force", fmt(truth["tractive_force_kn_mean"], " kN")))
         slip = truth["slip_mean"]
         rows.append(("truth: mean slip", fmt(None if slip is None else round(100 * slip, 2), " %")))
+        if "path_progress" in truth:
+            rows.append(("truth: path progress", _pct(truth["path_progress"])))
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)

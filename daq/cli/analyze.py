@@ -16,6 +16,7 @@ from daq.dashboard import add_rerun_arguments
 from daq.mcapio import RecordingReader
 from daq.progress import counted, recorded_frames
 from daq.records import WindowBatch
+from daq.summary import path_progress
 from model.errors import ParameterError
 from model.parameters import limits
 
@@ -87,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
     result = analyze(
         frames, calibration, site, sinks=sinks, recording=str(path), keep_windows=args.plot is not None
     )
+    result.summary["path_progress"] = path_progress(result.summary["distance_m"], site.path_length_m)
     if reader is not None:
         report = reader.report
         if not report.complete:

@@ -31,7 +31,7 @@ def test_analyze_reproduces_the_live_summary(mcap, capsys):
     assert main(["analyze", str(mcap), "--json"]) == 0
     offline = json.loads(capsys.readouterr().out)
     for key, value in live.items():
-        if key not in ("truth", "recording"):
+        if key not in ("truth", "recording", "stop_reason"):  # why the live run stopped: not in the frames
             assert offline[key] == value, key
     assert offline["damage"]["complete"]
     truth = live["truth"]
