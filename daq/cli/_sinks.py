@@ -14,6 +14,7 @@ from daq.dashboard import dashboard_from_args, parse_rerun_option
 from daq.mcapio import Recorder
 from daq.pipeline import Pipeline, Sink
 from daq.sinks import DashboardSink, RecorderSink
+from daq.status import StatusSink
 
 DBC_FILE = Path(bridge.dbc.__file__).with_name(bridge.dbc.DBC_RESOURCE)
 
@@ -71,9 +72,12 @@ def open_sinks(
     return sinks
 
 
-def open_pipeline(args: argparse.Namespace, setup: RunSetup, *, channel: str, live: bool) -> Pipeline:
+def open_pipeline(
+    args: argparse.Namespace, setup: RunSetup, *, channel: str, live: bool, status: bool = False
+) -> Pipeline:
     """The logger of ``run`` and ``log``: the sinks of :func:`open_sinks` (the recording with the
-    calibration, site and scenario) and the model comparison for the scenario's site."""
+    calibration, site and scenario), a terminal status line if ``status``, and the model
+    comparison for the scenario's site."""
     metadata = recording_metadata(setup.calibration, setup.site, setup.scenario)
     sinks = open_sinks(
         args,
@@ -84,4 +88,6 @@ def open_pipeline(args: argparse.Namespace, setup: RunSetup, *, channel: str, li
         live=live,
         site=setup.site,
     )
+    if status:
+        sinks.append(StatusSink())
     return Pipeline(setup.calibration, comparison_for(setup.site), sinks)

@@ -19,7 +19,9 @@ from bridge.rig import Rig
 from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.cli._setup import add_pace_arguments, add_scenario_arguments, scenario_from_args
 from daq.live import stop_on_signals
+from daq.status import StatusLine, status_wanted
 from model.errors import ParameterError
+from model.plant import Truth
 from sensors.k3gn import load_config
 from sensors.k3gn.server import PtyPort, SerialServer
 
@@ -85,9 +87,14 @@ def run(args: argparse.Namespace) -> int:
         rig = Rig(scenario, publisher, protocol=args.protocol, serve_gateway=not args.k3gn_pty)
         limit_ns = None if args.duration is None else round(args.duration * 1e9)
         started = time.monotonic()
+        line = StatusLine() if status_wanted(False) and not args.k3gn_pty else None
         with stop_on_signals(stop), _k3gn_pty(rig, args.protocol, args.k3gn_pty):
             while not rig.done and not stop.is_set() and (limit_ns is None or rig.t_ns < limit_ns):
-                rig.step()
+                truth = rig.step()
+                if line is not None:
+                    line.update(lambda truth=truth: _status(truth, publisher))
+        if line is not None:
+            line.close()
     finally:
         bus.shutdown()
     print(
@@ -97,6 +104,16 @@ def run(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     return 0
+
+
+def _status(truth: Truth, publisher: Publisher) -> str:
+    """The rig's status line: simulated time, the plant's position, speed, slip and tractive force
+    (the emulator's truth: there is no logger here), frames sent and refused."""
+    return (
+        f"{truth.t_ns / 1e9:.1f} s | {truth.position_m:.1f} m | {truth.speed_true_mps * 3.6:.1f} km/h | "
+        f"slip {truth.slip * 100:.1f} % | F {truth.tractive_force_n / 1e3:.2f} kN | "
+        f"{publisher.frames_sent} frames sent | {publisher.send_errors} refused"
+    )
 
 
 @contextmanager

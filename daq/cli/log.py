@@ -23,6 +23,7 @@ from daq.cli._setup import (
 from daq.cli._sinks import add_record_arguments, open_pipeline
 from daq.dashboard import add_rerun_arguments
 from daq.live import checked_bus, log_bus, reconnect_summary, stop_on_signals
+from daq.status import status_wanted
 from model.errors import ParameterError
 
 NAME = "log"
@@ -69,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     try:
         with stop_on_signals(stop):  # from here a SIGINT/SIGTERM stops cleanly, even during set-up
-            pipeline = open_pipeline(args, setup, channel=channel, live=True)
+            pipeline = open_pipeline(args, setup, channel=channel, live=True, status=status_wanted(args.json))
             _event(f"logging {interface} channel {channel!r}")  # ready: the receive loop starts now
             try:
                 receiver = log_bus(

@@ -22,6 +22,7 @@ from daq.cli._setup import (
 from daq.cli._sinks import add_record_arguments, open_pipeline
 from daq.dashboard import add_rerun_arguments
 from daq.live import log_bus, stop_on_signals
+from daq.status import status_wanted
 from daq.summary import path_progress
 from model.errors import ParameterError
 from model.scenario import Scenario
@@ -102,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     try:  # the rig checks the scenario's faults before a recording is opened
         publisher = Publisher(sender, realtime=args.realtime, epoch_ns=epoch_ns)
         rig = Rig(setup.scenario, publisher, protocol=args.protocol, on_truth=truth.add)
-        pipeline = open_pipeline(args, setup, channel="virtual", live=False)
+        pipeline = open_pipeline(args, setup, channel="virtual", live=False, status=status_wanted(args.json))
     except BaseException:
         sender.shutdown()
         receiver_bus.shutdown()

@@ -1,0 +1,108 @@
+"""A status line on the terminal while a live command runs (``run``, ``log``, ``emulate``).
+
+One line, rewritten in place at most once per second of wall time, cleared at the end. Shown only
+when stdout and stderr are terminals and no ``--json`` was asked for: piped or scripted use sees
+nothing extra.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from typing import TextIO
+
+import numpy as np
+
+from bridge.batch_decode import DecodedBatch
+from bridge.frames import BusStatistics, FrameBatch
+from daq.dashboard.readout import latest
+from daq.records import WindowBatch
+
+#: Wall seconds between two updates of the line.
+INTERVAL_S = 1.0
+
+
+def status_wanted(as_json: bool) -> bool:
+    """Whether to show a status line: stdout and stderr on a terminal, no ``--json``."""
+    return not as_json and sys.stdout.isatty() and sys.stderr.isatty()
+
+
+class StatusLine:
+    """A line on ``stream`` rewritten (``\\r``) at most every ``interval_s`` wall seconds."""
+
+    def __init__(
+        self,
+        stream: TextIO | None = None,
+        interval_s: float = INTERVAL_S,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.stream = stream or sys.stderr
+        self.interval_s = interval_s
+        self._clock = clock
+        self._next = clock()
+        self._width = 0
+
+    def update(self, text: Callable[[], str]) -> None:
+        """Write ``text()`` if the line is due (``text`` is not called otherwise)."""
+        now = self._clock()
+        if now < self._next:
+            return
+        self._next = now + self.interval_s
+        line = text()
+        self.stream.write("\r" + line.ljust(self._width))
+        self.stream.flush()
+        self._width = len(line)
+
+    def close(self) -> None:
+        """Clear the line."""
+        if self._width:
+            self.stream.write("\r" + " " * self._width + "\r")
+            self.stream.flush()
+            self._width = 0
+
+
+class StatusSink:
+    """A pipeline sink that shows distance, speed, slip, force, frames and lost on a :class:`StatusLine`."""
+
+    def __init__(self, line: StatusLine | None = None) -> None:
+        self.line = line or StatusLine()
+        self._text = "waiting for frames"
+        self._frames = self._lost = 0
+
+    def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None:
+        self._frames += len(frames)
+
+    def write_windows(self, windows: WindowBatch) -> None:
+        distance, speed = latest(windows.distance_m), latest(windows.v_true_mps)
+        slip = latest(windows.slip, windows.slip_valid)
+        force = latest(windows.tractive_force_n, windows.force_valid)
+        self._text = " | ".join(
+            (
+                _value(distance, 1.0, "{:.1f} m"),
+                _value(speed, 3.6, "{:.1f} km/h"),
+                "slip " + _value(slip, 100.0, "{:.1f} %"),
+                "F " + _value(force, 1e-3, "{:.2f} kN"),
+            )
+        )
+        self.line.update(self.text)
+
+    def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None:
+        self._lost = int(stats.lost_total)
+
+    def write_event(self, t_ns: int, level: str, text: str) -> None:
+        pass
+
+    def poll(self) -> None:
+        self.line.update(self.text)
+
+    def close(self) -> None:
+        self.line.close()
+
+    def text(self) -> str:
+        """The current line."""
+        return f"{self._text} | {self._frames} frames | {self._lost} lost"
+
+
+def _value(value: float | None, scale: float, spec: str) -> str:
+    return "—" if value is None or not np.isfinite(value) else spec.format(value * scale)
