@@ -13,6 +13,7 @@ from daq.cli._sinks import open_sinks
 from daq.comparison import SiteSetup
 from daq.curves import surveyed_curve
 from daq.dashboard import add_rerun_arguments
+from daq.dashboard.options import split_rerun_words
 from daq.mcapio import RecordingReader
 from daq.progress import counted, recorded_frames
 from daq.records import WindowBatch
@@ -24,10 +25,17 @@ NAME = "analyze"
 HELP = "analyse a recording (MCAP, ASC, BLF, candump .log) offline through the logger pipeline"
 
 
-def add_input_arguments(parser: argparse.ArgumentParser) -> None:
-    """The recording and, for a file without them, its site set-up and calibration (also ``view``'s)."""
+def add_input_arguments(parser: argparse.ArgumentParser, *, file_nargs: str | None = None) -> None:
+    """The recording and, for a file without them, its site set-up and calibration (also ``view``'s).
+
+    ``file_nargs="?"`` lets a FILE given after ``--rerun save PATH`` be taken from there
+    (:func:`_file_after_rerun`).
+    """
     parser.add_argument(
-        "file", type=Path, help="recording: our MCAP, any MCAP with can_msgs/msg/Frame, or a python-can log"
+        "file",
+        type=Path,
+        nargs=file_nargs,
+        help="recording: our MCAP, any MCAP with can_msgs/msg/Frame, or a python-can log",
     )
     parser.add_argument("--scenario", default=None, help="site set-up when the file has none (name or TOML)")
     parser.add_argument("--seed", type=int, default=None, help="survey seed with --scenario")
@@ -43,7 +51,7 @@ def add_input_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_input_arguments(parser)
+    add_input_arguments(parser, file_nargs="?")
     parser.add_argument("--record", type=Path, default=None, metavar="OUT.mcap", help="write a derived MCAP")
     parser.add_argument("--plot", type=Path, default=None, metavar="OUT.png", help="write the run's figure")
     add_rerun_arguments(parser)
@@ -64,8 +72,19 @@ def _setup(args: argparse.Namespace, reader: RecordingReader | None) -> tuple[Ca
     return calibration, site
 
 
+def _file_after_rerun(args: argparse.Namespace) -> Path:
+    """FILE, also where argparse gave it to ``--rerun`` (``--rerun save x.rrd FILE``)."""
+    words, rest = split_rerun_words(args.rerun)
+    if args.file is None and len(rest) == 1:
+        args.rerun = words
+        return Path(rest[0])
+    if args.file is None:
+        raise ParameterError("FILE (the recording to analyse) is required")
+    return args.file
+
+
 def run(args: argparse.Namespace) -> int:
-    path: Path = args.file
+    path = args.file = _file_after_rerun(args)
     if not path.exists():
         raise ParameterError(f"{path}: no such file")
     if path.is_dir():

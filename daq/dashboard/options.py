@@ -48,6 +48,14 @@ def add_rerun_arguments(parser: argparse.ArgumentParser, *, default: str = "off"
     )
 
 
+def split_rerun_words(values: list[str]) -> tuple[list[str], list[str]]:
+    """The words of ``--rerun`` that belong to it (MODE, and PATH after ``save``) and those after
+    them, which argparse hands to ``--rerun`` too when a positional follows it
+    (``lgp30 analyze --rerun save x.rrd FILE``)."""
+    taken = 2 if values[:1] == ["save"] else 1
+    return values[:taken], values[taken:]
+
+
 def parse_rerun_option(
     values: list[str], default_save_path: str | os.PathLike[str] | None = None
 ) -> tuple[str, str | None]:

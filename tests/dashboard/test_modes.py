@@ -167,3 +167,13 @@ def test_save_into_a_missing_folder_is_a_one_line_error(tmp_path: Path) -> None:
     with pytest.raises(DashboardError, match="cannot write") as info:
         Dashboard("save", tmp_path / "missing" / "run.rrd")
     assert "\n" not in str(info.value)
+
+
+def test_analyze_takes_its_file_after_rerun_save_path(tmp_path: Path, capsys) -> None:
+    """argparse hands every word after ``--rerun`` to it; the FILE after ``save PATH`` is still the file."""
+    recording = Path(__file__).resolve().parents[2] / "recordings" / "26kn-15pct-12kmh.mcap"
+    rrd = tmp_path / "x.rrd"
+    assert daq.cli.main(["analyze", "--rerun", "save", str(rrd), str(recording), "--json"]) == 0
+    assert rrd.stat().st_size > 0
+    assert daq.cli.main(["analyze", "--rerun", "off"]) == 2
+    assert "FILE (the recording to analyse) is required" in capsys.readouterr().err
