@@ -77,11 +77,12 @@ def test_unknown_mode_is_refused_by_the_dashboard_too() -> None:
         Dashboard("record")
 
 
-def test_dashboard_from_args_saves_to_the_default_path(tmp_path: Path) -> None:
+def test_dashboard_from_args_saves_to_the_default_path_and_says_where(tmp_path: Path, capsys) -> None:
     path = tmp_path / "run.rrd"
     dashboard = dashboard_from_args(parse(["--rerun", "save"]), path)
     dashboard.close()
     assert dashboard.mode == "save" and path.stat().st_size > 0
+    assert f"rerun: dashboard saved to {path}" in capsys.readouterr().err
 
 
 def test_signal_of_unequal_lengths_is_refused() -> None:
