@@ -88,7 +88,7 @@ def test_analyze_reproduces_the_live_numbers(live_run, capsys):
     summary, mcap, _ = live_run
     offline = lgp30_json(capsys, "analyze", str(mcap))
     for key, value in summary.items():
-        if key != "truth":
+        if key not in ("truth", "stop_reason"):  # why the live run stopped: not in the frames
             assert offline[key] == value, key
 
 
