@@ -9,11 +9,14 @@ from pathlib import Path
 
 import bridge.dbc
 from daq.cli._setup import RunSetup, comparison_for, print_summary, recording_metadata, scenario_toml
+from daq.comparison import SiteSetup
+from daq.curves import surveyed_curve
 from daq.dashboard import dashboard_from_args, parse_rerun_option
 from daq.mcapio import Recorder
 from daq.outputs import claim
 from daq.pipeline import Pipeline, Sink
 from daq.sinks import DashboardSink, RecorderSink
+from daq.status import StatusSink
 
 DBC_FILE = Path(bridge.dbc.__file__).with_name(bridge.dbc.DBC_RESOURCE)
 
@@ -42,11 +45,13 @@ def open_sinks(
     channel: str,
     live: bool,
     inputs: Sequence[Path] = (),
+    site: SiteSetup | None = None,
 ) -> list[Sink]:
     """The recorder (unless ``record_path`` is None) and the dashboard ``--rerun`` asks for.
 
     Both outputs are claimed first (:func:`daq.outputs.claim`: not an input, no link, not an
-    existing file without ``--force``); the default ``runs/`` folder is created (and said).
+    existing file without ``--force``); the default ``runs/`` folder is created (and said). With
+    ``site`` the dashboard shows the path progress and the model's surveyed traction-slip curve.
     """
     sinks: list[Sink] = []
     force = getattr(args, "force", False)
@@ -69,7 +74,11 @@ def open_sinks(
         )
         sinks.append(RecorderSink(recorder, aligned=not live))
     if mode != "off":  # no dashboard, no rerun import
-        sinks.append(DashboardSink(dashboard_from_args(args, default_rrd)))
+        path_length = None if site is None else site.path_length_m
+        dashboard = dashboard_from_args(args, default_rrd, path_length_m=path_length)
+        if site is not None:
+            dashboard.log_model_curve(*surveyed_curve(site))
+        sinks.append(DashboardSink(dashboard))
     return sinks
 
 
@@ -87,11 +96,22 @@ def print_outcome(summary: dict, sinks: Sequence[Sink], as_json: bool) -> None:
         raise failure
 
 
-def open_pipeline(args: argparse.Namespace, setup: RunSetup, *, channel: str, live: bool) -> Pipeline:
+def open_pipeline(
+    args: argparse.Namespace, setup: RunSetup, *, channel: str, live: bool, status: bool = False
+) -> Pipeline:
     """The logger of ``run`` and ``log``: the sinks of :func:`open_sinks` (the recording with the
-    calibration, site and scenario) and the model comparison for the scenario's site."""
+    calibration, site and scenario), a terminal status line if ``status``, and the model
+    comparison for the scenario's site."""
     metadata = recording_metadata(setup.calibration, setup.site, setup.scenario)
     sinks = open_sinks(
-        args, setup.record_path, metadata, scenario_toml(setup.scenario), channel=channel, live=live
+        args,
+        setup.record_path,
+        metadata,
+        scenario_toml(setup.scenario),
+        channel=channel,
+        live=live,
+        site=setup.site,
     )
+    if status:
+        sinks.append(StatusSink())
     return Pipeline(setup.calibration, comparison_for(setup.site), sinks)

@@ -6,23 +6,23 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-from tqdm import tqdm
-
 from daq.analyze import NothingReadableError, analyze, frames_of, recorded_setup, setup_checks
 from daq.calibration import Calibration
 from daq.cli._args import integer, number
 from daq.cli._setup import calibration_for, recording_metadata, scenario_from_args, site_of
 from daq.cli._sinks import open_sinks, print_outcome
-from daq.comparison import ModelComparison, SiteSetup
+from daq.comparison import SiteSetup
+from daq.curves import surveyed_curve
 from daq.dashboard import add_rerun_arguments
+from daq.dashboard.options import split_rerun_words
 from daq.mcapio import RecordingReader
 from daq.outputs import claim
+from daq.progress import counted, recorded_frames
 from daq.records import WindowBatch
+from daq.summary import path_progress
 from model.constants import DEFAULT_SCENARIO
 from model.errors import ParameterError
-from model.parameters import limits, terrain_statistics
-from model.predict import traction_curve
+from model.parameters import limits
 from model.scenario import DISTANCE_M, SEED
 
 NAME = "analyze"
@@ -30,14 +30,26 @@ HELP = "analyse a recording (MCAP, ASC, BLF, candump .log) offline through the l
 WRITES_FILES = True
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
+def add_input_arguments(parser: argparse.ArgumentParser, *, file_nargs: str | None = None) -> None:
+    """The recording and, for a file without them, its site set-up and calibration (also ``view``'s).
+
+    ``file_nargs="?"`` lets a FILE given after ``--rerun save PATH`` be taken from there
+    (:func:`_file_after_rerun`).
+    """
     parser.add_argument(
-        "file", type=Path, help="recording: our MCAP, any MCAP with can_msgs/msg/Frame, or a python-can log"
+        "file",
+        type=Path,
+        nargs=file_nargs,
+        help="recording: our MCAP, any MCAP with can_msgs/msg/Frame, or a python-can log",
     )
     add_setup_arguments(parser)
     parser.add_argument(
         "--topic", action="append", default=None, help="raw /can/* topic to read (repeatable)"
     )
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_input_arguments(parser, file_nargs="?")
     parser.add_argument("--record", type=Path, default=None, metavar="OUT.mcap", help="write a derived MCAP")
     parser.add_argument("--plot", type=Path, default=None, metavar="OUT.png", help="write the run's figure")
     add_rerun_arguments(parser)
@@ -93,15 +105,19 @@ def _warn_setup(args: argparse.Namespace, checks: dict) -> None:
         print(f"{where}: {problem}", file=sys.stderr)
 
 
-def _model_curve(site: SiteSetup) -> tuple[np.ndarray, np.ndarray]:
-    """The model's F(i) on the mean terrain of the site's condition."""
-    slips = np.linspace(0.02, 0.8, 80)
-    contact = ModelComparison(site).contact
-    return slips, traction_curve(slips, terrain_statistics(site.condition).mean, contact)
+def _file_after_rerun(args: argparse.Namespace) -> Path:
+    """FILE, also where argparse gave it to ``--rerun`` (``--rerun save x.rrd FILE``)."""
+    words, rest = split_rerun_words(args.rerun)
+    if args.file is None and len(rest) == 1:
+        args.rerun = words
+        return Path(rest[0])
+    if args.file is None:
+        raise ParameterError("FILE (the recording to analyse) is required")
+    return args.file
 
 
 def run(args: argparse.Namespace) -> int:
-    path: Path = args.file
+    path = args.file = _file_after_rerun(args)
     if not path.exists():
         raise ParameterError(f"{path}: no such file")
     if path.is_dir():
@@ -111,13 +127,18 @@ def run(args: argparse.Namespace) -> int:
             claim(output, force=args.force, inputs=[path])
     frames, reader = frames_of(path, topics=args.topic)
     calibration, site, checks = setup_of(args, reader)
+    scenario = reader.metadata.get("scenario", {}).get("name") if reader is not None else None
     metadata = recording_metadata(calibration, site, None)
-    sinks = open_sinks(args, args.record, metadata, None, channel="analyze", live=False, inputs=[path])
+    sinks = open_sinks(
+        args, args.record, metadata, None, channel="analyze", live=False, inputs=[path], site=site
+    )
     if sys.stderr.isatty():
-        frames = tqdm(frames, desc=path.name, unit=" batches", file=sys.stderr)
+        total = None if reader is None else recorded_frames(path, args.topic)
+        frames = counted(frames, total, path.name)
     result = analyze(
         frames, calibration, site, sinks=sinks, recording=str(path), keep_windows=args.plot is not None
     )
+    result.summary["path_progress"] = path_progress(result.summary["distance_m"], site.path_length_m)
     if reader is not None:
         report = reader.report
         if not report.complete:
@@ -150,13 +171,15 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None and result.windows:
         from daq.plots import plot_run
 
-        plot_run(
+        written = plot_run(
             WindowBatch.concat(result.windows),
             args.plot,
-            model_curve=_model_curve(site),
+            model_curve=surveyed_curve(site),
             limits=limits(),
-            title=path.stem,
+            title=f"{scenario} ({path.name})" if scenario else path.name,
+            verdicts={k: result.summary["mobility"][k] for k in ("measured", "model")},
             force=args.force,
         )
+        print(f"lgp30 analyze: figure written to {written}", file=sys.stderr)
     print_outcome(result.summary, sinks, args.json)
     return 0

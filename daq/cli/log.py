@@ -13,7 +13,7 @@ import threading
 
 import can
 
-from bridge.bus import bus_error
+from bridge.bus import DEFAULT_VIRTUAL_CHANNEL, bus_error
 from daq.cli._args import number
 from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.cli._setup import (
@@ -23,6 +23,7 @@ from daq.cli._setup import (
 from daq.cli._sinks import add_record_arguments, open_pipeline, print_outcome
 from daq.dashboard import add_rerun_arguments
 from daq.live import checked_bus, log_bus, reconnect_summary, stop_on_signals
+from daq.status import status_wanted
 from model.errors import ParameterError
 from model.scenario import DURATION_S
 
@@ -61,11 +62,17 @@ def run(args: argparse.Namespace) -> int:
     setup = RunSetup.from_args(args, record_prefix="log-")
     bus = _open(args)
     interface = _interface(args)
-    channel = str(args.channel or interface)
+    channel = str(args.channel or (DEFAULT_VIRTUAL_CHANNEL if interface == "virtual" else interface))
+    if interface == "virtual":
+        _event(
+            "warning: python-can's virtual bus is in-process: frames sent by another process "
+            "(lgp30 emulate, lgp30 replay) never arrive here. Use SocketCAN (-i socketcan -c vcan0) "
+            "for two processes, or lgp30 run for rig and logger in one"
+        )
     stop = threading.Event()
     try:
         with stop_on_signals(stop):  # from here a SIGINT/SIGTERM stops cleanly, even during set-up
-            pipeline = open_pipeline(args, setup, channel=channel, live=True)
+            pipeline = open_pipeline(args, setup, channel=channel, live=True, status=status_wanted(args.json))
             _event(f"logging {interface} channel {channel!r}")  # ready: the receive loop starts now
             try:
                 receiver = log_bus(

@@ -76,11 +76,12 @@ def test_unknown_mode_is_refused_by_the_dashboard_too() -> None:
         Dashboard("record")
 
 
-def test_dashboard_from_args_saves_to_the_default_path(tmp_path: Path) -> None:
+def test_dashboard_from_args_saves_to_the_default_path_and_says_where(tmp_path: Path, capsys) -> None:
     path = tmp_path / "run.rrd"
     dashboard = dashboard_from_args(parse(["--rerun", "save"]), path)
     dashboard.close()
     assert dashboard.mode == "save" and path.stat().st_size > 0
+    assert f"rerun: dashboard saved to {path}" in capsys.readouterr().err
 
 
 def test_signal_of_unequal_lengths_is_refused() -> None:
@@ -164,3 +165,13 @@ def test_save_into_a_missing_folder_is_a_one_line_error(tmp_path: Path) -> None:
     with pytest.raises(DashboardError, match="cannot write") as info:
         Dashboard("save", tmp_path / "missing" / "run.rrd")
     assert "\n" not in str(info.value)
+
+
+def test_analyze_takes_its_file_after_rerun_save_path(tmp_path: Path, capsys) -> None:
+    """argparse hands every word after ``--rerun`` to it; the FILE after ``save PATH`` is still the file."""
+    recording = Path(__file__).resolve().parents[2] / "recordings" / "26kn-15pct-12kmh.mcap"
+    rrd = tmp_path / "x.rrd"
+    assert daq.cli.main(["analyze", "--rerun", "save", str(rrd), str(recording), "--json"]) == 0
+    assert rrd.stat().st_size > 0
+    assert daq.cli.main(["analyze", "--rerun", "off"]) == 2
+    assert "FILE (the recording to analyse) is required" in capsys.readouterr().err
