@@ -29,6 +29,10 @@ RULES: list[tuple[str, str | None]] = [
     (r"^\.venv/bin/lgp30 view \S+\.mcap$", "opens a native viewer window: needs a display"),
     (r"^\.venv/bin/python -m can\.player -i virtual -c lgp30 \S+\.mcap$", None),
     (
+        r"^lgp30 campaign ",
+        "minutes of runs: tests/campaign/test_cli_campaign.py runs small campaigns, bench P7 this matrix",
+    ),
+    (
         r"-i socketcan|^sudo |^candump|^cansend|^canplayer",
         "needs SocketCAN vcan0: tests/hil under vcanvm in .ci/run",
     ),
