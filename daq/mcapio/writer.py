@@ -143,7 +143,8 @@ class Recorder:
         self._decoded_row_bytes = 0
         if isinstance(target, (str, os.PathLike)):
             self._name = os.fspath(target)
-            self._file: BinaryIO = open(self._name, "wb")  # noqa: SIM115 - closed by close()
+            # unbuffered: nothing is left pending in Python after a failed write, so _fail's cut holds
+            self._file: BinaryIO = open(self._name, "wb", buffering=0)  # noqa: SIM115 - closed by close()
             self._owns_file = True
         else:
             self._name = getattr(target, "name", "<stream>")
@@ -538,8 +539,10 @@ class Recorder:
 
     def _write(self, data: bytes) -> None:
         self._check_open()
+        view = memoryview(data)
         try:
-            self._file.write(data)
+            while view:  # an unbuffered file may take part of it (then the next write says why)
+                view = view[self._file.write(view) :]
         except OSError as exc:
             self._fail(exc)
         self._offset += len(data)

@@ -82,7 +82,5 @@ def test_invalid_values_are_nan_everywhere_and_clean_stretches_are_valid(faulty_
         assert np.all(np.isnan(w[value][~w[flag]])) and np.all(np.isfinite(w[value][w[flag]]))
     clean = (w["t_s"] > 19.0) & (w["faults"] == 0)
     assert clean.sum() > 20 and w["slip_valid"][clean].mean() > 0.9 and w["force_valid"][clean].all()
-    # the bus-off second: each gap's counter residue is certainly lost, the whole wraps are unresolved
-    assert (
-        summary["error_frames"] > 0 and summary["frames_lost"] > 0 and summary["counter_gaps_unresolved"] > 0
-    )
+    # the bus-off second: gaps of a second, longer than the counters can resolve, reported apart
+    assert summary["error_frames"] > 0 and summary["counter_gaps_unresolved"] > 0
