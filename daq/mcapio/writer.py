@@ -541,7 +541,7 @@ class Recorder:
     def _write(self, data: bytes) -> None:
         self._check_open()
         try:
-            self._file.write(data)
+            self._file.write(data)  # daq.outputs' file loops over short writes itself
         except OSError as exc:
             self._fail(exc)
         self._offset += len(data)
