@@ -1,0 +1,195 @@
+"""Soil parameters identified from (slip, tractive force) windows: what can be, and a bounded fit.
+
+Eq 31 (and Eq 29) of P2, for any reading, has the form ``F(i) = T b(i / i_K)`` (Eq I1 below):
+``b`` the shear law's bracket (``model.traction.shear_bracket``), and two lumped soil quantities,
+
+- the traction capacity ``T = n (B L_t c + W_s tan phi) / sin(phi_1)`` [N] (Eq 31; Eq 29 without
+  the 1/sin phi_1), and
+- the shear slip scale ``i_K = K_w / L_t`` [-], the slip at which the shear displacement at the
+  rear of the traction length equals K_w.
+
+k_p and m_m enter only through the sinkage z0 (Eq 2), which sets L_t and phi_1; c and phi only
+through T; K_w only through i_K. Without a sinkage sensor, (slip, force) data therefore determine at
+most T and i_K: the Jacobian of F with respect to (k_p, m_m, c, phi, K_w) has rank 2
+(:func:`soil_jacobian`, ``docs/identification.md``). The fit (:func:`fit_traction`) estimates
+(log T, log i_K) by bounded least squares (scipy.optimize.least_squares, 'trf'); its 95 % intervals
+come from the Jacobian covariance, inflated for the windows' autocorrelation by the effective
+sample size ``n_eff = n (1 - rho1) / (1 + rho1)`` (rho1: lag-1 autocorrelation of the residuals in
+time order), with Student's t on ``n_eff - 2`` degrees of freedom.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.optimize import least_squares
+from scipy.stats import t as student_t
+
+from model.errors import ParameterError
+from model.parameters import TerrainProperties
+from model.predict import Contact, predict, variability_pct
+from model.reading import PRIMARY, Reading
+from model.traction import shear_bracket
+
+#: the identified lumped quantities: name -> unit
+IDENTIFIED = {"traction_capacity_n": "N", "shear_slip_scale": "1"}
+#: soil parameters that (slip, force) data cannot determine separately (only through T and i_K)
+NOT_IDENTIFIABLE = ("k_p", "m_m", "c", "phi", "K_w")
+METHOD = (
+    "scipy.optimize.least_squares (trf, bounds) of F = T b(i/i_K) on (log T, log i_K); 95 % CI from "
+    "the Jacobian covariance inflated by the effective sample size n(1-rho1)/(1+rho1), Student t"
+)
+#: bounds of the fit: T [N], i_K [-]
+CAPACITY_BOUNDS_N = (1.0, 1e7)
+SLIP_SCALE_BOUNDS = (1e-4, 10.0)
+#: fewest windows a fit is made from
+MIN_WINDOWS = 20
+#: a fit whose parameter covariance has a condition number above this is not identifiable
+MAX_CONDITION = 1e10
+_SOIL_STEP = 1e-4  # relative step of the numerical Jacobian in the soil parameters
+
+
+def traction_model(slip: ArrayLike, capacity_n: ArrayLike, slip_scale: ArrayLike, law: str = "wong_peaked"):
+    """Eq I1 (Eq 31 regrouped): vehicle tractive force F = T b(i / i_K) [N].
+
+    slip i [-] (a fraction; F is odd in i), capacity T [N], shear slip scale i_K = K_w / L_t [-],
+    ``law`` the shear law of ``b`` (``model.traction.SHEAR_LAWS``). Vectorised by broadcasting.
+    """
+    i = np.asarray(slip, dtype=float)
+    return np.sign(i) * np.asarray(capacity_n) * shear_bracket(np.abs(i) / np.asarray(slip_scale), law)
+
+
+def lumped_soil(
+    terrain: TerrainProperties, contact: Contact, reading: Reading = PRIMARY
+) -> tuple[np.ndarray, np.ndarray]:
+    """T [N] and i_K [-] of Eq I1 for ``terrain`` (arrays broadcast) under ``contact`` and ``reading``.
+
+    i_K = K_w / L_t with the model's traction length; T = F(i) / b(i / i_K) at i = 0.5 (any i gives
+    the same T, since L_t and phi_1 do not depend on slip).
+    """
+    pred = predict(0.5, terrain, contact, reading)
+    slip_scale = np.asarray(terrain.K_w, dtype=float) / pred.traction_length_m
+    capacity = pred.tractive_force_n / shear_bracket(0.5 / slip_scale, reading.shear)
+    return capacity, slip_scale
+
+
+def soil_jacobian(
+    slip: ArrayLike, terrain: TerrainProperties, contact: Contact, reading: Reading = PRIMARY
+) -> tuple[np.ndarray, np.ndarray]:
+    """d ln F / d ln theta at ``slip`` (1-D) for theta = (k_p, m_m, c, phi, K_w) of a scalar ``terrain``.
+
+    Central differences with a relative step of 1e-4. Returns the (n_slip, 5) Jacobian and its
+    singular values (descending): their number above ~1e-6 of the largest is the identifiable rank.
+    """
+    i = np.atleast_1d(np.asarray(slip, dtype=float))
+    base = {f.name: float(getattr(terrain, f.name)) for f in fields(TerrainProperties)}
+    columns = []
+    for name in NOT_IDENTIFIABLE:
+        up = TerrainProperties(**{**base, name: base[name] * (1 + _SOIL_STEP)})
+        down = TerrainProperties(**{**base, name: base[name] * (1 - _SOIL_STEP)})
+        f_up = predict(i, up, contact, reading).tractive_force_n
+        f_down = predict(i, down, contact, reading).tractive_force_n
+        columns.append((np.log(f_up) - np.log(f_down)) / (np.log1p(_SOIL_STEP) - np.log1p(-_SOIL_STEP)))
+    jac = np.stack(columns, axis=1)
+    return jac, np.linalg.svd(jac, compute_uv=False)
+
+
+@dataclass(frozen=True)
+class TractionFit:
+    """Result of :func:`fit_traction`.
+
+    :identified: False when there were too few windows or the fit was singular (then the values are
+    NaN, never reported as numbers); :values: T [N], i_K [-]; :ci95: (lo, hi) per quantity;
+    :windows_used: windows in the fit; :n_eff: effective sample size; :rms_n: residual RMS [N];
+    :variability_pct: the papers' variability of the fitted curve over the windows used [%].
+    """
+
+    identified: bool
+    values: dict[str, float]
+    ci95: dict[str, tuple[float, float]]
+    windows_used: int
+    n_eff: float
+    rms_n: float
+    variability_pct: float
+
+    def as_dict(self) -> dict:
+        """``identified`` JSON: parameters with value, unit and ci95, not_identifiable, windows_used, method."""
+        params = {}
+        if self.identified:
+            params = {
+                name: {"value": self.values[name], "unit": unit, "ci95": list(self.ci95[name])}
+                for name, unit in IDENTIFIED.items()
+            }
+        missing = [*NOT_IDENTIFIABLE, *([] if self.identified else IDENTIFIED)]
+        return {
+            "parameters": params,
+            "not_identifiable": missing,
+            "windows_used": self.windows_used,
+            "method": METHOD,
+        }
+
+
+def _not_identified(n: int) -> TractionFit:
+    nan = float("nan")
+    return TractionFit(
+        False, dict.fromkeys(IDENTIFIED, nan), dict.fromkeys(IDENTIFIED, (nan, nan)), n, nan, nan, nan
+    )
+
+
+def lag1_autocorrelation(x: ArrayLike) -> float:
+    """Lag-1 sample autocorrelation rho1 = sum(e_k e_k+1) / sum(e_k^2) of the centred series [-]."""
+    e = np.asarray(x, dtype=float)
+    e = e - e.mean()
+    denom = float(np.dot(e, e))
+    return float(np.dot(e[:-1], e[1:]) / denom) if denom > 0 and e.size > 1 else 0.0
+
+
+def fit_traction(
+    slip: ArrayLike,
+    force_n: ArrayLike,
+    law: str = "wong_peaked",
+    start: tuple[float, float] | None = None,
+) -> TractionFit:
+    """Fit Eq I1 to windows in time order: ``slip`` (0, 1) and measured ``force_n`` [N].
+
+    ``start``: (T, i_K) to warm-start from (default: T = 2 max|F|, i_K = 0.1). Non-finite pairs are
+    dropped. Deterministic for the same input.
+    """
+    i = np.asarray(slip, dtype=float)
+    f = np.asarray(force_n, dtype=float)
+    if i.shape != f.shape:
+        raise ParameterError(f"force_n: shape {f.shape} does not match slip {i.shape}")
+    ok = np.isfinite(i) & np.isfinite(f) & (i > 0) & (i < 1)
+    i, f = i[ok], f[ok]
+    n = i.size
+    if n < MIN_WINDOWS:
+        return _not_identified(n)
+    lo = np.log([CAPACITY_BOUNDS_N[0], SLIP_SCALE_BOUNDS[0]])
+    hi = np.log([CAPACITY_BOUNDS_N[1], SLIP_SCALE_BOUNDS[1]])
+    x0 = np.log(start) if start is not None else np.log([max(2.0 * float(np.abs(f).max()), 10.0), 0.1])
+    x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
+
+    def residual(p: np.ndarray) -> np.ndarray:
+        return traction_model(i, np.exp(p[0]), np.exp(p[1]), law) - f
+
+    result = least_squares(residual, x0, bounds=(lo, hi), method="trf", x_scale=1.0)
+    jac, res = result.jac, result.fun
+    jtj = jac.T @ jac
+    if not np.all(np.isfinite(jtj)) or np.linalg.cond(jtj) > MAX_CONDITION:
+        return _not_identified(n)
+    rho = min(max(lag1_autocorrelation(res), 0.0), 0.99)
+    n_eff = max(n * (1.0 - rho) / (1.0 + rho), 3.0)
+    dof = n_eff - 2.0
+    s2 = float(res @ res) / (n - 2)
+    cov = np.linalg.inv(jtj) * s2 * n / n_eff
+    half = student_t.ppf(0.975, dof) * np.sqrt(np.diag(cov))
+    names = tuple(IDENTIFIED)
+    values = {name: float(np.exp(result.x[k])) for k, name in enumerate(names)}
+    ci = {
+        name: (float(np.exp(min(result.x[k] - half[k], 700.0))), float(np.exp(min(result.x[k] + half[k], 700.0))))
+        for k, name in enumerate(names)
+    }
+    rms = float(np.sqrt(np.mean(res**2)))
+    return TractionFit(True, values, ci, n, n_eff, rms, variability_pct(f, f + res))
