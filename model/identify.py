@@ -115,7 +115,7 @@ class TractionFit:
     variability_pct: float
 
     def as_dict(self) -> dict:
-        """``identified`` JSON: parameters with value, unit and ci95, not_identifiable, windows_used, method."""
+        """The ``identified`` JSON: parameters (value, unit, ci95), not_identifiable, windows_used, method."""
         params = {}
         if self.identified:
             params = {
@@ -187,9 +187,7 @@ def fit_traction(
     half = student_t.ppf(0.975, dof) * np.sqrt(np.diag(cov))
     names = tuple(IDENTIFIED)
     values = {name: float(np.exp(result.x[k])) for k, name in enumerate(names)}
-    ci = {
-        name: (float(np.exp(min(result.x[k] - half[k], 700.0))), float(np.exp(min(result.x[k] + half[k], 700.0))))
-        for k, name in enumerate(names)
-    }
+    lo_ci, hi_ci = np.exp(np.minimum(result.x - half, 700.0)), np.exp(np.minimum(result.x + half, 700.0))
+    ci = {name: (float(lo_ci[k]), float(hi_ci[k])) for k, name in enumerate(names)}
     rms = float(np.sqrt(np.mean(res**2)))
     return TractionFit(True, values, ci, n, n_eff, rms, variability_pct(f, f + res))

@@ -5,8 +5,11 @@ with the suffix ``-drained`` (the same run on drained peat). A scenario file use
 table there, may name a ``base`` scenario and override some of its keys, and is parsed with
 ``tomllib`` (never evaluated). Keys (units in the name): ``load_kn``, ``inflation_reduction_pct``,
 ``target_speed_kmh``, ``terrain``, ``distance_m``, ``seed``, ``max_duration_s``, ``physics_rate_hz``,
-``faults`` (a list of tables with ``target``, ``fault``, ``start_s``, ``end_s``), ``description``;
-a file may also set ``name`` and ``base``.
+``faults`` (a list of tables with ``target``, ``fault``, ``start_s``, ``end_s``), ``description``,
+``plant`` (``"field"``, the default: the plant's own soil laws; ``"papers-model"``: the check mode
+whose traction is the papers' model, with ``papers_model_soil``, a table of Table 1 quantities in SI
+units ``k_p, m_m, c, phi, K_w, gamma`` overriding the condition's Table 1 means); a file may also
+set ``name`` and ``base``.
 """
 
 from __future__ import annotations
@@ -38,8 +41,12 @@ _SCENARIO_KEYS = frozenset(
         "physics_rate_hz",
         "faults",
         "description",
+        "plant",
+        "papers_model_soil",
     }
 )
+PLANTS = ("field", "papers-model")
+SOIL_KEYS = ("k_p", "m_m", "c", "phi", "K_w", "gamma")
 _FILE_KEYS = _SCENARIO_KEYS | {"name", "base"}
 _FAULT_KEYS = ("target", "fault", "start_s", "end_s")
 
@@ -90,7 +97,8 @@ class Scenario:
     reduction of the tyre inflation pressure [-]; :target_speed_mps: speed the driver holds [m/s];
     :terrain: 'undrained' or 'drained'; :distance_m: path length [m]; :seed: seed of every random
     stream of the run; :max_duration_s: safety limit on simulated time [s]; :physics_rate_hz: plant
-    step rate [Hz]; :faults: injected faults.
+    step rate [Hz]; :faults: injected faults; :plant: ``"field"`` or the check mode ``"papers-model"``;
+    :papers_model_soil: (key, SI value) pairs overriding Table 1 means in the check mode.
     """
 
     name: str
@@ -104,6 +112,8 @@ class Scenario:
     physics_rate_hz: int = 1000
     faults: tuple[FaultSpec, ...] = field(default_factory=tuple)
     description: str = ""
+    plant: str = "field"
+    papers_model_soil: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         where = f"scenario {self.name!r}"
@@ -121,6 +131,13 @@ class Scenario:
             )
         if not (math.isfinite(self.distance_m) and self.distance_m > 0.0):
             raise ParameterError(f"{where}: distance_m must be > 0 m, got {self.distance_m:g}")
+        if self.plant not in PLANTS:
+            raise ParameterError(f"{where}: plant must be one of {', '.join(PLANTS)}, got {self.plant!r}")
+        for key, value in self.papers_model_soil:
+            if key not in SOIL_KEYS or not (math.isfinite(value) and value > 0.0):
+                raise ParameterError(
+                    f"{where}: papers_model_soil.{key} must be a positive number, got {value!r}"
+                )
         if self.seed < 0:
             raise ParameterError(f"{where}: seed must be >= 0, got {self.seed}")
         if not (math.isfinite(self.max_duration_s) and self.max_duration_s > 0.0):
@@ -173,7 +190,14 @@ class Scenario:
                 for f in self.faults
             ],
             "description": self.description,
+            **self._plant_keys(),
         }
+
+    def _plant_keys(self) -> dict[str, Any]:
+        """The check mode's keys (absent for the default plant, so that its files stay as they were)."""
+        if self.plant == "field":
+            return {}
+        return {"plant": self.plant, "papers_model_soil": dict(self.papers_model_soil)}
 
 
 @cache
@@ -257,7 +281,20 @@ def _build(name: str, table: dict[str, Any]) -> Scenario:
         physics_rate_hz=_integer(where, "physics_rate_hz", table["physics_rate_hz"]),
         faults=_faults(where, table["faults"]),
         description=_string(where, "description", table.get("description", "")),
+        plant=_string(where, "plant", table.get("plant", "field")),
+        papers_model_soil=_soil(where, table.get("papers_model_soil", {})),
     )
+
+
+def _soil(where: str, value: Any) -> tuple[tuple[str, float], ...]:
+    if not isinstance(value, dict):
+        raise ParameterError(f"{where}: papers_model_soil must be a table, got {value!r}")
+    unknown = sorted(set(value) - set(SOIL_KEYS))
+    if unknown:
+        raise ParameterError(
+            f"{where}: papers_model_soil: unknown key {unknown[0]!r} (expected one of {', '.join(SOIL_KEYS)})"
+        )
+    return tuple((k, _number(where, f"papers_model_soil.{k}", value[k])) for k in SOIL_KEYS if k in value)
 
 
 def _named_table(name: str) -> dict[str, Any]:
@@ -281,7 +318,9 @@ def _file_table(path: Path) -> tuple[str, dict[str, Any]]:
     return name, {**_named_table(base), **overrides}
 
 
-def load_scenario(name_or_path: str, *, seed: int | None = None, distance_m: float | None = None) -> Scenario:
+def load_scenario(
+    name_or_path: str, *, seed: int | None = None, distance_m: float | None = None, plant: str | None = None
+) -> Scenario:
     """A built-in scenario by name, or a scenario file (``.toml``), optionally with a new seed/length.
 
     Raises ``ParameterError`` for an unknown name (listing the known ones), an unreadable or malformed
@@ -296,4 +335,6 @@ def load_scenario(name_or_path: str, *, seed: int | None = None, distance_m: flo
         table = {**table, "seed": seed}
     if distance_m is not None:
         table = {**table, "distance_m": distance_m}
+    if plant is not None:
+        table = {**table, "plant": plant}
     return _build(name, table)

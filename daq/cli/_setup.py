@@ -39,7 +39,12 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
-    return load_scenario(args.scenario or "26kn-15pct-12kmh", seed=args.seed, distance_m=args.distance)
+    return load_scenario(
+        args.scenario or "26kn-15pct-12kmh",
+        seed=args.seed,
+        distance_m=args.distance,
+        plant=getattr(args, "plant", None),
+    )
 
 
 def site_of(scenario: Scenario) -> SiteSetup:

@@ -19,6 +19,7 @@ from daq.cli._setup import (
 from daq.cli._sinks import add_record_arguments, open_pipeline
 from daq.dashboard import add_rerun_arguments
 from daq.live import log_bus, stop_on_signals
+from model.scenario import PLANTS
 
 NAME = "run"
 HELP = "run the emulated rig and the logger together on the embedded virtual bus (the main job)"
@@ -30,6 +31,12 @@ FAST_EPOCH_NS = 1_230_768_000 * 10**9
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scenario_arguments(parser)
     add_pace_arguments(parser, realtime=False)
+    parser.add_argument(
+        "--plant",
+        choices=PLANTS,
+        default=None,
+        help="the plant's soil: its own laws (field, default) or the check mode papers-model",
+    )
     parser.add_argument(
         "--protocol", choices=("compoway", "modbus"), default="compoway", help="K3GN protocol"
     )
@@ -89,5 +96,7 @@ def run(args: argparse.Namespace) -> int:
         "frames_sent": publisher.frames_sent,
         "stuck_events": sum(1 for _, kind, _ in rig.run.events if kind == "stuck"),
     }
+    if rig.run.papers_traction is not None:
+        summary["truth"]["soil"] = rig.run.papers_traction.truth()
     print_summary(summary, args.json)
     return 0

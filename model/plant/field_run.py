@@ -77,6 +77,15 @@ class FieldRun:
             spec,
             scenario.seed,
         )
+        self.papers_traction = (
+            soil.PapersModelTraction(
+                soil.papers_model_soil(scenario.terrain, dict(scenario.papers_model_soil)),
+                scenario.load_n,
+                self.contact,
+            )
+            if scenario.plant == "papers-model"
+            else None
+        )
         self.t_ns = 0
         self.position_m = 0.0
         self.speed_mps = 0.0
@@ -145,7 +154,10 @@ class FieldRun:
         slip_constant = spec.soil.slip_modulus_factor * terrain.k_w[cell] / contact_length
         rim = omega * radius
         self._slip = (rim - v) / max(abs(rim), abs(v), SLIP_SPEED_FLOOR_MPS)
-        traction = soil.traction(self._slip, capacity, slip_constant)
+        if self.papers_traction is None:
+            traction = soil.traction(self._slip, capacity, slip_constant)
+        else:
+            traction = self.papers_traction(self._slip)
         direction = v if abs(v) >= REST_SPEED_MPS else traction
         rho, obstacle = self._resistance_coefficient(cell, direction)
         resistance_max = rho * weight

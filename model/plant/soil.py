@@ -7,15 +7,22 @@ rest, a Mohr-Coulomb traction capacity with an exponential mobilisation in slip 
 a geometric rut resistance. All constants are in ``plant.toml`` [soil]; the laws and their calibration
 are documented in ``docs/plant.md``.
 Vectorised functions prepare the ground once per run; scalar functions run at every physics step.
+The check mode (scenario ``plant = "papers-model"``) replaces the traction law by the papers' own
+(:class:`PapersModelTraction`); it is never the default.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 
 import numpy as np
 
+from model.identify import lumped_soil, traction_model
+from model.parameters import TerrainProperties, terrain_statistics
 from model.plant.config import SoilSpec
+from model.predict import contact_geometry
+from model.tyre import TyreContact
 
 
 def peak_pressure(mean_pressure_pa: float, tyre_pressure_pa: float, spec: SoilSpec) -> float:
@@ -102,3 +109,38 @@ def traction(slip: float, capacity_n: float, slip_constant: float) -> float:
     """Gross traction [N] at regularised slip s: ``T_max sign(s) (1 - exp(-|s| / s_j))``."""
     force = capacity_n * (1.0 - math.exp(-abs(slip) / slip_constant))
     return force if slip >= 0.0 else -force
+
+
+def papers_model_soil(condition: str, overrides: dict[str, float]) -> TerrainProperties:
+    """Check mode: the uniform soil of the papers' model, Table 1 means of ``condition`` [SI] with
+    ``overrides`` (``k_p, m_m, c, phi, K_w, gamma``) in their place."""
+    mean = terrain_statistics(condition).mean
+    return TerrainProperties(
+        **{f.name: float(overrides.get(f.name, getattr(mean, f.name))) for f in fields(mean)}
+    )
+
+
+class PapersModelTraction:
+    """Check mode: the traction of the papers' model (P2 Eq 31, primary reading) on a uniform soil.
+
+    F(s) = T b(|s| / i_K) sign(s) (``model.identify.traction_model``), with T and i_K
+    (``model.identify.lumped_soil``) fixed by the soil and the tyre's contact under the load.
+    """
+
+    def __init__(self, soil: TerrainProperties, load_n: float, contact: TyreContact) -> None:
+        self.soil = soil
+        geometry = contact_geometry(load_n, float(contact.deflection_m), float(contact.width_m))
+        capacity, slip_scale = lumped_soil(soil, geometry)
+        self.capacity_n, self.slip_scale = float(capacity), float(slip_scale)
+
+    def __call__(self, slip: float) -> float:
+        """Vehicle traction [N] at the regularised slip ``slip``."""
+        return float(traction_model(slip, self.capacity_n, self.slip_scale))
+
+    def truth(self) -> dict[str, float]:
+        """The soil the plant used and its lumped quantities (``truth.soil`` of the JSON)."""
+        return {
+            **{f.name: float(getattr(self.soil, f.name)) for f in fields(self.soil)},
+            "traction_capacity_n": self.capacity_n,
+            "shear_slip_scale": self.slip_scale,
+        }
