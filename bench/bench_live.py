@@ -68,6 +68,9 @@ class HandOffProbe:
     def write_event(self, t_ns: int, level: str, text: str) -> None:
         """Events are not timed."""
 
+    def write_identification(self, t_ns: int, fit: object) -> None:
+        """Refits are not timed."""
+
     def poll(self) -> None:
         """Nothing to flush."""
 

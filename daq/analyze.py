@@ -89,6 +89,9 @@ class WindowCollector:
     def write_event(self, t_ns: int, level: str, text: str) -> None:
         """Events are not kept."""
 
+    def write_identification(self, t_ns: int, fit: object) -> None:
+        """The final fit is in the summary."""
+
     def poll(self) -> None:
         """Nothing to flush."""
 

@@ -17,9 +17,11 @@ from bridge.counters import COUNTER_SIGNAL, CounterTracker
 from daq.busstats import BusSnapshots
 from daq.calibration import Calibration
 from daq.comparison import ModelComparison
+from daq.identification import LiveIdentification
 from daq.records import FAULT_BITS, BusStatistics, FrameBatch, WindowBatch
 from daq.summary import SummaryAccumulator
 from daq.windows import WindowAccumulator
+from model.identify import TractionFit
 
 
 class Sink(Protocol):
@@ -33,6 +35,7 @@ class Sink(Protocol):
     def write_windows(self, windows: WindowBatch) -> None: ...
     def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None: ...
     def write_event(self, t_ns: int, level: str, text: str) -> None: ...
+    def write_identification(self, t_ns: int, fit: TractionFit) -> None: ...
     def poll(self) -> None: ...
     def close(self) -> None: ...
 
@@ -76,6 +79,7 @@ class Pipeline:
         self.counters = CounterTracker.from_database()
         self.windows = WindowAccumulator(calibration)
         self.summary = SummaryAccumulator(calibration.period_s)
+        self.identification = LiveIdentification(comparison.profile, comparison.contact, comparison.reading)
         self._events: dict[str, list[np.ndarray]] = {"error_frames": [], "frames_lost": []}
         self._snapshots = BusSnapshots()
         self._last_window_end: int | None = None
@@ -115,6 +119,9 @@ class Pipeline:
         self.summary.add(batch)
         t_last = int(batch.t_ns[-1])
         self._write_in_time_order(batch, self._snapshots.due(batch.t_ns))
+        for t_ns, fit in self.identification.add(batch):
+            for sink in self.sinks:
+                sink.write_identification(t_ns, fit)
         self._last_window_end = t_last
         self._events = {k: [v[v >= t_last]] for k, v in events.items()}
         return batch
@@ -158,6 +165,7 @@ class Pipeline:
             finally:  # a failed sink (disk full) must not leave the others open
                 for sink in self.sinks:
                     sink.close()
-        return self.summary.as_dict(
+        summary = self.summary.as_dict(
             self.stats, self.comparison.variability_pct, recording, frames_late=self.windows.late
         )
+        return {**summary, **self.identification.summary()}

@@ -12,6 +12,7 @@ from bridge.busload import frame_bits
 from bridge.dbc import bitrate
 from bridge.frames import BusStatistics, FrameBatch
 from daq.records import WindowBatch
+from model.identify import TractionFit
 
 if TYPE_CHECKING:
     from daq.dashboard import Dashboard
@@ -73,6 +74,9 @@ class DashboardSink:
     def write_event(self, t_ns: int, level: str, text: str) -> None:
         self.dashboard.log_event(int(self._rel(np.int64(t_ns))), text, level)
 
+    def write_identification(self, t_ns: int, fit: TractionFit) -> None:
+        """The dashboard draws the final fit from the summary, not the refits."""
+
     def poll(self) -> None:
         """The bus is quiet: send the rest of the bridge signal."""
         self._send_signal()
@@ -98,6 +102,7 @@ class RecorderSink:
         self._frames: list[_DecodedFrames] = []
         self._windows: list[WindowBatch] = []
         self._stats: list[tuple[int, BusStatistics]] = []
+        self._fits: list[tuple[int, TractionFit]] = []
         self._boundary: int | None = None
 
     def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None:
@@ -128,6 +133,12 @@ class RecorderSink:
         """Events (live only: bus gaps) go straight to the recorder."""
         self.recorder.write_event(t_ns, level, text)
 
+    def write_identification(self, t_ns: int, fit: TractionFit) -> None:
+        if self.aligned:
+            self._fits.append((t_ns, fit))
+        else:
+            self.recorder.write_identification(t_ns, fit)
+
     def _write_group(self, boundary: int | None) -> None:
         """Frames before ``boundary``, windows ending at or before it, then the statistics (None: all)."""
         frames, self._frames = _split(self._frames, boundary, "left")
@@ -141,6 +152,10 @@ class RecorderSink:
         self._stats = self._stats[len(due) :]
         for t_ns, stats in due:
             self.recorder.write_bus_statistics(t_ns, stats)
+        fits = [f for f in self._fits if boundary is None or f[0] <= boundary]
+        self._fits = self._fits[len(fits) :]
+        for t_ns, fit in fits:
+            self.recorder.write_identification(t_ns, fit)
 
     def poll(self) -> None:
         self.recorder.poll()

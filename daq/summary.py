@@ -142,6 +142,19 @@ def _round(x: float, digits: int) -> float | None:
 _IF_ANY = {"error_frames": "error frames", "queue_overflow": "queue overflow", "frames_late": "frames late"}
 
 
+def _identification_rows(summary: dict) -> list[tuple[str, str]]:
+    """The identified soil quantities (value and 95 % interval) and the adequacy sentence."""
+    identified, adequacy = summary.get("identified"), summary.get("adequacy")
+    if identified is None or adequacy is None:
+        return []
+    rows = [
+        (f"identified {name}", f"{p['value']:.4g} {p['unit']} (95 % CI {lo:.4g}-{hi:.4g})")
+        for name, p in identified["parameters"].items()
+        for lo, hi in [p["ci95"]]
+    ]
+    return [*rows, ("model adequacy", adequacy["statement"])]
+
+
 def format_table(summary: dict) -> str:
     """A human-readable table of the summary (error frames, overflow and late frames when any)."""
 
@@ -161,6 +174,7 @@ def format_table(summary: dict) -> str:
             fmt(None if summary["slip_mean"] is None else round(100 * summary["slip_mean"], 2), " %"),
         ),
         ("model variability", fmt(summary["model_variability_pct"], " %")),
+        *_identification_rows(summary),
         ("stuck events", fmt(summary["stuck_events"])),
         ("verdict", fmt(summary["verdict"])),
         ("recording", fmt(summary["recording"])),

@@ -35,6 +35,7 @@ from daq.mcapio.errors import RecordingError
 from daq.mcapio.msgdef import STRING, Leaf, MessageRegistry
 from daq.records import VERDICTS, BusStatistics, FrameBatch, WindowBatch
 from model.errors import ParameterError
+from model.identify import IDENTIFIED, TractionFit
 
 FRAME_TYPE = "can_msgs/msg/Frame"
 #: derived channels: topic -> message type, each built from a WindowBatch or BusStatistics
@@ -46,6 +47,8 @@ DERIVED_TOPICS = {
 BUS_STATS_TOPIC = "/derived/BusStats"
 EVENT_TOPIC = "/derived/Events"
 EVENT_TYPE = "lgp30_msgs/msg/Event"
+IDENTIFICATION_TOPIC = "/derived/Identification"
+IDENTIFICATION_TYPE = "lgp30_msgs/msg/Identification"
 BUS_STATS_TYPE = "lgp30_msgs/msg/BusStats"
 #: upper bound of the bytes of the derived records of one window
 WINDOW_ROW_BYTES = 512
@@ -259,6 +262,23 @@ class Recorder:
         t = self._checked_times(np.array([t_ns], np.int64), "t_ns")
         stream = self._stream(EVENT_TOPIC, EVENT_TYPE, (level.encode("utf-8"), text.encode("utf-8")))
         self._append(stream, self._stamp_columns("stamp", t), t)
+        self._close_if_due()
+
+    def write_identification(self, t_ns: int, fit: TractionFit) -> None:
+        """Record one refit of the identified soil quantities at ``t_ns`` on ``/derived/Identification``."""
+        t = self._checked_times(np.array([t_ns], np.int64), "t_ns")
+        columns: dict[str, object] = {
+            **self._stamp_columns("stamp", t),
+            "variability_pct_fitted": fit.variability_pct,
+            "windows_used": fit.windows_used,
+            "identified": fit.identified,
+        }
+        for name in IDENTIFIED:
+            lo, hi = fit.ci95[name]
+            stem = name.removesuffix("_n")
+            suffix = "_n" if name.endswith("_n") else ""
+            columns.update({name: fit.values[name], f"{stem}_lo{suffix}": lo, f"{stem}_hi{suffix}": hi})
+        self._append(self._stream(IDENTIFICATION_TOPIC, IDENTIFICATION_TYPE, ()), columns, t)
         self._close_if_due()
 
     def add_attachment(self, name: str, data: bytes, media_type: str, log_time_ns: int = 0) -> None:

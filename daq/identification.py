@@ -1,0 +1,149 @@
+"""Soil quantities identified from the logger's windows as they arrive, and how far the model follows.
+
+Each mobile window with a valid force and slip (true speed >= 0.3 m/s, slip in (0, 1)) joins the fit
+of ``model.identify.fit_traction``. The estimate is refitted, warm-started from the last one, when
+the windows used have grown by at least ``REFIT_MIN_WINDOWS`` and by ``REFIT_GROWTH`` (so the total
+work stays proportional to the windows, and the logger keeps its real-time budget). The schedule
+depends only on the windows, in their order, so ``lgp30 analyze`` ends with the live run's result.
+At the end: the final fit over all windows, one fit per survey station (the windows nearest to it
+along the path), and the adequacy of the model (the papers' variability with the surveyed and with
+the fitted quantities, over the same windows).
+"""
+
+from __future__ import annotations
+
+import math
+from array import array
+
+import numpy as np
+
+from daq.records import WindowBatch
+from daq.summary import MOBILE_SPEED_MPS
+from model.identify import IDENTIFIED, MIN_WINDOWS, TractionFit, fit_traction, lumped_soil, traction_model
+from model.predict import Contact, model_constants, variability_pct
+from model.reading import Reading
+from model.terrain import TerrainProfile
+
+REFIT_MIN_WINDOWS = 50
+REFIT_GROWTH = 1.25
+
+
+def adequate_variability_pct() -> float:
+    """Largest fitted variability [%] at which the model's shape counts as following the run."""
+    return float(model_constants()["identification"]["adequate_variability_pct"])
+
+
+class LiveIdentification:
+    """Windows in (:meth:`add`), refitted estimates out; :meth:`summary` for the run's JSON."""
+
+    def __init__(self, profile: TerrainProfile, contact: Contact, reading: Reading) -> None:
+        self.profile = profile
+        self.law = reading.shear
+        capacity, scale = lumped_soil(profile.stations, contact, reading)
+        self.survey = {"traction_capacity_n": np.asarray(capacity), "shear_slip_scale": np.asarray(scale)}
+        self._slip, self._force = array("d"), array("d")
+        self._distance, self._model = array("d"), array("d")
+        self._next = MIN_WINDOWS
+        self.fit: TractionFit | None = None
+
+    def add(self, w: WindowBatch) -> list[tuple[int, TractionFit]]:
+        """Fold in windows; the refits they triggered, each with the end time [ns] of its last window."""
+        with np.errstate(invalid="ignore"):
+            use = (
+                w.force_valid
+                & w.slip_valid
+                & (w.v_true_mps >= MOBILE_SPEED_MPS)
+                & (w.slip > 0)
+                & (w.slip < 1)
+                & np.isfinite(w.tractive_force_n)
+                & np.isfinite(w.distance_m)
+            )
+        refits = []
+        for k in np.flatnonzero(use).tolist():
+            self._slip.append(float(w.slip[k]))
+            self._force.append(float(w.tractive_force_n[k]))
+            self._distance.append(float(w.distance_m[k]))
+            self._model.append(float(w.model_force_n[k]))
+            if len(self._slip) >= self._next:
+                refits.append((int(w.t_ns[k]), self._refit()))
+        return refits
+
+    def _refit(self) -> TractionFit:
+        n = len(self._slip)
+        start = self._start()
+        self.fit = fit_traction(np.frombuffer(self._slip), np.frombuffer(self._force), self.law, start)
+        self._next = max(n + REFIT_MIN_WINDOWS, math.ceil(REFIT_GROWTH * n))
+        return self.fit
+
+    def _start(self) -> tuple[float, float] | None:
+        if self.fit is None or not self.fit.identified:
+            return None
+        return self.fit.values["traction_capacity_n"], self.fit.values["shear_slip_scale"]
+
+    def final(self) -> TractionFit:
+        """The fit over all windows (warm-started from the last refit)."""
+        return fit_traction(np.frombuffer(self._slip), np.frombuffer(self._force), self.law, self._start())
+
+    def by_station(self, start: tuple[float, float] | None) -> list[dict]:
+        """One fit per survey station over the windows nearest to it, beside the survey's values."""
+        x = self.profile.x_m
+        edges = (x[1:] + x[:-1]) / 2.0
+        station = np.searchsorted(edges, np.frombuffer(self._distance))
+        slip, force = np.frombuffer(self._slip), np.frombuffer(self._force)
+        out = []
+        for k, x_k in enumerate(x.tolist()):
+            rows = station == k
+            fit = fit_traction(slip[rows], force[rows], self.law, start)
+            out.append(
+                {
+                    "station": k,
+                    "x_m": round(x_k, 3),
+                    **fit.as_dict(),
+                    "survey": {name: float(self.survey[name][k]) for name in IDENTIFIED},
+                    "variability_pct_fitted": _round(fit.variability_pct),
+                }
+            )
+        return out
+
+    def summary(self) -> dict:
+        """``identified``, ``identified_by_station`` and ``adequacy`` of the run's JSON."""
+        fit = self.final()
+        force = np.frombuffer(self._force)
+        survey = variability_pct(force, np.frombuffer(self._model)) if force.size else math.nan
+        fitted = fit.variability_pct
+        adequacy = {
+            "variability_pct_survey": _round(survey),
+            "variability_pct_fitted": _round(fitted),
+            "windows": int(force.size),
+            "follows": None if not math.isfinite(fitted) else fitted <= adequate_variability_pct(),
+            "statement": statement(fitted),
+        }
+        start = None if not fit.identified else tuple(fit.values[n] for n in IDENTIFIED)
+        return {
+            "identified": fit.as_dict(),
+            "identified_by_station": self.by_station(start),
+            "adequacy": adequacy,
+        }
+
+
+def statement(fitted_pct: float) -> str:
+    """The plain sentence on whether the model's traction-slip shape can follow the run."""
+    if not math.isfinite(fitted_pct):
+        return "too few windows to fit the model's traction-slip curve"
+    if fitted_pct > adequate_variability_pct():
+        return f"the model's traction-slip shape cannot follow this run: best fit still {fitted_pct:.1f} %"
+    return f"the model's traction-slip shape follows this run: best fit {fitted_pct:.1f} %"
+
+
+def fitted_curve(slip: np.ndarray, identified: dict, law: str = "wong_peaked") -> np.ndarray:
+    """The best-fit tractive force [N] at ``slip`` from the summary's ``identified`` (NaN if none)."""
+    params = identified["parameters"]
+    if not all(name in params for name in IDENTIFIED):
+        return np.full(np.shape(slip), np.nan)
+    return traction_model(
+        slip, params["traction_capacity_n"]["value"], params["shear_slip_scale"]["value"], law
+    )
+
+
+def _round(x: float, digits: int = 3) -> float | None:
+    return round(x, digits) if math.isfinite(x) else None
