@@ -7,7 +7,8 @@ work stays proportional to the windows, and the logger keeps its real-time budge
 depends only on the windows, in their order, so ``lgp30 analyze`` ends with the live run's result.
 At the end: the final fit over all windows, one fit per survey station (the windows nearest to it
 along the path), and the adequacy of the model (the papers' variability with the surveyed and with
-the fitted quantities, over the same windows).
+the fitted quantities, over the same windows). The fit weights each window by its effective
+variance, with the slip's random error from the radar's (``daq/identification.toml``, :func:`slip_sd`).
 """
 
 from __future__ import annotations
@@ -17,15 +18,31 @@ from array import array
 
 import numpy as np
 
+from daq.calibration import Calibration
 from daq.records import WindowBatch
 from daq.summary import MOBILE_SPEED_MPS
 from model.identify import IDENTIFIED, MIN_WINDOWS, TractionFit, fit_traction, lumped_soil, traction_model
 from model.predict import Contact, model_constants, variability_pct
 from model.reading import Reading
 from model.terrain import TerrainProfile
+from model.tomlfile import read_packaged_toml
 
 REFIT_MIN_WINDOWS = 50
 REFIT_GROWTH = 1.25
+
+
+def force_systematic() -> float:
+    """Relative standard uncertainty of the measured force's zero and scale [-]."""
+    return float(read_packaged_toml("daq", "identification.toml")["force_systematic"])
+
+
+def slip_sd(calibration: Calibration) -> float:
+    """Random error of a window's slip [-]: radar_rms_per_window / sqrt(gate windows).
+
+    The (1 - i) factor of the error at slip i is left out (conservative by at most 1 - i).
+    """
+    radar = float(read_packaged_toml("daq", "identification.toml")["radar_rms_per_window"])
+    return radar / math.sqrt(calibration.gate_windows)
 
 
 def adequate_variability_pct() -> float:
@@ -36,9 +53,18 @@ def adequate_variability_pct() -> float:
 class LiveIdentification:
     """Windows in (:meth:`add`), refitted estimates out; :meth:`summary` for the run's JSON."""
 
-    def __init__(self, profile: TerrainProfile, contact: Contact, reading: Reading) -> None:
+    def __init__(
+        self,
+        profile: TerrainProfile,
+        contact: Contact,
+        reading: Reading,
+        slip_sd: float = 0.0,
+        force_systematic: float = 0.0,
+    ) -> None:
         self.profile = profile
         self.law = reading.shear
+        self.slip_sd = slip_sd
+        self.force_systematic = force_systematic
         capacity, scale = lumped_soil(profile.stations, contact, reading)
         self.survey = {"traction_capacity_n": np.asarray(capacity), "shear_slip_scale": np.asarray(scale)}
         self._slip, self._force = array("d"), array("d")
@@ -71,7 +97,7 @@ class LiveIdentification:
     def _refit(self) -> TractionFit:
         n = len(self._slip)
         start = self._start()
-        self.fit = fit_traction(np.frombuffer(self._slip), np.frombuffer(self._force), self.law, start)
+        self.fit = self._fit(np.frombuffer(self._slip), np.frombuffer(self._force), start)
         self._next = max(n + REFIT_MIN_WINDOWS, math.ceil(REFIT_GROWTH * n))
         return self.fit
 
@@ -82,7 +108,10 @@ class LiveIdentification:
 
     def final(self) -> TractionFit:
         """The fit over all windows (warm-started from the last refit)."""
-        return fit_traction(np.frombuffer(self._slip), np.frombuffer(self._force), self.law, self._start())
+        return self._fit(np.frombuffer(self._slip), np.frombuffer(self._force), self._start())
+
+    def _fit(self, slip: np.ndarray, force: np.ndarray, start: tuple[float, float] | None) -> TractionFit:
+        return fit_traction(slip, force, self.law, start, self.slip_sd, self.force_systematic)
 
     def by_station(self, start: tuple[float, float] | None) -> list[dict]:
         """One fit per survey station over the windows nearest to it, beside the survey's values."""
@@ -93,7 +122,7 @@ class LiveIdentification:
         out = []
         for k, x_k in enumerate(x.tolist()):
             rows = station == k
-            fit = fit_traction(slip[rows], force[rows], self.law, start)
+            fit = self._fit(slip[rows], force[rows], start)
             out.append(
                 {
                     "station": k,

@@ -17,7 +17,7 @@ from bridge.counters import COUNTER_SIGNAL, CounterTracker
 from daq.busstats import BusSnapshots
 from daq.calibration import Calibration
 from daq.comparison import ModelComparison
-from daq.identification import LiveIdentification
+from daq.identification import LiveIdentification, force_systematic, slip_sd
 from daq.records import FAULT_BITS, BusStatistics, FrameBatch, WindowBatch
 from daq.summary import SummaryAccumulator
 from daq.windows import WindowAccumulator
@@ -79,7 +79,13 @@ class Pipeline:
         self.counters = CounterTracker.from_database()
         self.windows = WindowAccumulator(calibration)
         self.summary = SummaryAccumulator(calibration.period_s)
-        self.identification = LiveIdentification(comparison.profile, comparison.contact, comparison.reading)
+        self.identification = LiveIdentification(
+            comparison.profile,
+            comparison.contact,
+            comparison.reading,
+            slip_sd(calibration),
+            force_systematic(),
+        )
         self._events: dict[str, list[np.ndarray]] = {"error_frames": [], "frames_lost": []}
         self._snapshots = BusSnapshots()
         self._last_window_end: int | None = None
@@ -118,10 +124,10 @@ class Pipeline:
         )
         self.summary.add(batch)
         t_last = int(batch.t_ns[-1])
-        self._write_in_time_order(batch, self._snapshots.due(batch.t_ns))
-        for t_ns, fit in self.identification.add(batch):
-            for sink in self.sinks:
+        for t_ns, fit in self.identification.add(batch):  # before the windows: an aligned recorder
+            for sink in self.sinks:  # writes each refit in the group of the window it follows
                 sink.write_identification(t_ns, fit)
+        self._write_in_time_order(batch, self._snapshots.due(batch.t_ns))
         self._last_window_end = t_last
         self._events = {k: [v[v >= t_last]] for k, v in events.items()}
         return batch

@@ -12,8 +12,9 @@ k_p and m_m enter only through the sinkage z0 (Eq 2), which sets L_t and phi_1; 
 through T; K_w only through i_K. Without a sinkage sensor, (slip, force) data therefore determine at
 most T and i_K: the Jacobian of F with respect to (k_p, m_m, c, phi, K_w) has rank 2
 (:func:`soil_jacobian`, ``docs/identification.md``). The fit (:func:`fit_traction`) estimates
-(log T, log i_K) by bounded least squares (scipy.optimize.least_squares, 'trf'); its 95 % intervals
-come from the Jacobian covariance, inflated for the windows' autocorrelation by the effective
+(log T, log i_K) by bounded least squares (scipy.optimize.least_squares, 'trf') weighted by the
+effective variance of each window (the measured slip is noisy: errors in variables); its 95 %
+intervals come from the Jacobian covariance, inflated for the windows' autocorrelation by the effective
 sample size ``n_eff = n (1 - rho1) / (1 + rho1)`` (rho1: lag-1 autocorrelation of the residuals in
 time order), with Student's t on ``n_eff - 2`` degrees of freedom.
 """
@@ -38,8 +39,10 @@ IDENTIFIED = {"traction_capacity_n": "N", "shear_slip_scale": "1"}
 #: soil parameters that (slip, force) data cannot determine separately (only through T and i_K)
 NOT_IDENTIFIABLE = ("k_p", "m_m", "c", "phi", "K_w")
 METHOD = (
-    "scipy.optimize.least_squares (trf, bounds) of F = T b(i/i_K) on (log T, log i_K); 95 % CI from "
-    "the Jacobian covariance inflated by the effective sample size n(1-rho1)/(1+rho1), Student t"
+    "scipy.optimize.least_squares (trf, bounds) of F = T b(i/i_K) on (log T, log i_K), weighted by the "
+    "effective variance sigma_F^2 + (dF/di sigma_i)^2 (errors in slip); 95 % CI from the Jacobian "
+    "covariance inflated by the effective sample size n(1-rho1)/(1+rho1), Student t; T's combined in "
+    "quadrature with the force calibration's systematic uncertainty"
 )
 #: bounds of the fit: T [N], i_K [-]
 CAPACITY_BOUNDS_N = (1.0, 1e7)
@@ -49,6 +52,9 @@ MIN_WINDOWS = 20
 #: a fit whose parameter covariance has a condition number above this is not identifiable
 MAX_CONDITION = 1e10
 _SOIL_STEP = 1e-4  # relative step of the numerical Jacobian in the soil parameters
+#: sigma_F is at least this share of the mean |F| (the torque chain's zero drift, docs/logger.md: 0.7 %)
+FORCE_SD_FLOOR = 0.01
+_SIGMA_ITERATIONS = 3  # fixed-point iterations of the force noise in the effective variance
 
 
 def traction_model(slip: ArrayLike, capacity_n: ArrayLike, slip_scale: ArrayLike, law: str = "wong_peaked"):
@@ -151,11 +157,20 @@ def fit_traction(
     force_n: ArrayLike,
     law: str = "wong_peaked",
     start: tuple[float, float] | None = None,
+    slip_sd: float = 0.0,
+    force_systematic: float = 0.0,
 ) -> TractionFit:
     """Fit Eq I1 to windows in time order: ``slip`` (0, 1) and measured ``force_n`` [N].
 
-    ``start``: (T, i_K) to warm-start from (default: T = 2 max|F|, i_K = 0.1). Non-finite pairs are
-    dropped. Deterministic for the same input.
+    ``slip_sd``: the standard deviation of the measured slip [-] (the instruments' random error).
+    The residuals are weighted by the effective variance ``sigma_F^2 + (dF/di sigma_i)^2``
+    (Deming's errors-in-variables weighting; without it a noisy slip flattens the fitted curve),
+    with ``sigma_F`` estimated from the residuals by fixed-point iteration (at least
+    ``FORCE_SD_FLOOR`` of the mean force, so that windows at the curve's peak do not take all the
+    weight). ``force_systematic``: the relative standard uncertainty of the force's calibration
+    (zero and scale), which scales T one for one; it is combined with the statistical one in
+    quadrature (GUM type B) in T's interval. ``start``: (T, i_K) to warm-start from (default:
+    T = 2 max|F|, i_K = 0.1). Non-finite pairs are dropped. Deterministic for the same input.
     """
     i = np.asarray(slip, dtype=float)
     f = np.asarray(force_n, dtype=float)
@@ -169,25 +184,41 @@ def fit_traction(
     lo = np.log([CAPACITY_BOUNDS_N[0], SLIP_SCALE_BOUNDS[0]])
     hi = np.log([CAPACITY_BOUNDS_N[1], SLIP_SCALE_BOUNDS[1]])
     x0 = np.log(start) if start is not None else np.log([max(2.0 * float(np.abs(f).max()), 10.0), 0.1])
-    x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
+    x = np.clip(x0, lo + 1e-9, hi - 1e-9)
+    sigma_f = max(float(np.std(f)), 1.0)
+
+    def curve(p: np.ndarray, at: np.ndarray) -> np.ndarray:
+        return traction_model(at, np.exp(p[0]), np.exp(p[1]), law)
+
+    def slip_term(p: np.ndarray) -> np.ndarray:
+        """(dF/di sigma_i)^2 [N^2] at the measured slips (central difference)."""
+        step = 1e-6
+        return ((curve(p, i + step) - curve(p, i - step)) / (2 * step) * slip_sd) ** 2
 
     def residual(p: np.ndarray) -> np.ndarray:
-        return traction_model(i, np.exp(p[0]), np.exp(p[1]), law) - f
+        return (curve(p, i) - f) / np.sqrt(sigma_f**2 + slip_term(p))
 
-    result = least_squares(residual, x0, bounds=(lo, hi), method="trf", x_scale=1.0)
+    for _ in range(_SIGMA_ITERATIONS):
+        result = least_squares(residual, x, bounds=(lo, hi), method="trf")
+        x = result.x
+        raw = curve(x, i) - f
+        floor = FORCE_SD_FLOOR * float(np.mean(np.abs(f))) + 1e-9
+        sigma_f = float(np.sqrt(max(float(np.mean(raw**2) - np.mean(slip_term(x))), floor**2)))
+    result = least_squares(residual, x, bounds=(lo, hi), method="trf")
     jac, res = result.jac, result.fun
     jtj = jac.T @ jac
     if not np.all(np.isfinite(jtj)) or np.linalg.cond(jtj) > MAX_CONDITION:
         return _not_identified(n)
     rho = min(max(lag1_autocorrelation(res), 0.0), 0.99)
     n_eff = max(n * (1.0 - rho) / (1.0 + rho), 3.0)
-    dof = n_eff - 2.0
     s2 = float(res @ res) / (n - 2)
     cov = np.linalg.inv(jtj) * s2 * n / n_eff
-    half = student_t.ppf(0.975, dof) * np.sqrt(np.diag(cov))
+    half = student_t.ppf(0.975, n_eff - 2.0) * np.sqrt(np.diag(cov))
+    half[0] = float(np.hypot(half[0], 1.96 * force_systematic))
     names = tuple(IDENTIFIED)
     values = {name: float(np.exp(result.x[k])) for k, name in enumerate(names)}
     lo_ci, hi_ci = np.exp(np.minimum(result.x - half, 700.0)), np.exp(np.minimum(result.x + half, 700.0))
     ci = {name: (float(lo_ci[k]), float(hi_ci[k])) for k, name in enumerate(names)}
-    rms = float(np.sqrt(np.mean(res**2)))
-    return TractionFit(True, values, ci, n, n_eff, rms, variability_pct(f, f + res))
+    fitted = curve(result.x, i)
+    rms = float(np.sqrt(np.mean((fitted - f) ** 2)))
+    return TractionFit(True, values, ci, n, n_eff, rms, variability_pct(f, fitted))

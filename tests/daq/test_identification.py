@@ -1,0 +1,125 @@
+"""daq.identification: refits as windows arrive, independent of batching; per station; adequacy."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from daq.comparison import ModelComparison, SiteSetup
+from daq.identification import REFIT_MIN_WINDOWS, LiveIdentification, fitted_curve, statement
+from daq.records import WindowBatch
+from model.identify import IDENTIFIED, MIN_WINDOWS, traction_model
+
+SITE = SiteSetup(26e3, 0.15, "undrained", 2009, 200.0)
+TRUTH = (2.0e4, 0.08)
+
+
+def _windows(n: int, seed: int = 1) -> WindowBatch:
+    rng = np.random.default_rng(seed)
+    slip = rng.uniform(0.04, 0.3, n)
+    force = traction_model(slip, *TRUTH) + rng.normal(0, 200, n)
+    nan = np.full(n, np.nan)
+    ones = np.ones(n, bool)
+    columns = {name: nan.copy() for name in WindowBatch.column_names()}
+    columns.update(
+        t_ns=np.arange(1, n + 1, dtype=np.int64) * 100_000_000,
+        distance_m=np.linspace(0, 200, n),
+        v_true_mps=np.full(n, 3.0),
+        slip=slip,
+        slip_valid=ones,
+        tractive_force_n=force,
+        force_valid=ones,
+        model_force_n=force * 1.3,
+        verdict=np.zeros(n, np.uint8),
+        faults=np.zeros(n, np.uint32),
+    )
+    for name in ("sinkage_ok", "clearance_ok", "pressure_ok", "slip_ok"):
+        columns[name] = ones
+    return WindowBatch(**columns)
+
+
+def _identification() -> LiveIdentification:
+    c = ModelComparison(SITE)
+    return LiveIdentification(c.profile, c.contact, c.reading, slip_sd=0.0)
+
+
+def _feed(ident: LiveIdentification, w: WindowBatch, splits: list[int]) -> list:
+    refits, start = [], 0
+    for stop in [*splits, len(w)]:
+        refits += ident.add(w.slice(start, stop))
+        start = stop
+    return refits
+
+
+def test_refits_and_final_result_do_not_depend_on_batching():
+    w = _windows(900)
+    a, b = _identification(), _identification()
+    refits_a = _feed(a, w, [])
+    refits_b = _feed(b, w, [7, 8, 333, 500, 899])
+    assert [t for t, _ in refits_a] == [t for t, _ in refits_b]
+    assert [f.values for _, f in refits_a] == [f.values for _, f in refits_b]
+    assert a.summary() == b.summary()
+
+
+def test_refit_schedule_is_sparse_and_the_estimate_converges():
+    w = _windows(2000)
+    ident = _identification()
+    refits = _feed(ident, w, [])
+    used = [f.windows_used for _, f in refits]
+    assert used[0] == MIN_WINDOWS
+    assert all(b - a >= REFIT_MIN_WINDOWS for a, b in itertools.pairwise(used))
+    assert len(refits) < 20  # 2000 windows, growth by 25 %
+    final = ident.summary()["identified"]["parameters"]
+    for name, truth in zip(IDENTIFIED, TRUTH, strict=True):
+        lo, hi = final[name]["ci95"]
+        assert lo <= truth <= hi
+        assert final[name]["value"] == pytest.approx(truth, rel=0.05)
+
+
+def test_summary_by_station_and_adequacy():
+    ident = _identification()
+    _feed(ident, _windows(1500), [])
+    out = ident.summary()
+    stations = out["identified_by_station"]
+    assert [s["station"] for s in stations] == list(range(15))
+    assert sum(s["windows_used"] for s in stations) == 1500
+    assert all(set(s["survey"]) == set(IDENTIFIED) for s in stations)
+    adequacy = out["adequacy"]
+    assert adequacy["variability_pct_survey"] == pytest.approx(30.0, rel=1e-6)  # model = 1.3 x measured
+    assert adequacy["variability_pct_fitted"] < 5 and adequacy["follows"] is True
+    assert adequacy["windows"] == 1500
+
+
+def test_invalid_and_slow_windows_are_not_used():
+    w = _windows(200)
+    w.slip_valid[:50] = False
+    w.v_true_mps[50:100] = 0.1
+    ident = _identification()
+    ident.add(w)
+    assert ident.summary()["identified"]["windows_used"] == 100
+
+
+def test_no_windows_no_numbers():
+    out = _identification().summary()
+    assert out["identified"]["parameters"] == {}
+    assert out["adequacy"]["variability_pct_fitted"] is None
+    assert out["adequacy"]["statement"] == "too few windows to fit the model's traction-slip curve"
+
+
+def test_statement_says_plainly_when_the_model_cannot_follow():
+    assert statement(41.26) == "the model's traction-slip shape cannot follow this run: best fit still 41.3 %"
+    assert statement(6.0).startswith("the model's traction-slip shape follows this run")
+
+
+def test_fitted_curve_from_the_summary():
+    identified = {
+        "parameters": {
+            "traction_capacity_n": {"value": 2e4, "unit": "N", "ci95": [1, 2]},
+            "shear_slip_scale": {"value": 0.08, "unit": "1", "ci95": [1, 2]},
+        }
+    }
+    slip = np.linspace(0.01, 0.5, 7)
+    np.testing.assert_allclose(fitted_curve(slip, identified), traction_model(slip, 2e4, 0.08))
+    assert np.isnan(fitted_curve(slip, {"parameters": {}})).all()
