@@ -55,6 +55,9 @@ def test_summary_keys_and_zero_loss(live_run):
     summary, mcap, _ = live_run
     keys = [
         "frames_received",
+        "identified",
+        "identified_by_station",
+        "adequacy",
         "frames_lost",
         "frames_rejected",
         "distance_m",
