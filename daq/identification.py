@@ -28,7 +28,7 @@ from model.terrain import TerrainProfile
 from model.tomlfile import read_packaged_toml
 
 REFIT_MIN_WINDOWS = 50
-REFIT_GROWTH = 1.25
+REFIT_GROWTH = 2.0
 
 
 def force_systematic() -> float:
@@ -96,24 +96,22 @@ class LiveIdentification:
 
     def _refit(self) -> TractionFit:
         n = len(self._slip)
-        start = self._start()
-        self.fit = self._fit(np.frombuffer(self._slip), np.frombuffer(self._force), start)
+        self.fit = self._fit(np.frombuffer(self._slip), np.frombuffer(self._force), self.fit)
         self._next = max(n + REFIT_MIN_WINDOWS, math.ceil(REFIT_GROWTH * n))
         return self.fit
 
-    def _start(self) -> tuple[float, float] | None:
-        if self.fit is None or not self.fit.identified:
-            return None
-        return self.fit.values["traction_capacity_n"], self.fit.values["shear_slip_scale"]
-
     def final(self) -> TractionFit:
         """The fit over all windows (warm-started from the last refit)."""
-        return self._fit(np.frombuffer(self._slip), np.frombuffer(self._force), self._start())
+        return self._fit(np.frombuffer(self._slip), np.frombuffer(self._force), self.fit)
 
-    def _fit(self, slip: np.ndarray, force: np.ndarray, start: tuple[float, float] | None) -> TractionFit:
-        return fit_traction(slip, force, self.law, start, self.slip_sd, self.force_systematic)
+    def _fit(self, slip: np.ndarray, force: np.ndarray, warm: TractionFit | None) -> TractionFit:
+        """Fit, warm-started from the values and sigma_F of ``warm`` when it identified them."""
+        if warm is None or not warm.identified:
+            return fit_traction(slip, force, self.law, None, self.slip_sd, self.force_systematic)
+        start = (warm.values["traction_capacity_n"], warm.values["shear_slip_scale"])
+        return fit_traction(slip, force, self.law, start, self.slip_sd, self.force_systematic, warm.sigma_f_n)
 
-    def by_station(self, start: tuple[float, float] | None) -> list[dict]:
+    def by_station(self, warm: TractionFit) -> list[dict]:
         """One fit per survey station over the windows nearest to it, beside the survey's values."""
         x = self.profile.x_m
         edges = (x[1:] + x[:-1]) / 2.0
@@ -122,7 +120,7 @@ class LiveIdentification:
         out = []
         for k, x_k in enumerate(x.tolist()):
             rows = station == k
-            fit = self._fit(slip[rows], force[rows], start)
+            fit = self._fit(slip[rows], force[rows], warm)
             out.append(
                 {
                     "station": k,
@@ -147,10 +145,9 @@ class LiveIdentification:
             "follows": None if not math.isfinite(fitted) else fitted <= adequate_variability_pct(),
             "statement": statement(fitted),
         }
-        start = None if not fit.identified else tuple(fit.values[n] for n in IDENTIFIED)
         return {
             "identified": fit.as_dict(),
-            "identified_by_station": self.by_station(start),
+            "identified_by_station": self.by_station(fit),
             "adequacy": adequacy,
         }
 

@@ -54,7 +54,7 @@ MAX_CONDITION = 1e10
 _SOIL_STEP = 1e-4  # relative step of the numerical Jacobian in the soil parameters
 #: sigma_F is at least this share of the mean |F| (the torque chain's zero drift, docs/logger.md: 0.7 %)
 FORCE_SD_FLOOR = 0.01
-_SIGMA_ITERATIONS = 3  # fixed-point iterations of the force noise in the effective variance
+_SIGMA_ITERATIONS = 2  # fixed-point iterations of the force noise in the effective variance
 
 
 def traction_model(slip: ArrayLike, capacity_n: ArrayLike, slip_scale: ArrayLike, law: str = "wong_peaked"):
@@ -65,6 +65,24 @@ def traction_model(slip: ArrayLike, capacity_n: ArrayLike, slip_scale: ArrayLike
     """
     i = np.asarray(slip, dtype=float)
     return np.sign(i) * np.asarray(capacity_n) * shear_bracket(np.abs(i) / np.asarray(slip_scale), law)
+
+
+def _bracket_slope(u: np.ndarray, law: str) -> np.ndarray:
+    """db/dU of the shear law's bracket (series below U = 1e-3)."""
+    us = np.maximum(u, 1e-3)
+    if law == "janosi":
+        full = (-np.expm1(-us) - np.exp(-us) * us) / us**2
+        series = 0.5 - u / 3.0 + u**2 / 8.0
+    else:
+        full = np.e * np.exp(-us) - shear_bracket(us, law) / us
+        series = np.e * (0.5 - 2.0 * u / 3.0 + 3.0 * u**2 / 8.0)
+    return np.where(u < 1e-3, series, full)
+
+
+def traction_slope(slip: ArrayLike, capacity_n: ArrayLike, slip_scale: ArrayLike, law: str = "wong_peaked"):
+    """dF/di of Eq I1 [N]: T b'(|i| / i_K) / i_K."""
+    u = np.abs(np.asarray(slip, dtype=float)) / np.asarray(slip_scale)
+    return np.asarray(capacity_n) * _bracket_slope(u, law) / np.asarray(slip_scale)
 
 
 def lumped_soil(
@@ -109,7 +127,8 @@ class TractionFit:
     :identified: False when there were too few windows or the fit was singular (then the values are
     NaN, never reported as numbers); :values: T [N], i_K [-]; :ci95: (lo, hi) per quantity;
     :windows_used: windows in the fit; :n_eff: effective sample size; :rms_n: residual RMS [N];
-    :variability_pct: the papers' variability of the fitted curve over the windows used [%].
+    :variability_pct: the papers' variability of the fitted curve over the windows used [%];
+    :sigma_f_n: the force noise sigma_F of the effective variance [N].
     """
 
     identified: bool
@@ -119,6 +138,7 @@ class TractionFit:
     n_eff: float
     rms_n: float
     variability_pct: float
+    sigma_f_n: float
 
     def as_dict(self) -> dict:
         """The ``identified`` JSON: parameters (value, unit, ci95), not_identifiable, windows_used, method."""
@@ -140,7 +160,7 @@ class TractionFit:
 def _not_identified(n: int) -> TractionFit:
     nan = float("nan")
     return TractionFit(
-        False, dict.fromkeys(IDENTIFIED, nan), dict.fromkeys(IDENTIFIED, (nan, nan)), n, nan, nan, nan
+        False, dict.fromkeys(IDENTIFIED, nan), dict.fromkeys(IDENTIFIED, (nan, nan)), n, nan, nan, nan, nan
     )
 
 
@@ -159,6 +179,7 @@ def fit_traction(
     start: tuple[float, float] | None = None,
     slip_sd: float = 0.0,
     force_systematic: float = 0.0,
+    sigma_f: float | None = None,
 ) -> TractionFit:
     """Fit Eq I1 to windows in time order: ``slip`` (0, 1) and measured ``force_n`` [N].
 
@@ -170,7 +191,8 @@ def fit_traction(
     weight). ``force_systematic``: the relative standard uncertainty of the force's calibration
     (zero and scale), which scales T one for one; it is combined with the statistical one in
     quadrature (GUM type B) in T's interval. ``start``: (T, i_K) to warm-start from (default:
-    T = 2 max|F|, i_K = 0.1). Non-finite pairs are dropped. Deterministic for the same input.
+    T = 2 max|F|, i_K = 0.1); ``sigma_f``: sigma_F [N] to use as it is (a warm start: no fixed-point
+    iterations). Non-finite pairs are dropped. Deterministic for the same input.
     """
     i = np.asarray(slip, dtype=float)
     f = np.asarray(force_n, dtype=float)
@@ -185,25 +207,22 @@ def fit_traction(
     hi = np.log([CAPACITY_BOUNDS_N[1], SLIP_SCALE_BOUNDS[1]])
     x0 = np.log(start) if start is not None else np.log([max(2.0 * float(np.abs(f).max()), 10.0), 0.1])
     x = np.clip(x0, lo + 1e-9, hi - 1e-9)
-    sigma_f = max(float(np.std(f)), 1.0)
 
-    def curve(p: np.ndarray, at: np.ndarray) -> np.ndarray:
-        return traction_model(at, np.exp(p[0]), np.exp(p[1]), law)
+    floor = FORCE_SD_FLOOR * float(np.mean(np.abs(f))) + 1e-9
+    iterations = _SIGMA_ITERATIONS if sigma_f is None else 0
+    sigma_f = max(float(np.std(f)), floor) if sigma_f is None else sigma_f
 
-    def slip_term(p: np.ndarray) -> np.ndarray:
-        """(dF/di sigma_i)^2 [N^2] at the measured slips (central difference)."""
-        step = 1e-6
-        return ((curve(p, i + step) - curve(p, i - step)) / (2 * step) * slip_sd) ** 2
+    def slope_term(p: np.ndarray) -> np.ndarray:
+        """(dF/di sigma_i)^2 [N^2] at the measured slips."""
+        return (traction_slope(i, *np.exp(p), law) * slip_sd) ** 2
 
     def residual(p: np.ndarray) -> np.ndarray:
-        return (curve(p, i) - f) / np.sqrt(sigma_f**2 + slip_term(p))
+        return (traction_model(i, *np.exp(p), law) - f) / np.sqrt(sigma_f**2 + slope_term(p))
 
-    for _ in range(_SIGMA_ITERATIONS):
-        result = least_squares(residual, x, bounds=(lo, hi), method="trf")
-        x = result.x
-        raw = curve(x, i) - f
-        floor = FORCE_SD_FLOOR * float(np.mean(np.abs(f))) + 1e-9
-        sigma_f = float(np.sqrt(max(float(np.mean(raw**2) - np.mean(slip_term(x))), floor**2)))
+    for _ in range(iterations):
+        x = least_squares(residual, x, bounds=(lo, hi), method="trf").x
+        raw = traction_model(i, *np.exp(x), law) - f
+        sigma_f = float(np.sqrt(max(float(np.mean(raw**2) - np.mean(slope_term(x))), floor**2)))
     result = least_squares(residual, x, bounds=(lo, hi), method="trf")
     jac, res = result.jac, result.fun
     jtj = jac.T @ jac
@@ -219,6 +238,6 @@ def fit_traction(
     values = {name: float(np.exp(result.x[k])) for k, name in enumerate(names)}
     lo_ci, hi_ci = np.exp(np.minimum(result.x - half, 700.0)), np.exp(np.minimum(result.x + half, 700.0))
     ci = {name: (float(lo_ci[k]), float(hi_ci[k])) for k, name in enumerate(names)}
-    fitted = curve(result.x, i)
+    fitted = traction_model(i, *np.exp(result.x), law)
     rms = float(np.sqrt(np.mean((fitted - f) ** 2)))
-    return TractionFit(True, values, ci, n, n_eff, rms, variability_pct(f, fitted))
+    return TractionFit(True, values, ci, n, n_eff, rms, variability_pct(f, fitted), sigma_f)

@@ -15,6 +15,7 @@ from model.identify import (
     lumped_soil,
     soil_jacobian,
     traction_model,
+    traction_slope,
 )
 from model.parameters import terrain_statistics
 from model.predict import contact_geometry, predict
@@ -117,3 +118,26 @@ def test_warm_start_converges_to_the_same_fit():
 def test_lag1_autocorrelation_of_known_series():
     assert lag1_autocorrelation(np.tile([1.0, -1.0], 50)) == pytest.approx(-0.99, abs=0.01)
     assert lag1_autocorrelation(np.ones(10)) == 0.0
+
+
+def test_effective_variance_removes_the_flattening_by_a_noisy_slip():
+    """Errors in variables, truth known: slip noise 0.25 points on slips of 2-8 %."""
+    rng = np.random.default_rng(8)
+    truth = 0.10
+    plain, weighted = [], []
+    for _ in range(40):
+        true_slip = np.clip(0.05 + _ar1(300, 0.98, 0.006, rng), 0.01, 0.2)
+        force = traction_model(true_slip, 2.3e4, truth) + rng.normal(0, 50, 300)
+        slip = true_slip + rng.normal(0, 0.0025, 300)
+        plain.append(fit_traction(slip, force).values["shear_slip_scale"] / truth - 1)
+        weighted.append(fit_traction(slip, force, slip_sd=0.0025).values["shear_slip_scale"] / truth - 1)
+    assert np.median(plain) < -0.10  # least squares on a noisy slip flattens the curve
+    assert abs(np.median(weighted)) < 0.05
+
+
+@pytest.mark.parametrize("law", ["wong_peaked", "janosi"])
+def test_traction_slope_is_the_derivative_of_eq_i1(law):
+    slip = np.r_[1e-6, 5e-5, np.linspace(0.001, 0.9, 50)]
+    h = 1e-7
+    numeric = (traction_model(slip + h, 2e4, 0.05, law) - traction_model(slip - h, 2e4, 0.05, law)) / (2 * h)
+    np.testing.assert_allclose(traction_slope(slip, 2e4, 0.05, law), numeric, rtol=1e-5, atol=1e-3)
