@@ -30,7 +30,7 @@ from scipy.stats import t as student_t
 
 from model.errors import ParameterError
 from model.parameters import TerrainProperties
-from model.predict import Contact, predict, variability_pct
+from model.predict import Contact, contact_geometry, predict, variability_pct
 from model.reading import PRIMARY, Reading
 from model.traction import shear_bracket
 
@@ -97,6 +97,15 @@ def lumped_soil(
     slip_scale = np.asarray(terrain.K_w, dtype=float) / pred.traction_length_m
     capacity = pred.tractive_force_n / shear_bracket(0.5 / slip_scale, reading.shear)
     return capacity, slip_scale
+
+
+def lumped_soil_for_tyre(
+    terrain: TerrainProperties, load_n: float, deflection_m: float, width_m: float
+) -> tuple[float, float]:
+    """T [N] and i_K [-] of a scalar ``terrain`` for a tyre deflected by ``deflection_m`` [m] of
+    width ``width_m`` [m] under the vehicle load ``load_n`` [N] (primary reading)."""
+    capacity, scale = lumped_soil(terrain, contact_geometry(load_n, deflection_m, width_m))
+    return float(capacity), float(scale)
 
 
 def soil_jacobian(

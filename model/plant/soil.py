@@ -18,10 +18,9 @@ from dataclasses import fields
 
 import numpy as np
 
-from model.identify import lumped_soil, traction_model
+from model.identify import lumped_soil_for_tyre, traction_model
 from model.parameters import TerrainProperties, terrain_statistics
 from model.plant.config import SoilSpec
-from model.predict import contact_geometry
 from model.tyre import TyreContact
 
 
@@ -124,14 +123,15 @@ class PapersModelTraction:
     """Check mode: the traction of the papers' model (P2 Eq 31, primary reading) on a uniform soil.
 
     F(s) = T b(|s| / i_K) sign(s) (``model.identify.traction_model``), with T and i_K
-    (``model.identify.lumped_soil``) fixed by the soil and the tyre's contact under the load.
+    (``model.identify.lumped_soil_for_tyre``) fixed by the soil and the tyre's contact under the
+    load. The plant reaches the papers' model only through ``model.identify``, and only here.
     """
 
     def __init__(self, soil: TerrainProperties, load_n: float, contact: TyreContact) -> None:
         self.soil = soil
-        geometry = contact_geometry(load_n, float(contact.deflection_m), float(contact.width_m))
-        capacity, slip_scale = lumped_soil(soil, geometry)
-        self.capacity_n, self.slip_scale = float(capacity), float(slip_scale)
+        self.capacity_n, self.slip_scale = lumped_soil_for_tyre(
+            soil, load_n, float(contact.deflection_m), float(contact.width_m)
+        )
 
     def __call__(self, slip: float) -> float:
         """Vehicle traction [N] at the regularised slip ``slip``."""
