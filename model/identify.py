@@ -25,8 +25,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import least_squares
-from scipy.stats import t as student_t
+from scipy.special import stdtrit
 
 from model.errors import ParameterError
 from model.parameters import TerrainProperties
@@ -203,6 +202,8 @@ def fit_traction(
     T = 2 max|F|, i_K = 0.1); ``sigma_f``: sigma_F [N] to use as it is (a warm start: no fixed-point
     iterations). Non-finite pairs are dropped. Deterministic for the same input.
     """
+    from scipy.optimize import least_squares  # imported when a fit is made: slow to import
+
     i = np.asarray(slip, dtype=float)
     f = np.asarray(force_n, dtype=float)
     if i.shape != f.shape:
@@ -241,7 +242,7 @@ def fit_traction(
     n_eff = max(n * (1.0 - rho) / (1.0 + rho), 3.0)
     s2 = float(res @ res) / (n - 2)
     cov = np.linalg.inv(jtj) * s2 * n / n_eff
-    half = student_t.ppf(0.975, n_eff - 2.0) * np.sqrt(np.diag(cov))
+    half = stdtrit(n_eff - 2.0, 0.975) * np.sqrt(np.diag(cov))
     half[0] = float(np.hypot(half[0], 1.96 * force_systematic))
     names = tuple(IDENTIFIED)
     values = {name: float(np.exp(result.x[k])) for k, name in enumerate(names)}
