@@ -18,10 +18,12 @@ from bridge.counters import COUNTER_SIGNAL, CounterTracker, JumpFilter
 from daq.busstats import BusSnapshots
 from daq.calibration import Calibration
 from daq.comparison import ModelComparison
+from daq.identification import LiveIdentification, force_systematic, slip_sd
 from daq.mobility import MeasuredMobility
 from daq.records import FAULT_BITS, BusStatistics, FrameBatch, WindowBatch
 from daq.summary import SummaryAccumulator
 from daq.windows import WindowAccumulator
+from model.identify import TractionFit
 
 
 class Sink(Protocol):
@@ -35,6 +37,7 @@ class Sink(Protocol):
     def write_windows(self, windows: WindowBatch) -> None: ...
     def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None: ...
     def write_event(self, t_ns: int, level: str, text: str) -> None: ...
+    def write_identification(self, t_ns: int, fit: TractionFit) -> None: ...
     def poll(self) -> None: ...
     def close(self) -> None: ...
 
@@ -80,6 +83,13 @@ class Pipeline:
         self.windows = WindowAccumulator(calibration)
         self.summary = SummaryAccumulator(calibration.period_s)
         self.mobility = MeasuredMobility(calibration.period_s, comparison.site.path_length_m)
+        self.identification = LiveIdentification(
+            comparison.profile,
+            comparison.contact,
+            comparison.reading,
+            slip_sd(calibration),
+            force_systematic(),
+        )
         self._events: dict[str, list[np.ndarray]] = {"error_frames": [], "frames_lost": []}
         self._snapshots = BusSnapshots()
         self._last_window_end: int | None = None
@@ -120,6 +130,9 @@ class Pipeline:
         )
         self.summary.add(batch)
         t_last = int(batch.t_ns[-1])
+        for t_ns, fit in self.identification.add(batch):  # before the windows: an aligned recorder
+            for sink in self.sinks:  # writes each refit in the group of the window it follows
+                sink.write_identification(t_ns, fit)
         self._write_in_time_order(batch, self._snapshots.due(batch.t_ns))
         self._last_window_end = t_last
         self._events = {k: [v[v >= t_last]] for k, v in events.items()}
@@ -172,4 +185,4 @@ class Pipeline:
             self.comparison.run_mobility(),
             frames_late=self.windows.late,
         )
-        return {**summary, "model_setup": self.comparison.setup()}
+        return {**summary, "model_setup": self.comparison.setup(), **self.identification.summary()}

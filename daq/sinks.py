@@ -14,6 +14,7 @@ from bridge.dbc import bitrate
 from bridge.frames import BusStatistics, FrameBatch
 from daq.mcapio.errors import RecordingError
 from daq.records import WindowBatch
+from model.identify import TractionFit
 
 if TYPE_CHECKING:
     from daq.dashboard import Dashboard
@@ -75,6 +76,9 @@ class DashboardSink:
     def write_event(self, t_ns: int, level: str, text: str) -> None:
         self.dashboard.log_event(int(self._rel(np.int64(t_ns))), text, level)
 
+    def write_identification(self, t_ns: int, fit: TractionFit) -> None:
+        """The dashboard draws the final fit from the summary, not the refits."""
+
     def poll(self) -> None:
         """The bus is quiet: send the rest of the bridge signal."""
         self._send_signal()
@@ -104,6 +108,7 @@ class RecorderSink:
         self._frames: list[_DecodedFrames] = []
         self._windows: list[WindowBatch] = []
         self._stats: list[tuple[int, BusStatistics]] = []
+        self._fits: list[tuple[int, TractionFit]] = []
         self._boundary: int | None = None
         #: the error that stopped the recording, None while it records
         self.failure: RecordingError | None = None
@@ -145,6 +150,12 @@ class RecorderSink:
         """Events (live only: bus gaps) go straight to the recorder."""
         self._record(self.recorder.write_event, t_ns, level, text)
 
+    def write_identification(self, t_ns: int, fit: TractionFit) -> None:
+        if self.aligned:
+            self._fits.append((t_ns, fit))
+        else:
+            self.recorder.write_identification(t_ns, fit)
+
     def _write_group(self, boundary: int | None) -> None:
         """Frames before ``boundary``, windows ending at or before it, then the statistics (None: all)."""
         frames, self._frames = _split(self._frames, boundary, "left")
@@ -158,6 +169,10 @@ class RecorderSink:
         self._stats = self._stats[len(due) :]
         for t_ns, stats in due:
             self._record(self.recorder.write_bus_statistics, t_ns, stats)
+        fits = [f for f in self._fits if boundary is None or f[0] <= boundary]
+        self._fits = self._fits[len(fits) :]
+        for t_ns, fit in fits:
+            self._record(self.recorder.write_identification, t_ns, fit)
         self._record(self.recorder.write_chunks)
 
     def poll(self) -> None:

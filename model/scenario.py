@@ -5,8 +5,11 @@ with the suffix ``-drained`` (the same run on drained peat). A scenario file use
 table there, may name a ``base`` scenario and override some of its keys, and is parsed with
 ``tomllib`` (never evaluated). Keys (units in the name): ``load_kn``, ``inflation_reduction_pct``,
 ``target_speed_kmh``, ``terrain``, ``distance_m``, ``seed``, ``max_duration_s``, ``physics_rate_hz``,
-``faults`` (a list of tables with ``target``, ``fault``, ``start_s``, ``end_s``), ``description``;
-a file may also set ``name`` and ``base``.
+``faults`` (a list of tables with ``target``, ``fault``, ``start_s``, ``end_s``), ``description``,
+``plant`` (``"field"``, the default: the plant's own soil laws; ``"papers-model"``: the check mode
+whose traction is the papers' model, with ``papers_model_soil``, a table of Table 1 quantities in SI
+units ``k_p, m_m, c, phi, K_w, gamma`` overriding the condition's Table 1 means); a file may also
+set ``name`` and ``base``.
 """
 
 from __future__ import annotations
@@ -58,6 +61,31 @@ class FaultTable(FileModel):
         return self
 
 
+#: the plant's soil: its own laws, or the papers' model (the identification's check mode)
+PLANTS = ("field", "papers-model")
+#: bounds of the check mode's soil (SI, as :class:`model.terrain.TerrainProperties` holds them)
+SOIL_BOUNDS = {
+    "k_p": Bound("N/m^3", gt=0.0, le=1e8, reason="pressure-sinkage modulus of a soil"),
+    "m_m": Bound("N/m^3", gt=0.0, le=1e8, reason="pressure-sinkage modulus of a soil"),
+    "c": Bound("Pa", ge=0.0, le=1e6, reason="cohesion of a soil"),
+    "phi": Bound("rad", gt=0.0, lt=1.5707963267948966, reason="friction angle below 90 degrees"),
+    "K_w": Bound("m", gt=0.0, le=1.0, reason="shear deformation modulus below the wheel's size"),
+    "gamma": Bound("N/m^3", gt=0.0, le=1e5, reason="unit weight of a soil"),
+}
+SOIL_KEYS = tuple(SOIL_BOUNDS)
+
+
+class SoilTable(FileModel):
+    """The check mode's soil: Table 1 quantities [SI] overriding the condition's means."""
+
+    k_p: float | None = quantity(SOIL_BOUNDS["k_p"], "pressure-sinkage k_p", default=None)
+    m_m: float | None = quantity(SOIL_BOUNDS["m_m"], "pressure-sinkage m_m", default=None)
+    c: float | None = quantity(SOIL_BOUNDS["c"], "cohesion", default=None)
+    phi: float | None = quantity(SOIL_BOUNDS["phi"], "friction angle", default=None)
+    K_w: float | None = quantity(SOIL_BOUNDS["K_w"], "shear deformation modulus", default=None)
+    gamma: float | None = quantity(SOIL_BOUNDS["gamma"], "unit weight", default=None)
+
+
 class ScenarioTable(FileModel):
     """The keys of a scenario (a table of ``scenarios.toml``, or a file merged over its base)."""
 
@@ -71,6 +99,8 @@ class ScenarioTable(FileModel):
     physics_rate_hz: int = quantity(PHYSICS_RATE_HZ, "plant step rate")
     faults: list[FaultTable] = Field(default_factory=list)
     description: str = Field("", max_length=2000)
+    plant: Literal[PLANTS] = "field"  # type: ignore[valid-type]
+    papers_model_soil: SoilTable = Field(default_factory=SoilTable)
 
     @model_validator(mode="after")
     def _whole_ns_step(self) -> ScenarioTable:
@@ -128,7 +158,8 @@ class Scenario:
     reduction of the tyre inflation pressure [-]; :target_speed_mps: speed the driver holds [m/s];
     :terrain: 'undrained' or 'drained'; :distance_m: path length [m]; :seed: seed of every random
     stream of the run; :max_duration_s: safety limit on simulated time [s]; :physics_rate_hz: plant
-    step rate [Hz]; :faults: injected faults.
+    step rate [Hz]; :faults: injected faults; :plant: ``"field"`` or the check mode ``"papers-model"``;
+    :papers_model_soil: (key, SI value) pairs overriding Table 1 means in the check mode.
     """
 
     name: str
@@ -142,6 +173,8 @@ class Scenario:
     physics_rate_hz: int = 1000
     faults: tuple[FaultSpec, ...] = field(default_factory=tuple)
     description: str = ""
+    plant: str = "field"
+    papers_model_soil: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         table = self.as_dict()
@@ -187,7 +220,14 @@ class Scenario:
             "physics_rate_hz": self.physics_rate_hz,
             "faults": [f.as_dict() for f in self.faults],
             "description": self.description,
+            **self._plant_keys(),
         }
+
+    def _plant_keys(self) -> dict[str, Any]:
+        """The check mode's keys (absent for the default plant, so that its files stay as they were)."""
+        if self.plant == "field":
+            return {}
+        return {"plant": self.plant, "papers_model_soil": dict(self.papers_model_soil)}
 
 
 @cache
@@ -215,6 +255,8 @@ def _build(where: str, name: str, table: dict[str, Any]) -> Scenario:
         physics_rate_hz=t.physics_rate_hz,
         faults=tuple(FaultSpec(f.target, f.fault, f.start_s, f.end_s) for f in t.faults),
         description=t.description,
+        plant=t.plant,
+        papers_model_soil=tuple((k, v) for k, v in t.papers_model_soil.model_dump().items() if v is not None),
     )
 
 
@@ -241,7 +283,9 @@ def _file_table(path: Path) -> tuple[str, dict[str, Any]]:
     return head.name or path.stem, {**base, **overrides}
 
 
-def load_scenario(name_or_path: str, *, seed: int | None = None, distance_m: float | None = None) -> Scenario:
+def load_scenario(
+    name_or_path: str, *, seed: int | None = None, distance_m: float | None = None, plant: str | None = None
+) -> Scenario:
     """A built-in scenario by name, or a scenario file (``.toml``), optionally with a new seed/length.
 
     Raises ``ParameterError`` for an unknown name (listing the known ones), an unreadable or malformed
@@ -257,4 +301,6 @@ def load_scenario(name_or_path: str, *, seed: int | None = None, distance_m: flo
         table = {**table, "seed": seed}
     if distance_m is not None:
         table = {**table, "distance_m": distance_m}
+    if plant is not None:
+        table = {**table, "plant": plant}
     return _build(where, name, table)

@@ -19,6 +19,7 @@ from bridge.frames import frames_from_messages
 from bridge.handover import HandOverBus
 from bridge.publisher import Publisher
 from bridge.rig import Rig, TruthWindows
+from daq.cli._args import number
 from daq.cli._setup import (
     RunSetup,
     add_pace_arguments,
@@ -30,8 +31,7 @@ from daq.live import log_bus, stop_on_signals
 from daq.pipeline import Pipeline, Sink
 from daq.status import status_wanted
 from daq.summary import path_progress
-from model.errors import ParameterError
-from model.scenario import Scenario
+from model.scenario import DURATION_S, PLANTS, Scenario
 
 NAME = "run"
 HELP = "run the emulated rig and the logger together on the embedded virtual bus (the main job)"
@@ -47,6 +47,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scenario_arguments(parser)
     add_pace_arguments(parser, realtime=False)
     parser.add_argument(
+        "--plant",
+        choices=PLANTS,
+        default=None,
+        help="the plant's soil: its own laws (field, default) or the check mode papers-model",
+    )
+    parser.add_argument(
         "--via-bus",
         action="store_true",
         help="in fast mode too, send the frames over python-can's virtual bus to a receive thread "
@@ -59,7 +65,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--max-duration",
         "--duration",
         dest="max_duration",
-        type=float,
+        type=number(DURATION_S),
         default=None,
         metavar="S",
         help="stop after S simulated seconds (default: the scenario's time limit, raised to fit --distance)",
@@ -79,8 +85,6 @@ def _time_limited(setup: RunSetup, args: argparse.Namespace) -> RunSetup:
     covered at :data:`PLANNED_SPEED_FRACTION` of the target speed (said on stderr)."""
     scenario = setup.scenario
     if args.max_duration is not None:
-        if not (math.isfinite(args.max_duration) and args.max_duration > 0):
-            raise ParameterError(f"--max-duration must be > 0 s, got {args.max_duration}")
         limit_s = args.max_duration
     elif args.distance is not None:
         needed_s = scenario.distance_m / (scenario.target_speed_kmh / 3.6 * PLANNED_SPEED_FRACTION)
@@ -174,6 +178,8 @@ def run_chain(args: argparse.Namespace, stop: threading.Event | None = None) -> 
         "frames_sent": publisher.frames_sent,
         "stuck_events": sum(1 for _, kind, _ in rig.run.events if kind == "stuck"),
     }
+    if rig.run.papers_traction is not None:
+        summary["truth"]["soil"] = rig.run.papers_traction.truth()
     return summary, pipeline.sinks
 
 

@@ -1,0 +1,253 @@
+"""Soil parameters identified from (slip, tractive force) windows: what can be, and a bounded fit.
+
+Eq 31 (and Eq 29) of P2, for any reading, has the form ``F(i) = T b(i / i_K)`` (Eq I1 below):
+``b`` the shear law's bracket (``model.traction.shear_bracket``), and two lumped soil quantities,
+
+- the traction capacity ``T = n (B L_t c + W_s tan phi) / sin(phi_1)`` [N] (Eq 31; Eq 29 without
+  the 1/sin phi_1), and
+- the shear slip scale ``i_K = K_w / L_t`` [-], the slip at which the shear displacement at the
+  rear of the traction length equals K_w.
+
+k_p and m_m enter only through the sinkage z0 (Eq 2), which sets L_t and phi_1; c and phi only
+through T; K_w only through i_K. Without a sinkage sensor, (slip, force) data therefore determine at
+most T and i_K: the Jacobian of F with respect to (k_p, m_m, c, phi, K_w) has rank 2
+(:func:`soil_jacobian`, ``docs/identification.md``). The fit (:func:`fit_traction`) estimates
+(log T, log i_K) by bounded least squares (scipy.optimize.least_squares, 'trf') weighted by the
+effective variance of each window (the measured slip is noisy: errors in variables); its 95 %
+intervals come from the Jacobian covariance, inflated for the windows' autocorrelation by the effective
+sample size ``n_eff = n (1 - rho1) / (1 + rho1)`` (rho1: lag-1 autocorrelation of the residuals in
+time order), with Student's t on ``n_eff - 2`` degrees of freedom.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.special import stdtrit
+
+from model.errors import ParameterError
+from model.parameters import TerrainProperties
+from model.predict import Contact, contact_geometry, predict, variability_pct
+from model.reading import PRIMARY, Reading
+from model.traction import shear_bracket
+
+#: the identified lumped quantities: name -> unit
+IDENTIFIED = {"traction_capacity_n": "N", "shear_slip_scale": "1"}
+#: soil parameters that (slip, force) data cannot determine separately (only through T and i_K)
+NOT_IDENTIFIABLE = ("k_p", "m_m", "c", "phi", "K_w")
+METHOD = (
+    "scipy.optimize.least_squares (trf, bounds) of F = T b(i/i_K) on (log T, log i_K), weighted by the "
+    "effective variance sigma_F^2 + (dF/di sigma_i)^2 (errors in slip); 95 % CI from the Jacobian "
+    "covariance inflated by the effective sample size n(1-rho1)/(1+rho1), Student t; T's combined in "
+    "quadrature with the force calibration's systematic uncertainty"
+)
+#: bounds of the fit: T [N], i_K [-]
+CAPACITY_BOUNDS_N = (1.0, 1e7)
+SLIP_SCALE_BOUNDS = (1e-4, 10.0)
+#: fewest windows a fit is made from
+MIN_WINDOWS = 20
+#: a fit whose parameter covariance has a condition number above this is not identifiable
+MAX_CONDITION = 1e10
+_SOIL_STEP = 1e-4  # relative step of the numerical Jacobian in the soil parameters
+#: sigma_F is at least this share of the mean |F| (the torque chain's zero drift, docs/logger.md: 0.7 %)
+FORCE_SD_FLOOR = 0.01
+_SIGMA_ITERATIONS = 2  # fixed-point iterations of the force noise in the effective variance
+
+
+def traction_model(slip: ArrayLike, capacity_n: ArrayLike, slip_scale: ArrayLike, law: str = "wong_peaked"):
+    """Eq I1 (Eq 31 regrouped): vehicle tractive force F = T b(i / i_K) [N].
+
+    slip i [-] (a fraction; F is odd in i), capacity T [N], shear slip scale i_K = K_w / L_t [-],
+    ``law`` the shear law of ``b`` (``model.traction.SHEAR_LAWS``). Vectorised by broadcasting.
+    """
+    i = np.asarray(slip, dtype=float)
+    return np.sign(i) * np.asarray(capacity_n) * shear_bracket(np.abs(i) / np.asarray(slip_scale), law)
+
+
+def _bracket_slope(u: np.ndarray, law: str) -> np.ndarray:
+    """db/dU of the shear law's bracket (series below U = 1e-3)."""
+    us = np.maximum(u, 1e-3)
+    if law == "janosi":
+        full = (-np.expm1(-us) - np.exp(-us) * us) / us**2
+        series = 0.5 - u / 3.0 + u**2 / 8.0
+    else:
+        full = np.e * np.exp(-us) - shear_bracket(us, law) / us
+        series = np.e * (0.5 - 2.0 * u / 3.0 + 3.0 * u**2 / 8.0)
+    return np.where(u < 1e-3, series, full)
+
+
+def traction_slope(slip: ArrayLike, capacity_n: ArrayLike, slip_scale: ArrayLike, law: str = "wong_peaked"):
+    """dF/di of Eq I1 [N]: T b'(|i| / i_K) / i_K."""
+    u = np.abs(np.asarray(slip, dtype=float)) / np.asarray(slip_scale)
+    return np.asarray(capacity_n) * _bracket_slope(u, law) / np.asarray(slip_scale)
+
+
+def lumped_soil(
+    terrain: TerrainProperties, contact: Contact, reading: Reading = PRIMARY
+) -> tuple[np.ndarray, np.ndarray]:
+    """T [N] and i_K [-] of Eq I1 for ``terrain`` (arrays broadcast) under ``contact`` and ``reading``.
+
+    i_K = K_w / L_t with the model's traction length; T = F(i) / b(i / i_K) at i = 0.5 (any i gives
+    the same T, since L_t and phi_1 do not depend on slip).
+    """
+    pred = predict(0.5, terrain, contact, reading)
+    slip_scale = np.asarray(terrain.K_w, dtype=float) / pred.traction_length_m
+    capacity = pred.tractive_force_n / shear_bracket(0.5 / slip_scale, reading.shear)
+    return capacity, slip_scale
+
+
+def lumped_soil_for_tyre(
+    terrain: TerrainProperties, load_n: float, deflection_m: float, width_m: float
+) -> tuple[float, float]:
+    """T [N] and i_K [-] of a scalar ``terrain`` for a tyre deflected by ``deflection_m`` [m] of
+    width ``width_m`` [m] under the vehicle load ``load_n`` [N] (primary reading)."""
+    capacity, scale = lumped_soil(terrain, contact_geometry(load_n, deflection_m, width_m))
+    return float(capacity), float(scale)
+
+
+def soil_jacobian(
+    slip: ArrayLike, terrain: TerrainProperties, contact: Contact, reading: Reading = PRIMARY
+) -> tuple[np.ndarray, np.ndarray]:
+    """d ln F / d ln theta at ``slip`` (1-D) for theta = (k_p, m_m, c, phi, K_w) of a scalar ``terrain``.
+
+    Central differences with a relative step of 1e-4. Returns the (n_slip, 5) Jacobian and its
+    singular values (descending): their number above ~1e-6 of the largest is the identifiable rank.
+    """
+    i = np.atleast_1d(np.asarray(slip, dtype=float))
+    base = {f.name: float(getattr(terrain, f.name)) for f in fields(TerrainProperties)}
+    columns = []
+    for name in NOT_IDENTIFIABLE:
+        up = TerrainProperties(**{**base, name: base[name] * (1 + _SOIL_STEP)})
+        down = TerrainProperties(**{**base, name: base[name] * (1 - _SOIL_STEP)})
+        f_up = predict(i, up, contact, reading).tractive_force_n
+        f_down = predict(i, down, contact, reading).tractive_force_n
+        columns.append((np.log(f_up) - np.log(f_down)) / (np.log1p(_SOIL_STEP) - np.log1p(-_SOIL_STEP)))
+    jac = np.stack(columns, axis=1)
+    return jac, np.linalg.svd(jac, compute_uv=False)
+
+
+@dataclass(frozen=True)
+class TractionFit:
+    """Result of :func:`fit_traction`.
+
+    :identified: False when there were too few windows or the fit was singular (then the values are
+    NaN, never reported as numbers); :values: T [N], i_K [-]; :ci95: (lo, hi) per quantity;
+    :windows_used: windows in the fit; :n_eff: effective sample size; :rms_n: residual RMS [N];
+    :variability_pct: the papers' variability of the fitted curve over the windows used [%];
+    :sigma_f_n: the force noise sigma_F of the effective variance [N].
+    """
+
+    identified: bool
+    values: dict[str, float]
+    ci95: dict[str, tuple[float, float]]
+    windows_used: int
+    n_eff: float
+    rms_n: float
+    variability_pct: float
+    sigma_f_n: float
+
+    def as_dict(self) -> dict:
+        """The ``identified`` JSON: parameters (value, unit, ci95), not_identifiable, windows_used, method."""
+        params = {}
+        if self.identified:
+            params = {
+                name: {"value": self.values[name], "unit": unit, "ci95": list(self.ci95[name])}
+                for name, unit in IDENTIFIED.items()
+            }
+        missing = [*NOT_IDENTIFIABLE, *([] if self.identified else IDENTIFIED)]
+        return {
+            "parameters": params,
+            "not_identifiable": missing,
+            "windows_used": self.windows_used,
+            "method": METHOD,
+        }
+
+
+def _not_identified(n: int) -> TractionFit:
+    nan = float("nan")
+    return TractionFit(
+        False, dict.fromkeys(IDENTIFIED, nan), dict.fromkeys(IDENTIFIED, (nan, nan)), n, nan, nan, nan, nan
+    )
+
+
+def lag1_autocorrelation(x: ArrayLike) -> float:
+    """Lag-1 sample autocorrelation rho1 = sum(e_k e_k+1) / sum(e_k^2) of the centred series [-]."""
+    e = np.asarray(x, dtype=float)
+    e = e - e.mean()
+    denom = float(np.dot(e, e))
+    return float(np.dot(e[:-1], e[1:]) / denom) if denom > 0 and e.size > 1 else 0.0
+
+
+def fit_traction(
+    slip: ArrayLike,
+    force_n: ArrayLike,
+    law: str = "wong_peaked",
+    start: tuple[float, float] | None = None,
+    slip_sd: float = 0.0,
+    force_systematic: float = 0.0,
+    sigma_f: float | None = None,
+) -> TractionFit:
+    """Fit Eq I1 to windows in time order: ``slip`` (0, 1) and measured ``force_n`` [N].
+
+    ``slip_sd``: the standard deviation of the measured slip [-] (the instruments' random error).
+    The residuals are weighted by the effective variance ``sigma_F^2 + (dF/di sigma_i)^2``
+    (Deming's errors-in-variables weighting; without it a noisy slip flattens the fitted curve),
+    with ``sigma_F`` estimated from the residuals by fixed-point iteration (at least
+    ``FORCE_SD_FLOOR`` of the mean force, so that windows at the curve's peak do not take all the
+    weight). ``force_systematic``: the relative standard uncertainty of the force's calibration
+    (zero and scale), which scales T one for one; it is combined with the statistical one in
+    quadrature (GUM type B) in T's interval. ``start``: (T, i_K) to warm-start from (default:
+    T = 2 max|F|, i_K = 0.1); ``sigma_f``: sigma_F [N] to use as it is (a warm start: no fixed-point
+    iterations). Non-finite pairs are dropped. Deterministic for the same input.
+    """
+    from scipy.optimize import least_squares  # imported when a fit is made: slow to import
+
+    i = np.asarray(slip, dtype=float)
+    f = np.asarray(force_n, dtype=float)
+    if i.shape != f.shape:
+        raise ParameterError(f"force_n: shape {f.shape} does not match slip {i.shape}")
+    ok = np.isfinite(i) & np.isfinite(f) & (i > 0) & (i < 1)
+    i, f = i[ok], f[ok]
+    n = i.size
+    if n < MIN_WINDOWS:
+        return _not_identified(n)
+    lo = np.log([CAPACITY_BOUNDS_N[0], SLIP_SCALE_BOUNDS[0]])
+    hi = np.log([CAPACITY_BOUNDS_N[1], SLIP_SCALE_BOUNDS[1]])
+    x0 = np.log(start) if start is not None else np.log([max(2.0 * float(np.abs(f).max()), 10.0), 0.1])
+    x = np.clip(x0, lo + 1e-9, hi - 1e-9)
+
+    floor = FORCE_SD_FLOOR * float(np.mean(np.abs(f))) + 1e-9
+    iterations = _SIGMA_ITERATIONS if sigma_f is None else 0
+    sigma_f = max(float(np.std(f)), floor) if sigma_f is None else sigma_f
+
+    def slope_term(p: np.ndarray) -> np.ndarray:
+        """(dF/di sigma_i)^2 [N^2] at the measured slips."""
+        return (traction_slope(i, *np.exp(p), law) * slip_sd) ** 2
+
+    def residual(p: np.ndarray) -> np.ndarray:
+        return (traction_model(i, *np.exp(p), law) - f) / np.sqrt(sigma_f**2 + slope_term(p))
+
+    for _ in range(iterations):
+        x = least_squares(residual, x, bounds=(lo, hi), method="trf").x
+        raw = traction_model(i, *np.exp(x), law) - f
+        sigma_f = float(np.sqrt(max(float(np.mean(raw**2) - np.mean(slope_term(x))), floor**2)))
+    result = least_squares(residual, x, bounds=(lo, hi), method="trf")
+    jac, res = result.jac, result.fun
+    jtj = jac.T @ jac
+    if not np.all(np.isfinite(jtj)) or np.linalg.cond(jtj) > MAX_CONDITION:
+        return _not_identified(n)
+    rho = min(max(lag1_autocorrelation(res), 0.0), 0.99)
+    n_eff = max(n * (1.0 - rho) / (1.0 + rho), 3.0)
+    s2 = float(res @ res) / (n - 2)
+    cov = np.linalg.inv(jtj) * s2 * n / n_eff
+    half = stdtrit(n_eff - 2.0, 0.975) * np.sqrt(np.diag(cov))
+    half[0] = float(np.hypot(half[0], 1.96 * force_systematic))
+    names = tuple(IDENTIFIED)
+    values = {name: float(np.exp(result.x[k])) for k, name in enumerate(names)}
+    lo_ci, hi_ci = np.exp(np.minimum(result.x - half, 700.0)), np.exp(np.minimum(result.x + half, 700.0))
+    ci = {name: (float(lo_ci[k]), float(hi_ci[k])) for k, name in enumerate(names)}
+    fitted = traction_model(i, *np.exp(result.x), law)
+    rms = float(np.sqrt(np.mean((fitted - f) ** 2)))
+    return TractionFit(True, values, ci, n, n_eff, rms, variability_pct(f, fitted), sigma_f)
