@@ -25,6 +25,7 @@ from model.errors import ParameterError
 
 MEASURED = "#1f77b4"
 MODEL = "#d62728"
+FITTED = "#9467bd"
 SLIP = "#1f77b4"
 SINKAGE = "#8c564b"
 LIMIT = "#d62728"
@@ -120,8 +121,11 @@ def _force_over_distance(ax: Axes, w: WindowBatch) -> None:
     _legend(ax, loc="best")
 
 
+Curve = tuple[np.ndarray, np.ndarray]
+
+
 def _traction_slip(
-    ax: Axes, w: WindowBatch, model_curve: tuple[np.ndarray, np.ndarray] | None, critical_slip: float
+    ax: Axes, w: WindowBatch, model_curve: Curve | None, fitted_curve: Curve | None, critical_slip: float
 ) -> None:
     slip = np.asarray(w.slip, dtype=float)
     force = np.asarray(w.tractive_force_n, dtype=float)
@@ -144,8 +148,19 @@ def _traction_slip(
             curve_force * KN_PER_N,
             color=MODEL,
             linewidth=1.6,
-            label="model",
+            label="model (surveyed soil)" if fitted_curve is not None else "model",
             gid="model_curve",
+        )
+    if fitted_curve is not None:
+        fit_slip, fit_force = fitted_curve
+        ax.plot(
+            fit_slip * PCT,
+            fit_force * KN_PER_N,
+            color=FITTED,
+            linewidth=1.6,
+            linestyle="--",
+            label="model (soil identified from this run)",
+            gid="fitted_curve",
         )
     critical = critical_slip * PCT
     ax.axvline(critical, color=LIMIT, linewidth=1.0, linestyle=":", label=f"critical slip {critical:g} %")
@@ -226,10 +241,22 @@ def _speeds(ax: Axes, w: WindowBatch) -> None:
     _legend(ax, loc="best")
 
 
+def _checked(curve: Curve | None, name: str) -> Curve | None:
+    """``curve`` as two float arrays, or a ParameterError naming it when they are not 1-D of one length."""
+    if curve is None:
+        return None
+    arrays = tuple(np.asarray(c, dtype=float) for c in curve)
+    if len(arrays) != 2 or arrays[0].ndim != 1 or arrays[0].shape != arrays[1].shape:
+        shapes = [c.shape for c in arrays]
+        raise ParameterError(f"plot_run: {name} must be two 1-D arrays of equal length, got {shapes}")
+    return arrays[0], arrays[1]
+
+
 def run_figure(
     windows: WindowBatch,
     *,
-    model_curve: tuple[np.ndarray, np.ndarray] | None = None,
+    model_curve: Curve | None = None,
+    fitted_curve: Curve | None = None,
     limits: parameters.Limits | None = None,
     title: str = "LGP-30 traction run",
     size_in: tuple[float, float] = (12.0, 8.0),
@@ -240,27 +267,21 @@ def run_figure(
     Fault periods (windows with any fault flag) are shaded in the panels along the path.
 
     :model_curve: (slip [-], tractive force [N]) of the model's traction-slip curve, or None;
+    :fitted_curve: the same with the soil identified from the run (:mod:`model.identify`), or None;
     :verdicts: mobility verdicts to show under the title, e.g. ``{"model": "at_risk"}``;
     :limits: mobility limits, default the papers' (:func:`model.parameters.limits`);
     :size_in: figure width and height [in].
     """
     if len(windows) == 0:
         raise ParameterError("plot_run: windows is empty (no window to plot)")
-    if model_curve is not None:
-        curve = tuple(np.asarray(c, dtype=float) for c in model_curve)
-        if len(curve) != 2 or curve[0].ndim != 1 or curve[0].shape != curve[1].shape:
-            shapes = [c.shape for c in curve]
-            raise ParameterError(
-                f"plot_run: model_curve must be two 1-D arrays of equal length, got {shapes}"
-            )
-        model_curve = (curve[0], curve[1])
+    model_curve, fitted_curve = _checked(model_curve, "model_curve"), _checked(fitted_curve, "fitted_curve")
     limits = limits or parameters.limits()
     fig = Figure(figsize=size_in, layout="constrained")
     FigureCanvasAgg(fig)
     grid = fig.add_gridspec(2, 2)
     force = fig.add_subplot(grid[0, 0])
     _force_over_distance(force, windows)
-    _traction_slip(fig.add_subplot(grid[0, 1]), windows, model_curve, limits.critical_slip)
+    _traction_slip(fig.add_subplot(grid[0, 1]), windows, model_curve, fitted_curve, limits.critical_slip)
     along = grid[1, 0].subgridspec(2, 1, hspace=0.05)
     slip = fig.add_subplot(along[0], sharex=force)
     sinkage = fig.add_subplot(along[1], sharex=force)
@@ -301,7 +322,8 @@ def plot_run(
     windows: WindowBatch,
     out_png: str | os.PathLike[str],
     *,
-    model_curve: tuple[np.ndarray, np.ndarray] | None = None,
+    model_curve: Curve | None = None,
+    fitted_curve: Curve | None = None,
     limits: parameters.Limits | None = None,
     title: str = "LGP-30 traction run",
     size_in: tuple[float, float] = (12.0, 8.0),
@@ -315,7 +337,13 @@ def plot_run(
     (:func:`daq.outputs.atomic`).
     """
     fig = run_figure(
-        windows, model_curve=model_curve, limits=limits, title=title, size_in=size_in, verdicts=verdicts
+        windows,
+        model_curve=model_curve,
+        fitted_curve=fitted_curve,
+        limits=limits,
+        title=title,
+        size_in=size_in,
+        verdicts=verdicts,
     )
     path = Path(out_png)
     with atomic(path, force=force) as out:

@@ -12,6 +12,8 @@ from bridge.batch_decode import DecodedBatch, DecodedMessage
 from bridge.busload import frame_bits
 from bridge.dbc import bitrate
 from bridge.frames import BusStatistics, FrameBatch
+from daq.curves import CURVE_SLIPS
+from daq.identification import fitted_curve
 from daq.mcapio.errors import RecordingError
 from daq.records import WindowBatch
 from model.identify import TractionFit
@@ -77,7 +79,10 @@ class DashboardSink:
         self.dashboard.log_event(int(self._rel(np.int64(t_ns))), text, level)
 
     def write_identification(self, t_ns: int, fit: TractionFit) -> None:
-        """The dashboard draws the final fit from the summary, not the refits."""
+        """Each refit redraws the best-fit curve beside the surveyed one on the traction-slip plane."""
+        if fit.identified:
+            force = fitted_curve(CURVE_SLIPS, fit.as_dict())
+            self.dashboard.log_model_curve(CURVE_SLIPS, force, which="identified")
 
     def poll(self) -> None:
         """The bus is quiet: send the rest of the bridge signal."""

@@ -44,8 +44,8 @@ def _slip_pct(result: dict) -> float:
 
 
 def _flatten(prefix: str, value: object) -> dict[str, object]:
-    """``{"a": {"b": 1}}`` as ``{"a.b": 1}``; an absent value gives no column."""
-    if value is None:
+    """``{"a": {"b": 1}}`` as ``{"a.b": 1}``; an absent value, or a list (reasons, names), gives no column."""
+    if value is None or isinstance(value, list):
         return {}
     if isinstance(value, dict):
         out: dict[str, object] = {}
@@ -94,7 +94,6 @@ def scenario_rows(results: Sequence[dict], failures: Counter[str]) -> list[dict]
             "slip_pct_sd": _rounded(slip.sd, 3),
             "stand_rate": round(sum(r["summary"]["stuck_events"] > 0 for r in runs) / len(runs), 4),
             "stuck_events_mean": round(sum(r["summary"]["stuck_events"] for r in runs) / len(runs), 3),
-            "model_verdict": _summarise([r["summary"]["verdict"] for r in runs]),
         }
         for key in OPTIONAL_KEYS:
             flat = [_flatten(key, r["summary"].get(key)) for r in runs]

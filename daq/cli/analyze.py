@@ -6,13 +6,16 @@ import argparse
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from daq.analyze import NothingReadableError, analyze, frames_of, recorded_setup, setup_checks
 from daq.calibration import Calibration
 from daq.cli._args import integer, number
 from daq.cli._setup import calibration_for, recording_metadata, scenario_from_args, site_of
 from daq.cli._sinks import open_sinks, print_outcome
 from daq.comparison import SiteSetup
-from daq.curves import surveyed_curve
+from daq.curves import CURVE_SLIPS, surveyed_curve
+from daq.identification import fitted_curve
 from daq.dashboard import add_rerun_arguments
 from daq.dashboard.options import split_rerun_words
 from daq.mcapio import RecordingReader
@@ -105,6 +108,11 @@ def _warn_setup(args: argparse.Namespace, checks: dict) -> None:
         print(f"{where}: {problem}", file=sys.stderr)
 
 
+def _fitted(identified: dict) -> tuple[np.ndarray, np.ndarray] | None:
+    """The best-fit traction-slip curve of the summary's ``identified``, or None when nothing was."""
+    return (CURVE_SLIPS, fitted_curve(CURVE_SLIPS, identified)) if identified["parameters"] else None
+
+
 def _file_after_rerun(args: argparse.Namespace) -> Path:
     """FILE, also where argparse gave it to ``--rerun`` (``--rerun save x.rrd FILE``)."""
     words, rest = split_rerun_words(args.rerun)
@@ -175,6 +183,7 @@ def run(args: argparse.Namespace) -> int:
             WindowBatch.concat(result.windows),
             args.plot,
             model_curve=surveyed_curve(site),
+            fitted_curve=_fitted(result.summary["identified"]),
             limits=limits(),
             title=f"{scenario} ({path.name})" if scenario else path.name,
             verdicts={k: result.summary["mobility"][k] for k in ("measured", "model")},

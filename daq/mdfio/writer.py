@@ -92,6 +92,9 @@ class MdfSink:
     def write_event(self, t_ns: int, level: str, text: str) -> None:
         """Events are not written."""
 
+    def write_identification(self, t_ns: int, fit: object) -> None:
+        """The soil identification is in the summary and the MCAP, not in the file."""
+
     def poll(self) -> None:
         """Nothing is written before :meth:`close`."""
 

@@ -17,7 +17,6 @@ def _result(name: str, load: float, infl: float, speed: float, force: float | No
         "tractive_force_kn_mean": force,
         "slip_mean": 0.1,
         "stuck_events": extra.pop("stuck", 0),
-        "verdict": "at_risk",
         **extra,
     }
     conditions = {
@@ -33,7 +32,7 @@ def _result(name: str, load: float, infl: float, speed: float, force: float | No
 def test_row_has_the_t_interval_stand_rate_and_optional_keys() -> None:
     forces = [9.0, 9.5, 10.0, 11.0]
     runs = [
-        _result("a", 26, 15, 12, f, stuck=int(i == 0), mobility={"measured": i < 3, "index": i})
+        _result("a", 26, 15, 12, f, stuck=int(i == 0), mobility={"measured": i < 3, "index": i, "reasons": {"measured": ["stood"]}})
         for i, f in enumerate(forces)
     ]
     runs.append(_result("a", 26, 15, 12, None))  # a run stuck throughout: no mean force
@@ -45,6 +44,7 @@ def test_row_has_the_t_interval_stand_rate_and_optional_keys() -> None:
     assert row["stand_rate"] == 0.2
     assert row["mobility.measured"] == pytest.approx(3 / 4)
     assert row["mobility.index"] == pytest.approx(1.5)
+    assert not any(column.startswith("mobility.reasons") for column in row)  # lists give no column
     assert "identified" not in row
     assert to_csv([row]).splitlines()[0].split(",")[:2] == ["scenario", "load_kn"]
 

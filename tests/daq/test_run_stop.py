@@ -40,9 +40,15 @@ def test_a_long_distance_raises_the_time_limit_and_says_so(capsys) -> None:
 def test_max_duration_sets_the_limit_and_bad_values_are_refused() -> None:
     args = _args(max_duration=12.5)
     assert _time_limited(RunSetup.from_args(args), args).scenario.max_duration_s == 12.5
-    bad = _args(max_duration=-1.0)
-    with pytest.raises(ParameterError, match=r"--max-duration must be > 0 s, got -1\.0"):
+    bad = _args(max_duration=-1.0)  # past the command line's check: the scenario's bound still holds
+    with pytest.raises(ParameterError, match=r"max_duration_s = -1\.0: must be > 0 s"):
         _time_limited(RunSetup.from_args(bad), bad)
+
+
+def test_a_bad_max_duration_is_one_line_naming_the_option(capsys) -> None:
+    assert main(["run", "--max-duration", "-1", "--no-record"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "--max-duration" in line and "'-1'" in line
 
 
 def test_the_summary_says_why_the_run_stopped_and_how_far_it_got(capsys) -> None:

@@ -13,6 +13,9 @@ from daq.dashboard import Dashboard
 from daq.dashboard.layout import FAULT_PERIODS, MEASURED_VERDICT, PLANE, READOUT, blueprint
 from daq.dashboard.plane import HEIGHT, WIDTH, Plane
 from daq.dashboard.readout import NO_VALUE, readout_markdown
+from daq.curves import CURVE_SLIPS
+from daq.sinks import DashboardSink
+from model.identify import TractionFit
 from daq.records import VERDICTS
 from model.errors import ParameterError
 
@@ -117,3 +120,17 @@ def test_k3gn_is_a_gap_while_the_radar_is_out(tmp_path: Path, make_windows) -> N
         dashboard.log_windows(make_windows(8, faults={5: "radar_invalid", 6: "k3gn_comms"}))
     k3gn = column_named(read_recording(path)["/vehicle/speed/k3gn"], "scalars")
     assert k3gn[5] == [] and k3gn[6] == [] and k3gn[4] == [pytest.approx(9.6)]  # km/h
+
+
+def test_a_refit_draws_the_identified_curve_on_the_plane_and_a_failed_fit_draws_none(tmp_path: Path) -> None:
+    values = {"traction_capacity_n": 2e4, "shear_slip_scale": 0.08}
+    fit = TractionFit(True, values, {k: (v, v) for k, v in values.items()}, 100, 50.0, 300.0, 5.0, 200.0)
+    drawn = {}
+    for name, refit in (("fit", fit), ("failed", dataclasses.replace(fit, identified=False))):
+        path = tmp_path / f"{name}.rrd"
+        with Dashboard("save", path, path_length_m=200.0) as dashboard:
+            dashboard.log_model_curve(CURVE_SLIPS, np.linspace(20e3, 5e3, CURVE_SLIPS.size))
+            DashboardSink(dashboard).write_identification(0, refit)
+        drawn[name] = {c.entity_path for c in rr.chunk.RrdReader(path).stream() if c.is_static}
+    assert f"{PLANE}/model_identified" in drawn["fit"]
+    assert f"{PLANE}/model_identified" not in drawn["failed"]

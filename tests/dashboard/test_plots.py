@@ -102,3 +102,14 @@ def test_fault_periods_are_shaded_and_the_k3gn_is_a_gap_during_a_radar_dropout(m
 def test_title_carries_the_verdicts(make_windows) -> None:
     fig = run_figure(make_windows(5), title="26kn-15pct-12kmh", verdicts={"model": "at_risk"})
     assert fig.get_suptitle() == "26kn-15pct-12kmh\nmodel verdict: at_risk"
+
+
+def test_the_identified_curve_is_drawn_beside_the_surveyed_one(make_windows) -> None:
+    slip, force = model_curve()
+    fitted = (slip, 0.5 * force)
+    fig = run_figure(make_windows(5), model_curve=(slip, force), fitted_curve=fitted, title="t")
+    np.testing.assert_allclose(line(fig, "fitted_curve").get_ydata(), fitted[1] / 1000.0)
+    assert "surveyed" in line(fig, "model_curve").get_label()
+    assert "identified" in line(fig, "fitted_curve").get_label()
+    with pytest.raises(ParameterError, match="fitted_curve"):
+        run_figure(make_windows(5), fitted_curve=(np.zeros(3), np.zeros(4)), title="t")
