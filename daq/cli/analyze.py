@@ -15,9 +15,9 @@ from daq.cli._setup import calibration_for, recording_metadata, scenario_from_ar
 from daq.cli._sinks import open_sinks, print_outcome
 from daq.comparison import SiteSetup
 from daq.curves import CURVE_SLIPS, surveyed_curve
-from daq.identification import fitted_curve
 from daq.dashboard import add_rerun_arguments
 from daq.dashboard.options import split_rerun_words
+from daq.identification import fitted_curve
 from daq.mcapio import RecordingReader
 from daq.outputs import claim
 from daq.progress import counted, recorded_frames

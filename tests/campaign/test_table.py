@@ -32,7 +32,15 @@ def _result(name: str, load: float, infl: float, speed: float, force: float | No
 def test_row_has_the_t_interval_stand_rate_and_optional_keys() -> None:
     forces = [9.0, 9.5, 10.0, 11.0]
     runs = [
-        _result("a", 26, 15, 12, f, stuck=int(i == 0), mobility={"measured": i < 3, "index": i, "reasons": {"measured": ["stood"]}})
+        _result(
+            "a",
+            26,
+            15,
+            12,
+            f,
+            stuck=int(i == 0),
+            mobility={"measured": i < 3, "index": i, "reasons": {"measured": ["stood"]}},
+        )
         for i, f in enumerate(forces)
     ]
     runs.append(_result("a", 26, 15, 12, None))  # a run stuck throughout: no mean force

@@ -9,15 +9,15 @@ import numpy as np
 import pytest
 import rerun as rr
 
+from daq.curves import CURVE_SLIPS
 from daq.dashboard import Dashboard
 from daq.dashboard.layout import FAULT_PERIODS, MEASURED_VERDICT, PLANE, READOUT, blueprint
 from daq.dashboard.plane import HEIGHT, WIDTH, Plane
 from daq.dashboard.readout import NO_VALUE, readout_markdown
-from daq.curves import CURVE_SLIPS
-from daq.sinks import DashboardSink
-from model.identify import TractionFit
 from daq.records import VERDICTS
+from daq.sinks import DashboardSink
 from model.errors import ParameterError
+from model.identify import TractionFit
 
 from .test_save import column_named, read_recording
 
