@@ -12,8 +12,9 @@ k_p and m_m enter only through the sinkage z0 (Eq 2), which sets L_t and phi_1; 
 through T; K_w only through i_K. Without a sinkage sensor, (slip, force) data therefore determine at
 most T and i_K: the Jacobian of F with respect to (k_p, m_m, c, phi, K_w) has rank 2
 (:func:`soil_jacobian`, ``docs/identification.md``). The fit (:func:`fit_traction`) estimates
-(log T, log i_K) by bounded least squares (scipy.optimize.least_squares, 'trf') weighted by the
-effective variance of each window (the measured slip is noisy: errors in variables); its 95 %
+(log T, log i_K) by bounded least squares (scipy.optimize.least_squares with the analytic Jacobian
+of the weighted residuals: MINPACK's 'lm', or the bounded 'trf' where that ends outside the bounds)
+weighted by the effective variance of each window (the measured slip is noisy: errors in variables); its 95 %
 intervals come from the Jacobian covariance, inflated for the windows' autocorrelation by the effective
 sample size ``n_eff = n (1 - rho1) / (1 + rho1)`` (rho1: lag-1 autocorrelation of the residuals in
 time order), with Student's t on ``n_eff - 2`` degrees of freedom.
@@ -38,7 +39,8 @@ IDENTIFIED = {"traction_capacity_n": "N", "shear_slip_scale": "1"}
 #: soil parameters that (slip, force) data cannot determine separately (only through T and i_K)
 NOT_IDENTIFIABLE = ("k_p", "m_m", "c", "phi", "K_w")
 METHOD = (
-    "scipy.optimize.least_squares (trf, bounds) of F = T b(i/i_K) on (log T, log i_K), weighted by the "
+    "scipy.optimize.least_squares (analytic Jacobian; Levenberg-Marquardt, or trf with bounds where its "
+    "minimum is not inside them) of F = T b(i/i_K) on (log T, log i_K), weighted by the "
     "effective variance sigma_F^2 + (dF/di sigma_i)^2 (errors in slip); 95 % CI from the Jacobian "
     "covariance inflated by the effective sample size n(1-rho1)/(1+rho1), Student t; T's combined in "
     "quadrature with the force calibration's systematic uncertainty"
@@ -75,6 +77,23 @@ def _bracket_slope(u: np.ndarray, law: str) -> np.ndarray:
     else:
         full = np.e * np.exp(-us) - shear_bracket(us, law) / us
         series = np.e * (0.5 - 2.0 * u / 3.0 + 3.0 * u**2 / 8.0)
+    return np.where(u < 1e-3, series, full)
+
+
+def _bracket_curvature(u: np.ndarray, slope: np.ndarray, law: str) -> np.ndarray:
+    """d2b/dU2 of the shear law's bracket from its slope ``slope`` = db/dU (series below U = 1e-3).
+
+    Peaked: b = (e/U)[1 - (1 + U) e^-U], b' = e e^-U - b/U, so b'' = -e e^-U - (2 b' - e e^-U)/U.
+    Janosi: b = 1 - (1 - e^-U)/U, b' = (1 - e^-U)/U^2 - e^-U/U, so b'' = (e^-U - 2 b')/U.
+    """
+    us = np.maximum(u, 1e-3)
+    if law == "janosi":
+        full = (np.exp(-us) - 2.0 * slope) / us
+        series = -1.0 / 3.0 + u / 4.0
+    else:
+        peak = np.e * np.exp(-us)
+        full = -peak - (2.0 * slope - peak) / us
+        series = np.e * (-2.0 / 3.0 + 3.0 * u / 4.0)
     return np.where(u < 1e-3, series, full)
 
 
@@ -180,6 +199,43 @@ def lag1_autocorrelation(x: ArrayLike) -> float:
     return float(np.dot(e[:-1], e[1:]) / denom) if denom > 0 and e.size > 1 else 0.0
 
 
+def weighted_residual(
+    slip: np.ndarray, force_n: np.ndarray, p: np.ndarray, law: str, sigma_f: float, slip_sd: float
+) -> np.ndarray:
+    """The fit's residuals (F(i) - f) / sqrt(sigma_F^2 + (dF/di sigma_i)^2) at p = (log T, log i_K)."""
+    capacity, scale = np.exp(p)
+    u = slip / scale
+    model = capacity * shear_bracket(u, law)
+    slope = capacity * _bracket_slope(u, law) / scale
+    return (model - force_n) / np.sqrt(sigma_f**2 + (slope * slip_sd) ** 2)
+
+
+def weighted_residual_jacobian(
+    slip: np.ndarray, force_n: np.ndarray, p: np.ndarray, law: str, sigma_f: float, slip_sd: float
+) -> np.ndarray:
+    """d r / d(log T, log i_K) of :func:`weighted_residual` (n, 2), the weights' dependence included.
+
+    With u = i / i_K, F = T b(u), G = dF/di = T b'(u) / i_K and s^2 = sigma_F^2 + (G sigma_i)^2:
+    dF/dlogT = F, dF/dlogi_K = -T u b'(u); dG/dlogT = G, dG/dlogi_K = -G - T u b''(u) / i_K; and
+    dr/dp = (dF/dp) / s - (F - f) sigma_i^2 G (dG/dp) / s^3. Slips are positive (the fit's range).
+    """
+    capacity, scale = np.exp(p)
+    u = slip / scale
+    b = shear_bracket(u, law)
+    b1 = _bracket_slope(u, law)
+    model = capacity * b
+    slope = capacity * b1 / scale
+    s2 = sigma_f**2 + (slope * slip_sd) ** 2
+    s = np.sqrt(s2)
+    dmodel_dscale = -capacity * u * b1
+    dslope_dscale = -slope - capacity * u * _bracket_curvature(u, b1, law) / scale
+    weight = (model - force_n) * slip_sd**2 * slope / (s2 * s)
+    jac = np.empty((slip.size, 2))
+    jac[:, 0] = model / s - weight * slope
+    jac[:, 1] = dmodel_dscale / s - weight * dslope_dscale
+    return jac
+
+
 def fit_traction(
     slip: ArrayLike,
     force_n: ArrayLike,
@@ -227,13 +283,24 @@ def fit_traction(
         return (traction_slope(i, *np.exp(p), law) * slip_sd) ** 2
 
     def residual(p: np.ndarray) -> np.ndarray:
-        return (traction_model(i, *np.exp(p), law) - f) / np.sqrt(sigma_f**2 + slope_term(p))
+        return weighted_residual(i, f, p, law, sigma_f, slip_sd)
+
+    def jacobian(p: np.ndarray) -> np.ndarray:
+        return weighted_residual_jacobian(i, f, p, law, sigma_f, slip_sd)
+
+    def solve(x: np.ndarray):
+        """The least-squares minimum from ``x``: MINPACK's Levenberg-Marquardt (little overhead per
+        iteration) when it converges inside the bounds, else the bounded 'trf' from ``x``."""
+        result = least_squares(residual, x, jac=jacobian, method="lm")
+        if result.status > 0 and np.all(result.x > lo) and np.all(result.x < hi):
+            return result
+        return least_squares(residual, x, jac=jacobian, bounds=(lo, hi), method="trf")
 
     for _ in range(iterations):
-        x = least_squares(residual, x, bounds=(lo, hi), method="trf").x
+        x = solve(x).x
         raw = traction_model(i, *np.exp(x), law) - f
         sigma_f = float(np.sqrt(max(float(np.mean(raw**2) - np.mean(slope_term(x))), floor**2)))
-    result = least_squares(residual, x, bounds=(lo, hi), method="trf")
+    result = solve(x)
     jac, res = result.jac, result.fun
     jtj = jac.T @ jac
     if not np.all(np.isfinite(jtj)) or np.linalg.cond(jtj) > MAX_CONDITION:

@@ -16,6 +16,8 @@ from model.identify import (
     soil_jacobian,
     traction_model,
     traction_slope,
+    weighted_residual,
+    weighted_residual_jacobian,
 )
 from model.parameters import terrain_statistics
 from model.predict import contact_geometry, predict
@@ -141,3 +143,28 @@ def test_traction_slope_is_the_derivative_of_eq_i1(law):
     h = 1e-7
     numeric = (traction_model(slip + h, 2e4, 0.05, law) - traction_model(slip - h, 2e4, 0.05, law)) / (2 * h)
     np.testing.assert_allclose(traction_slope(slip, 2e4, 0.05, law), numeric, rtol=1e-5, atol=1e-3)
+
+
+@pytest.mark.parametrize("law", ["wong_peaked", "janosi"])
+@pytest.mark.parametrize("slip_sd", [0.0, 0.0025, 0.02])
+def test_analytic_jacobian_of_the_weighted_residuals_is_the_finite_difference_one(law, slip_sd):
+    """Central differences in (log T, log i_K), the effective variance's dependence on them included;
+    slips down to U = i / i_K < 1e-3 (the brackets' series branch) and well past the peak."""
+    rng = np.random.default_rng(5)
+    slip = np.r_[1e-5, 4e-5, rng.uniform(0.002, 0.9, 60)]
+    p = np.log([2.1e4, 0.06])
+    force = traction_model(slip, *np.exp(p), law) * (1 + rng.normal(0, 0.05, slip.size))
+    h = 1e-6
+    numeric = np.stack(
+        [
+            (
+                weighted_residual(slip, force, p + h * e, law, 150.0, slip_sd)
+                - weighted_residual(slip, force, p - h * e, law, 150.0, slip_sd)
+            )
+            / (2 * h)
+            for e in np.eye(2)
+        ],
+        axis=1,
+    )
+    analytic = weighted_residual_jacobian(slip, force, p, law, 150.0, slip_sd)
+    np.testing.assert_allclose(analytic, numeric, rtol=1e-6, atol=1e-6 * np.abs(numeric).max())
