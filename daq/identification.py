@@ -85,13 +85,22 @@ class LiveIdentification:
                 & np.isfinite(w.distance_m)
             )
         refits = []
-        for k in np.flatnonzero(use).tolist():
-            self._slip.append(float(w.slip[k]))
-            self._force.append(float(w.tractive_force_n[k]))
-            self._distance.append(float(w.distance_m[k]))
-            self._model.append(float(w.model_force_n[k]))
+        rows = np.flatnonzero(use)
+        done = 0
+        while done < rows.size:
+            # the windows up to the next refit (or all that are left), appended at once
+            take = min(rows.size - done, max(self._next - len(self._slip), 1))
+            part = rows[done : done + take]
+            for column, values in (
+                (self._slip, w.slip),
+                (self._force, w.tractive_force_n),
+                (self._distance, w.distance_m),
+                (self._model, w.model_force_n),
+            ):
+                column.frombytes(np.ascontiguousarray(values[part], dtype=np.float64).tobytes())
+            done += take
             if len(self._slip) >= self._next:
-                refits.append((int(w.t_ns[k]), self._refit()))
+                refits.append((int(w.t_ns[part[-1]]), self._refit()))
         return refits
 
     def _refit(self) -> TractionFit:

@@ -199,41 +199,82 @@ def lag1_autocorrelation(x: ArrayLike) -> float:
     return float(np.dot(e[:-1], e[1:]) / denom) if denom > 0 and e.size > 1 else 0.0
 
 
+def _bracket_terms(u: np.ndarray, law: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """b, db/dU and d2b/dU2 of the shear law's bracket at ``u`` > 0, from one exponential (the
+    formulas of ``model.traction``, :func:`_bracket_slope` and :func:`_bracket_curvature`)."""
+    us = np.maximum(u, 1e-3)
+    em = np.expm1(-us)
+    ex = em + 1.0
+    if law == "janosi":
+        b = 1.0 + em / us
+        b1 = (-em - ex * us) / us**2
+        b2 = (ex - 2.0 * b1) / us
+    else:
+        peak = np.e * ex
+        b = np.e / us * (-em - us * ex)
+        b1 = peak - b / us
+        b2 = -peak - (2.0 * b1 - peak) / us
+    if np.any(u < 1e-3):
+        small = u < 1e-3
+        b = np.where(small, shear_bracket(u, law), b)
+        b1 = np.where(small, _bracket_slope(u, law), b1)
+        b2 = np.where(small, _bracket_curvature(u, b1, law), b2)
+    return b, b1, b2
+
+
+class _WeightedResiduals:
+    """The fit's residuals r = (F(i) - f) / s, s^2 = sigma_F^2 + (dF/di sigma_i)^2, at p = (log T,
+    log i_K), and their Jacobian; the bracket's terms of the last p are kept for the Jacobian there.
+
+    With u = i / i_K, F = T b(u), G = dF/di = T b'(u) / i_K: dF/dlogT = F, dF/dlogi_K = -T u b'(u);
+    dG/dlogT = G, dG/dlogi_K = -G - T u b''(u) / i_K; and, the weights' dependence on p included,
+    dr/dp = (dF/dp) / s - (F - f) sigma_i^2 G (dG/dp) / s^3. Slips are positive (the fit's range).
+    """
+
+    def __init__(self, slip: np.ndarray, force_n: np.ndarray, law: str, sigma_f: float, slip_sd: float):
+        self.slip, self.force, self.law = slip, force_n, law
+        self.sigma_f, self.slip_sd = sigma_f, slip_sd
+        self._key: tuple | None = None
+
+    def _terms(self, p: np.ndarray) -> tuple:
+        key = (float(p[0]), float(p[1]), self.sigma_f)
+        if key != self._key:
+            capacity, scale = np.exp(p)
+            u = self.slip / scale
+            b, b1, b2 = _bracket_terms(u, self.law)
+            model = capacity * b
+            slope = capacity * b1 / scale
+            s2 = self.sigma_f**2 + (slope * self.slip_sd) ** 2
+            self._cache = (capacity, scale, u, b1, b2, model, slope, s2, np.sqrt(s2))
+            self._key = key
+        return self._cache
+
+    def __call__(self, p: np.ndarray) -> np.ndarray:
+        *_, model, _, _, s = self._terms(p)
+        return (model - self.force) / s
+
+    def jacobian(self, p: np.ndarray) -> np.ndarray:
+        capacity, scale, u, b1, b2, model, slope, s2, s = self._terms(p)
+        weight = (model - self.force) * self.slip_sd**2 * slope / (s2 * s)
+        jac = np.empty((u.size, 2))
+        jac[:, 0] = model / s - weight * slope
+        jac[:, 1] = -capacity * u * b1 / s + weight * (slope + capacity * u * b2 / scale)
+        return jac
+
+
 def weighted_residual(
     slip: np.ndarray, force_n: np.ndarray, p: np.ndarray, law: str, sigma_f: float, slip_sd: float
 ) -> np.ndarray:
     """The fit's residuals (F(i) - f) / sqrt(sigma_F^2 + (dF/di sigma_i)^2) at p = (log T, log i_K)."""
-    capacity, scale = np.exp(p)
-    u = slip / scale
-    model = capacity * shear_bracket(u, law)
-    slope = capacity * _bracket_slope(u, law) / scale
-    return (model - force_n) / np.sqrt(sigma_f**2 + (slope * slip_sd) ** 2)
+    return _WeightedResiduals(slip, force_n, law, sigma_f, slip_sd)(np.asarray(p, dtype=float))
 
 
 def weighted_residual_jacobian(
     slip: np.ndarray, force_n: np.ndarray, p: np.ndarray, law: str, sigma_f: float, slip_sd: float
 ) -> np.ndarray:
-    """d r / d(log T, log i_K) of :func:`weighted_residual` (n, 2), the weights' dependence included.
-
-    With u = i / i_K, F = T b(u), G = dF/di = T b'(u) / i_K and s^2 = sigma_F^2 + (G sigma_i)^2:
-    dF/dlogT = F, dF/dlogi_K = -T u b'(u); dG/dlogT = G, dG/dlogi_K = -G - T u b''(u) / i_K; and
-    dr/dp = (dF/dp) / s - (F - f) sigma_i^2 G (dG/dp) / s^3. Slips are positive (the fit's range).
-    """
-    capacity, scale = np.exp(p)
-    u = slip / scale
-    b = shear_bracket(u, law)
-    b1 = _bracket_slope(u, law)
-    model = capacity * b
-    slope = capacity * b1 / scale
-    s2 = sigma_f**2 + (slope * slip_sd) ** 2
-    s = np.sqrt(s2)
-    dmodel_dscale = -capacity * u * b1
-    dslope_dscale = -slope - capacity * u * _bracket_curvature(u, b1, law) / scale
-    weight = (model - force_n) * slip_sd**2 * slope / (s2 * s)
-    jac = np.empty((slip.size, 2))
-    jac[:, 0] = model / s - weight * slope
-    jac[:, 1] = dmodel_dscale / s - weight * dslope_dscale
-    return jac
+    """d r / d(log T, log i_K) of :func:`weighted_residual` (n, 2), the weights' dependence included
+    (formulas: :class:`_WeightedResiduals`)."""
+    return _WeightedResiduals(slip, force_n, law, sigma_f, slip_sd).jacobian(np.asarray(p, dtype=float))
 
 
 def fit_traction(
@@ -282,11 +323,8 @@ def fit_traction(
         """(dF/di sigma_i)^2 [N^2] at the measured slips."""
         return (traction_slope(i, *np.exp(p), law) * slip_sd) ** 2
 
-    def residual(p: np.ndarray) -> np.ndarray:
-        return weighted_residual(i, f, p, law, sigma_f, slip_sd)
-
-    def jacobian(p: np.ndarray) -> np.ndarray:
-        return weighted_residual_jacobian(i, f, p, law, sigma_f, slip_sd)
+    residual = _WeightedResiduals(i, f, law, sigma_f, slip_sd)
+    jacobian = residual.jacobian
 
     def solve(x: np.ndarray):
         """The least-squares minimum from ``x``: MINPACK's Levenberg-Marquardt (little overhead per
@@ -300,6 +338,7 @@ def fit_traction(
         x = solve(x).x
         raw = traction_model(i, *np.exp(x), law) - f
         sigma_f = float(np.sqrt(max(float(np.mean(raw**2) - np.mean(slope_term(x))), floor**2)))
+        residual.sigma_f = sigma_f
     result = solve(x)
     jac, res = result.jac, result.fun
     jtj = jac.T @ jac
