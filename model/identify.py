@@ -299,7 +299,7 @@ def fit_traction(
     T = 2 max|F|, i_K = 0.1); ``sigma_f``: sigma_F [N] to use as it is (a warm start: no fixed-point
     iterations). Non-finite pairs are dropped. Deterministic for the same input.
     """
-    from scipy.optimize import least_squares  # imported when a fit is made: slow to import
+    from scipy.optimize import OptimizeResult, least_squares  # imported when a fit is made: slow to import
 
     i = np.asarray(slip, dtype=float)
     f = np.asarray(force_n, dtype=float)
@@ -328,11 +328,49 @@ def fit_traction(
 
     def solve(x: np.ndarray):
         """The least-squares minimum from ``x``: MINPACK's Levenberg-Marquardt (little overhead per
-        iteration) when it converges inside the bounds, else the bounded 'trf' from ``x``."""
+        iteration) when it converges inside the bounds; when it leaves them through one bound, the
+        minimum on that bound (Levenberg-Marquardt in the other parameter, kept if the cost's gradient
+        there points out of the bounds: a constrained minimum); else the bounded 'trf' from ``x``."""
         result = least_squares(residual, x, jac=jacobian, method="lm")
         if result.status > 0 and np.all(result.x > lo) and np.all(result.x < hi):
             return result
-        return least_squares(residual, x, jac=jacobian, bounds=(lo, hi), method="trf")
+        on_bound = _on_bound(result)
+        return (
+            on_bound
+            if on_bound is not None
+            else least_squares(residual, x, jac=jacobian, bounds=(lo, hi), method="trf")
+        )
+
+    def _on_bound(unbounded):
+        """The minimum with one parameter that ``unbounded`` took out of the bounds held at that
+        bound (the slip scale's tried first), or None."""
+        if unbounded.status <= 0:
+            return None
+        for fixed in (1, 0):
+            edge = lo[fixed] if unbounded.x[fixed] <= lo[fixed] else hi[fixed]
+            if lo[fixed] < unbounded.x[fixed] < hi[fixed]:
+                continue
+            free = 1 - fixed
+
+            def point(q: np.ndarray, fixed=fixed, free=free, edge=edge) -> np.ndarray:
+                p = np.empty(2)
+                p[fixed], p[free] = edge, q[0]
+                return p
+
+            partial = least_squares(
+                lambda q, point=point: residual(point(q)),
+                np.clip(x[free : free + 1], lo[free] + 1e-9, hi[free] - 1e-9),
+                jac=lambda q, point=point, free=free: jacobian(point(q))[:, free : free + 1],
+                method="lm",
+            )
+            p = point(partial.x)
+            if partial.status <= 0 or not lo[free] < p[free] < hi[free]:
+                continue
+            fun, jac = residual(p), jacobian(p)
+            gradient = jac[:, fixed] @ fun  # d cost / d p[fixed]: outward is < 0 at the upper bound
+            if (gradient <= 0) if edge == hi[fixed] else (gradient >= 0):
+                return OptimizeResult(x=p, fun=fun, jac=jac, status=partial.status)
+        return None
 
     for _ in range(iterations):
         x = solve(x).x
