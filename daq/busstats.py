@@ -36,12 +36,18 @@ class BusSnapshots:
 
     def _snapshots(self, ends: list[int | None]) -> list[BusStatistics]:
         """Totals of the frames stamped before each of the ascending ``ends`` (None: all), in one pass."""
-        order = np.argsort(self._t, kind="stable")
-        t = self._t[order]
-        codes = np.zeros((t.size + 1, len(REJECT_REASONS) + 1), np.int64)
-        codes[1:][np.arange(t.size), self._status[order]] = 1
-        np.cumsum(codes, axis=0, out=codes)
-        errors = np.concatenate(([0], np.cumsum(self._error[order])))
+        t, status, error = self._t, self._status, self._error
+        if t.size > 1 and not bool(np.all(t[:-1] <= t[1:])):  # frames usually come in time order
+            order = np.argsort(t, kind="stable")
+            t, status, error = t[order], status[order], error[order]
+        # cumulative counts only at the ends' positions: per-outcome counts of each stretch between them
+        at = [t.size if end is None else int(np.searchsorted(t, end, side="left")) for end in ends]
+        codes, errors = {}, {}
+        running, running_errors, previous = np.zeros(len(REJECT_REASONS) + 1, np.int64), 0, 0
+        for k in sorted(set(at)):
+            running = running + np.bincount(status[previous:k], minlength=len(REJECT_REASONS) + 1)
+            running_errors += int(np.count_nonzero(error[previous:k]))
+            codes[k], errors[k], previous = running, running_errors, k
         lost = {}
         for name in {name for _, _, name in self._lost}:
             times = np.concatenate([lt for lt, _, n in self._lost if n == name])
@@ -49,8 +55,7 @@ class BusSnapshots:
             by_time = np.argsort(times, kind="stable")
             lost[name] = (times[by_time], np.concatenate(([0], np.cumsum(counts[by_time]))))
         base, out = self.counted, []
-        for end in ends:
-            k = t.size if end is None else int(np.searchsorted(t, end, side="left"))
+        for end, k in zip(ends, at, strict=True):
             total_lost = dict(base.lost)
             for name, (times, cum) in lost.items():
                 got = int(cum[times.size if end is None else int(np.searchsorted(times, end, side="left"))])
@@ -59,9 +64,9 @@ class BusSnapshots:
             out.append(
                 BusStatistics(
                     received=base.received + k,
-                    decoded=base.decoded + int(codes[k, 0]),
+                    decoded=base.decoded + int(codes[k][0]),
                     rejected={
-                        r: base.rejected.get(r, 0) + int(codes[k, i + 1])
+                        r: base.rejected.get(r, 0) + int(codes[k][i + 1])
                         for i, r in enumerate(REJECT_REASONS)
                     },
                     lost=total_lost,
