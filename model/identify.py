@@ -13,8 +13,9 @@ through T; K_w only through i_K. Without a sinkage sensor, (slip, force) data th
 most T and i_K: the Jacobian of F with respect to (k_p, m_m, c, phi, K_w) has rank 2
 (:func:`soil_jacobian`, ``docs/identification.md``). The fit (:func:`fit_traction`) estimates
 (log T, log i_K) by bounded least squares (scipy.optimize.least_squares with the analytic Jacobian
-of the weighted residuals: MINPACK's 'lm', or the bounded 'trf' where that ends outside the bounds)
-weighted by the effective variance of each window (the measured slip is noisy: errors in variables); its 95 %
+of the weighted residuals: the bounded 'trf' from a cold start; from a warm start MINPACK's 'lm',
+or the minimum on a bound, or 'trf', where 'lm' ends outside the bounds) weighted by the effective
+variance of each window (the measured slip is noisy: errors in variables); its 95 %
 intervals come from the Jacobian covariance, inflated for the windows' autocorrelation by the effective
 sample size ``n_eff = n (1 - rho1) / (1 + rho1)`` (rho1: lag-1 autocorrelation of the residuals in
 time order), with Student's t on ``n_eff - 2`` degrees of freedom.
@@ -39,8 +40,9 @@ IDENTIFIED = {"traction_capacity_n": "N", "shear_slip_scale": "1"}
 #: soil parameters that (slip, force) data cannot determine separately (only through T and i_K)
 NOT_IDENTIFIABLE = ("k_p", "m_m", "c", "phi", "K_w")
 METHOD = (
-    "scipy.optimize.least_squares (analytic Jacobian; Levenberg-Marquardt, or trf with bounds where its "
-    "minimum is not inside them) of F = T b(i/i_K) on (log T, log i_K), weighted by the "
+    "scipy.optimize.least_squares (analytic Jacobian; trf with bounds from a cold start, Levenberg-Marquardt "
+    "from a warm start where its minimum is inside the bounds) of F = T b(i/i_K) on (log T, log i_K), "
+    "weighted by the "
     "effective variance sigma_F^2 + (dF/di sigma_i)^2 (errors in slip); 95 % CI from the Jacobian "
     "covariance inflated by the effective sample size n(1-rho1)/(1+rho1), Student t; T's combined in "
     "quadrature with the force calibration's systematic uncertainty"
@@ -327,10 +329,13 @@ def fit_traction(
     jacobian = residual.jacobian
 
     def solve(x: np.ndarray):
-        """The least-squares minimum from ``x``: MINPACK's Levenberg-Marquardt (little overhead per
-        iteration) when it converges inside the bounds; when it leaves them through one bound, the
-        minimum on that bound (Levenberg-Marquardt in the other parameter, kept if the cost's gradient
-        there points out of the bounds: a constrained minimum); else the bounded 'trf' from ``x``."""
+        """The least-squares minimum from ``x``: from a cold start, the bounded 'trf'; from a warm
+        start, MINPACK's Levenberg-Marquardt (little overhead per iteration) when it converges inside
+        the bounds; when it leaves them, the minimum on the bound it crossed (Levenberg-Marquardt in
+        the other parameter, kept if the cost's gradient there points out of the bounds: a
+        constrained minimum); else the bounded 'trf' from ``x``."""
+        if start is None:  # a cold start may be far off: the bounded, more conservative 'trf'
+            return least_squares(residual, x, jac=jacobian, bounds=(lo, hi), method="trf")
         result = least_squares(residual, x, jac=jacobian, method="lm")
         if result.status > 0 and np.all(result.x > lo) and np.all(result.x < hi):
             return result
@@ -344,7 +349,7 @@ def fit_traction(
     def _on_bound(unbounded):
         """The minimum with one parameter that ``unbounded`` took out of the bounds held at that
         bound (the slip scale's tried first), or None."""
-        if unbounded.status <= 0:
+        if unbounded.status <= 0 or not np.all(np.isfinite(unbounded.x)):
             return None
         for fixed in (1, 0):
             edge = lo[fixed] if unbounded.x[fixed] <= lo[fixed] else hi[fixed]
@@ -372,12 +377,13 @@ def fit_traction(
                 return OptimizeResult(x=p, fun=fun, jac=jac, status=partial.status)
         return None
 
-    for _ in range(iterations):
-        x = solve(x).x
-        raw = traction_model(i, *np.exp(x), law) - f
-        sigma_f = float(np.sqrt(max(float(np.mean(raw**2) - np.mean(slope_term(x))), floor**2)))
-        residual.sigma_f = sigma_f
-    result = solve(x)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):  # lm may try far-off points
+        for _ in range(iterations):
+            x = solve(x).x
+            raw = traction_model(i, *np.exp(x), law) - f
+            sigma_f = float(np.sqrt(max(float(np.mean(raw**2) - np.mean(slope_term(x))), floor**2)))
+            residual.sigma_f = sigma_f
+        result = solve(x)
     jac, res = result.jac, result.fun
     jtj = jac.T @ jac
     if not np.all(np.isfinite(jtj)) or np.linalg.cond(jtj) > MAX_CONDITION:
