@@ -12,8 +12,10 @@ k_p and m_m enter only through the sinkage z0 (Eq 2), which sets L_t and phi_1; 
 through T; K_w only through i_K. Without a sinkage sensor, (slip, force) data therefore determine at
 most T and i_K: the Jacobian of F with respect to (k_p, m_m, c, phi, K_w) has rank 2
 (:func:`soil_jacobian`, ``docs/identification.md``). The fit (:func:`fit_traction`) estimates
-(log T, log i_K) by bounded least squares (scipy.optimize.least_squares, 'trf') weighted by the
-effective variance of each window (the measured slip is noisy: errors in variables); its 95 %
+(log T, log i_K) by bounded least squares (scipy.optimize.least_squares with the analytic Jacobian
+of the weighted residuals: the bounded 'trf' from a cold start; from a warm start MINPACK's 'lm',
+or the minimum on a bound, or 'trf', where 'lm' ends outside the bounds) weighted by the effective
+variance of each window (the measured slip is noisy: errors in variables); its 95 %
 intervals come from the Jacobian covariance, inflated for the windows' autocorrelation by the effective
 sample size ``n_eff = n (1 - rho1) / (1 + rho1)`` (rho1: lag-1 autocorrelation of the residuals in
 time order), with Student's t on ``n_eff - 2`` degrees of freedom.
@@ -38,7 +40,9 @@ IDENTIFIED = {"traction_capacity_n": "N", "shear_slip_scale": "1"}
 #: soil parameters that (slip, force) data cannot determine separately (only through T and i_K)
 NOT_IDENTIFIABLE = ("k_p", "m_m", "c", "phi", "K_w")
 METHOD = (
-    "scipy.optimize.least_squares (trf, bounds) of F = T b(i/i_K) on (log T, log i_K), weighted by the "
+    "scipy.optimize.least_squares (analytic Jacobian; trf with bounds from a cold start, Levenberg-Marquardt "
+    "from a warm start where its minimum is inside the bounds) of F = T b(i/i_K) on (log T, log i_K), "
+    "weighted by the "
     "effective variance sigma_F^2 + (dF/di sigma_i)^2 (errors in slip); 95 % CI from the Jacobian "
     "covariance inflated by the effective sample size n(1-rho1)/(1+rho1), Student t; T's combined in "
     "quadrature with the force calibration's systematic uncertainty"
@@ -75,6 +79,23 @@ def _bracket_slope(u: np.ndarray, law: str) -> np.ndarray:
     else:
         full = np.e * np.exp(-us) - shear_bracket(us, law) / us
         series = np.e * (0.5 - 2.0 * u / 3.0 + 3.0 * u**2 / 8.0)
+    return np.where(u < 1e-3, series, full)
+
+
+def _bracket_curvature(u: np.ndarray, slope: np.ndarray, law: str) -> np.ndarray:
+    """d2b/dU2 of the shear law's bracket from its slope ``slope`` = db/dU (series below U = 1e-3).
+
+    Peaked: b = (e/U)[1 - (1 + U) e^-U], b' = e e^-U - b/U, so b'' = -e e^-U - (2 b' - e e^-U)/U.
+    Janosi: b = 1 - (1 - e^-U)/U, b' = (1 - e^-U)/U^2 - e^-U/U, so b'' = (e^-U - 2 b')/U.
+    """
+    us = np.maximum(u, 1e-3)
+    if law == "janosi":
+        full = (np.exp(-us) - 2.0 * slope) / us
+        series = -1.0 / 3.0 + u / 4.0
+    else:
+        peak = np.e * np.exp(-us)
+        full = -peak - (2.0 * slope - peak) / us
+        series = np.e * (-2.0 / 3.0 + 3.0 * u / 4.0)
     return np.where(u < 1e-3, series, full)
 
 
@@ -180,6 +201,84 @@ def lag1_autocorrelation(x: ArrayLike) -> float:
     return float(np.dot(e[:-1], e[1:]) / denom) if denom > 0 and e.size > 1 else 0.0
 
 
+def _bracket_terms(u: np.ndarray, law: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """b, db/dU and d2b/dU2 of the shear law's bracket at ``u`` > 0, from one exponential (the
+    formulas of ``model.traction``, :func:`_bracket_slope` and :func:`_bracket_curvature`)."""
+    us = np.maximum(u, 1e-3)
+    em = np.expm1(-us)
+    ex = em + 1.0
+    if law == "janosi":
+        b = 1.0 + em / us
+        b1 = (-em - ex * us) / us**2
+        b2 = (ex - 2.0 * b1) / us
+    else:
+        peak = np.e * ex
+        b = np.e / us * (-em - us * ex)
+        b1 = peak - b / us
+        b2 = -peak - (2.0 * b1 - peak) / us
+    if np.any(u < 1e-3):
+        small = u < 1e-3
+        b = np.where(small, shear_bracket(u, law), b)
+        b1 = np.where(small, _bracket_slope(u, law), b1)
+        b2 = np.where(small, _bracket_curvature(u, b1, law), b2)
+    return b, b1, b2
+
+
+class _WeightedResiduals:
+    """The fit's residuals r = (F(i) - f) / s, s^2 = sigma_F^2 + (dF/di sigma_i)^2, at p = (log T,
+    log i_K), and their Jacobian; the bracket's terms of the last p are kept for the Jacobian there.
+
+    With u = i / i_K, F = T b(u), G = dF/di = T b'(u) / i_K: dF/dlogT = F, dF/dlogi_K = -T u b'(u);
+    dG/dlogT = G, dG/dlogi_K = -G - T u b''(u) / i_K; and, the weights' dependence on p included,
+    dr/dp = (dF/dp) / s - (F - f) sigma_i^2 G (dG/dp) / s^3. Slips are positive (the fit's range).
+    """
+
+    def __init__(self, slip: np.ndarray, force_n: np.ndarray, law: str, sigma_f: float, slip_sd: float):
+        self.slip, self.force, self.law = slip, force_n, law
+        self.sigma_f, self.slip_sd = sigma_f, slip_sd
+        self._key: tuple | None = None
+
+    def _terms(self, p: np.ndarray) -> tuple:
+        key = (float(p[0]), float(p[1]), self.sigma_f)
+        if key != self._key:
+            capacity, scale = np.exp(p)
+            u = self.slip / scale
+            b, b1, b2 = _bracket_terms(u, self.law)
+            model = capacity * b
+            slope = capacity * b1 / scale
+            s2 = self.sigma_f**2 + (slope * self.slip_sd) ** 2
+            self._cache = (capacity, scale, u, b1, b2, model, slope, s2, np.sqrt(s2))
+            self._key = key
+        return self._cache
+
+    def __call__(self, p: np.ndarray) -> np.ndarray:
+        *_, model, _, _, s = self._terms(p)
+        return (model - self.force) / s
+
+    def jacobian(self, p: np.ndarray) -> np.ndarray:
+        capacity, scale, u, b1, b2, model, slope, s2, s = self._terms(p)
+        weight = (model - self.force) * self.slip_sd**2 * slope / (s2 * s)
+        jac = np.empty((u.size, 2))
+        jac[:, 0] = model / s - weight * slope
+        jac[:, 1] = -capacity * u * b1 / s + weight * (slope + capacity * u * b2 / scale)
+        return jac
+
+
+def weighted_residual(
+    slip: np.ndarray, force_n: np.ndarray, p: np.ndarray, law: str, sigma_f: float, slip_sd: float
+) -> np.ndarray:
+    """The fit's residuals (F(i) - f) / sqrt(sigma_F^2 + (dF/di sigma_i)^2) at p = (log T, log i_K)."""
+    return _WeightedResiduals(slip, force_n, law, sigma_f, slip_sd)(np.asarray(p, dtype=float))
+
+
+def weighted_residual_jacobian(
+    slip: np.ndarray, force_n: np.ndarray, p: np.ndarray, law: str, sigma_f: float, slip_sd: float
+) -> np.ndarray:
+    """d r / d(log T, log i_K) of :func:`weighted_residual` (n, 2), the weights' dependence included
+    (formulas: :class:`_WeightedResiduals`)."""
+    return _WeightedResiduals(slip, force_n, law, sigma_f, slip_sd).jacobian(np.asarray(p, dtype=float))
+
+
 def fit_traction(
     slip: ArrayLike,
     force_n: ArrayLike,
@@ -202,7 +301,7 @@ def fit_traction(
     T = 2 max|F|, i_K = 0.1); ``sigma_f``: sigma_F [N] to use as it is (a warm start: no fixed-point
     iterations). Non-finite pairs are dropped. Deterministic for the same input.
     """
-    from scipy.optimize import least_squares  # imported when a fit is made: slow to import
+    from scipy.optimize import OptimizeResult, least_squares  # imported when a fit is made: slow to import
 
     i = np.asarray(slip, dtype=float)
     f = np.asarray(force_n, dtype=float)
@@ -226,14 +325,65 @@ def fit_traction(
         """(dF/di sigma_i)^2 [N^2] at the measured slips."""
         return (traction_slope(i, *np.exp(p), law) * slip_sd) ** 2
 
-    def residual(p: np.ndarray) -> np.ndarray:
-        return (traction_model(i, *np.exp(p), law) - f) / np.sqrt(sigma_f**2 + slope_term(p))
+    residual = _WeightedResiduals(i, f, law, sigma_f, slip_sd)
+    jacobian = residual.jacobian
 
-    for _ in range(iterations):
-        x = least_squares(residual, x, bounds=(lo, hi), method="trf").x
-        raw = traction_model(i, *np.exp(x), law) - f
-        sigma_f = float(np.sqrt(max(float(np.mean(raw**2) - np.mean(slope_term(x))), floor**2)))
-    result = least_squares(residual, x, bounds=(lo, hi), method="trf")
+    def solve(x: np.ndarray):
+        """The least-squares minimum from ``x``: from a cold start, the bounded 'trf'; from a warm
+        start, MINPACK's Levenberg-Marquardt (little overhead per iteration) when it converges inside
+        the bounds; when it leaves them, the minimum on the bound it crossed (Levenberg-Marquardt in
+        the other parameter, kept if the cost's gradient there points out of the bounds: a
+        constrained minimum); else the bounded 'trf' from ``x``."""
+        if start is None:  # a cold start may be far off: the bounded, more conservative 'trf'
+            return least_squares(residual, x, jac=jacobian, bounds=(lo, hi), method="trf")
+        result = least_squares(residual, x, jac=jacobian, method="lm")
+        if result.status > 0 and np.all(result.x > lo) and np.all(result.x < hi):
+            return result
+        on_bound = _on_bound(result)
+        return (
+            on_bound
+            if on_bound is not None
+            else least_squares(residual, x, jac=jacobian, bounds=(lo, hi), method="trf")
+        )
+
+    def _on_bound(unbounded):
+        """The minimum with one parameter that ``unbounded`` took out of the bounds held at that
+        bound (the slip scale's tried first), or None."""
+        if unbounded.status <= 0 or not np.all(np.isfinite(unbounded.x)):
+            return None
+        for fixed in (1, 0):
+            edge = lo[fixed] if unbounded.x[fixed] <= lo[fixed] else hi[fixed]
+            if lo[fixed] < unbounded.x[fixed] < hi[fixed]:
+                continue
+            free = 1 - fixed
+
+            def point(q: np.ndarray, fixed=fixed, free=free, edge=edge) -> np.ndarray:
+                p = np.empty(2)
+                p[fixed], p[free] = edge, q[0]
+                return p
+
+            partial = least_squares(
+                lambda q, point=point: residual(point(q)),
+                np.clip(x[free : free + 1], lo[free] + 1e-9, hi[free] - 1e-9),
+                jac=lambda q, point=point, free=free: jacobian(point(q))[:, free : free + 1],
+                method="lm",
+            )
+            p = point(partial.x)
+            if partial.status <= 0 or not lo[free] < p[free] < hi[free]:
+                continue
+            fun, jac = residual(p), jacobian(p)
+            gradient = jac[:, fixed] @ fun  # d cost / d p[fixed]: outward is < 0 at the upper bound
+            if (gradient <= 0) if edge == hi[fixed] else (gradient >= 0):
+                return OptimizeResult(x=p, fun=fun, jac=jac, status=partial.status)
+        return None
+
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):  # lm may try far-off points
+        for _ in range(iterations):
+            x = solve(x).x
+            raw = traction_model(i, *np.exp(x), law) - f
+            sigma_f = float(np.sqrt(max(float(np.mean(raw**2) - np.mean(slope_term(x))), floor**2)))
+            residual.sigma_f = sigma_f
+        result = solve(x)
     jac, res = result.jac, result.fun
     jtj = jac.T @ jac
     if not np.all(np.isfinite(jtj)) or np.linalg.cond(jtj) > MAX_CONDITION:
