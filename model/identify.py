@@ -54,6 +54,9 @@ SLIP_SCALE_BOUNDS = (1e-4, 10.0)
 MIN_WINDOWS = 20
 #: a fit whose parameter covariance has a condition number above this is not identifiable
 MAX_CONDITION = 1e10
+#: a quantity whose 95 % interval spans more than this factor on either side of its value, or whose
+#: value sits on a bound of the fit, is set by the bound or the prior, not the data: not identified
+MAX_CI_FACTOR = 10.0
 _SOIL_STEP = 1e-4  # relative step of the numerical Jacobian in the soil parameters
 #: sigma_F is at least this share of the mean |F| (the torque chain's zero drift, docs/logger.md: 0.7 %)
 FORCE_SD_FLOOR = 0.01
@@ -394,6 +397,9 @@ def fit_traction(
     cov = np.linalg.inv(jtj) * s2 * n / n_eff
     half = stdtrit(n_eff - 2.0, 0.975) * np.sqrt(np.diag(cov))
     half[0] = float(np.hypot(half[0], 1.96 * force_systematic))
+    on_bound = (result.x <= lo + 1e-6) | (result.x >= hi - 1e-6)
+    if np.any(on_bound) or np.any(half > np.log(MAX_CI_FACTOR)):
+        return _not_identified(n)
     names = tuple(IDENTIFIED)
     values = {name: float(np.exp(result.x[k])) for k, name in enumerate(names)}
     lo_ci, hi_ci = np.exp(np.minimum(result.x - half, 700.0)), np.exp(np.minimum(result.x + half, 700.0))
