@@ -18,12 +18,14 @@ from pathlib import Path
 from daq.cli import analyze
 from daq.dashboard.options import DEFAULT_WINDOW_S
 from daq.live import stop_on_signals
+from daq.outputs import claim
 from model.errors import ParameterError
 
 NAME = "view"
 HELP = (
     "open a recording as the dashboard: native viewer, --serve (web), --save OUT.rrd or --screenshot OUT.png"
 )
+WRITES_FILES = True
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -54,6 +56,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    for output in (args.save, args.screenshot):  # claimed before minutes of work, never overwritten silently
+        if output is not None:
+            claim(output, force=args.force, inputs=[args.file])
     with tempfile.TemporaryDirectory(prefix="lgp30-view-") as scratch:
         rrd = args.save or Path(scratch) / f"{args.file.stem}.rrd"
         _write_dashboard(args, rrd, Path(scratch) / "logged.rrd")

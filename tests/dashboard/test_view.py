@@ -35,3 +35,14 @@ def test_an_mcap_written_by_can_logger_opens_as_the_dashboard(tmp_path: Path, ca
     assert rows["/traction/measured"] > 100 and rows[f"{PLANE}/measured"] > 100 and rows[READOUT] >= 1
     reader = rr.chunk.RrdReader(rrd)
     assert len(reader.blueprints()) == 1  # the layout travels with the file
+
+
+def test_an_existing_output_is_refused_before_any_work(tmp_path: Path, capsys) -> None:
+    for option, name in (("--save", "view.rrd"), ("--screenshot", "view.png")):
+        existing = tmp_path / name
+        existing.write_bytes(b"kept")
+        assert daq.cli.main(["view", str(RECORDING), option, str(existing)]) == 2
+        assert "refusing to overwrite it without --force" in capsys.readouterr().err
+        assert existing.read_bytes() == b"kept"
+    assert daq.cli.main(["view", str(RECORDING), "--save", str(RECORDING)]) == 2  # the input itself
+    assert RECORDING.stat().st_size > 1e6
