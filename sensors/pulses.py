@@ -8,6 +8,7 @@ zeros for the radar). The counter/timer input counts the edges, wraps the count 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -21,6 +22,10 @@ COUNT_MODULUS = 1 << 16
 MAX_EDGE_AGE_S = 0.65535
 #: the DBC's largest PulseRate [Hz] (16 bits of 0.1 Hz)
 MAX_PULSE_RATE_HZ = 6553.5
+
+
+#: the smallest positive float: an edge's fraction of its step is never 0
+_LEAST_FRACTION = math.nextafter(0.0, 1.0)
 
 
 class PhaseEdges:
@@ -43,7 +48,8 @@ class PhaseEdges:
         start = self.phase
         self.phase = start + dphase
         while (threshold := self._next + self._offsets[self._next % len(self._offsets)]) <= self.phase:
-            yield self._next, min((threshold - start) / dphase, 1.0)
+            # the edge lies after ``start``: a fraction underflowing to 0 (subnormal phases) is the least > 0
+            yield self._next, min(max((threshold - start) / dphase, _LEAST_FRACTION), 1.0)
             self._next += 1
 
 

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from sensors.noise import NormalStream
@@ -16,6 +16,7 @@ steps = st.lists(st.floats(min_value=0.0, max_value=7.5), min_size=1, max_size=6
 offsets = st.lists(st.floats(min_value=-0.45, max_value=0.45), min_size=1, max_size=12)
 
 
+@example(start=-5e-324, increments=[2.0], pitch=[0.0])  # the edge's fraction once underflowed to 0
 @given(start=st.floats(min_value=-50.0, max_value=50.0), increments=steps, pitch=offsets)
 def test_every_threshold_crossed_gives_one_edge_in_order(start, increments, pitch) -> None:
     edges = PhaseEdges(np.array(pitch), start)
