@@ -10,9 +10,11 @@ on the standard library, enough for request/response over loopback.
 from __future__ import annotations
 
 import base64
+import contextlib
 import json
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import tempfile
@@ -169,11 +171,17 @@ def screenshot(
     if executable is None:
         raise DashboardError("chromium: not found (Debian: apt-get install -y chromium)")
     port = _free_port()
-    with tempfile.TemporaryDirectory(prefix="lgp30-chromium-") as profile:
+    # the profile is removed after the whole process group (renderers, crashpad) has ended; a file one of
+    # them still wrote while dying is no reason to fail a picture that was taken
+    with tempfile.TemporaryDirectory(prefix="lgp30-chromium-", ignore_cleanup_errors=True) as profile:
         command = [executable, *CHROMIUM_FLAGS, f"--remote-debugging-port={port}"]
         command += [f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}", "about:blank"]
         process = subprocess.Popen(
-            command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+            command,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
         )
         try:
             tools = _DevTools(_page_target(port, process))
@@ -190,15 +198,21 @@ def screenshot(
             finally:
                 tools.close()
         finally:
-            process.terminate()
-            try:
-                process.wait(timeout=10.0)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+            _end_group(process)
     path = Path(out_png)
     path.write_bytes(png)
     return path
+
+
+def _end_group(process: subprocess.Popen) -> None:
+    """SIGTERM to Chromium's process group, up to 10 s for it to end, then SIGKILL to what is left."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGTERM)
+    with contextlib.suppress(subprocess.TimeoutExpired):
+        process.wait(timeout=10.0)
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
 
 
 def _settled(
