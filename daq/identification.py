@@ -67,6 +67,8 @@ class LiveIdentification:
         self.force_systematic = force_systematic
         capacity, scale = lumped_soil(profile.stations, contact, reading)
         self.survey = {"traction_capacity_n": np.asarray(capacity), "shear_slip_scale": np.asarray(scale)}
+        # appended as windows arrive; the fits get copies (np.array), since a view (np.frombuffer) that a
+        # fit's reference cycle keeps alive until garbage collection forbids the next append (BufferError)
         self._slip, self._force = array("d"), array("d")
         self._distance, self._model = array("d"), array("d")
         self._next = MIN_WINDOWS
@@ -105,13 +107,13 @@ class LiveIdentification:
 
     def _refit(self) -> TractionFit:
         n = len(self._slip)
-        self.fit = self._fit(np.frombuffer(self._slip), np.frombuffer(self._force), self.fit)
+        self.fit = self._fit(np.array(self._slip), np.array(self._force), self.fit)
         self._next = max(n + REFIT_MIN_WINDOWS, math.ceil(REFIT_GROWTH * n))
         return self.fit
 
     def final(self) -> TractionFit:
         """The fit over all windows (warm-started from the last refit)."""
-        return self._fit(np.frombuffer(self._slip), np.frombuffer(self._force), self.fit)
+        return self._fit(np.array(self._slip), np.array(self._force), self.fit)
 
     def _fit(self, slip: np.ndarray, force: np.ndarray, warm: TractionFit | None) -> TractionFit:
         """Fit, warm-started from the values and sigma_F of ``warm`` when it identified them."""
@@ -124,8 +126,8 @@ class LiveIdentification:
         """One fit per survey station over the windows nearest to it, beside the survey's values."""
         x = self.profile.x_m
         edges = (x[1:] + x[:-1]) / 2.0
-        station = np.searchsorted(edges, np.frombuffer(self._distance))
-        slip, force = np.frombuffer(self._slip), np.frombuffer(self._force)
+        station = np.searchsorted(edges, np.array(self._distance))
+        slip, force = np.array(self._slip), np.array(self._force)
         out = []
         for k, x_k in enumerate(x.tolist()):
             rows = station == k
@@ -144,8 +146,8 @@ class LiveIdentification:
     def summary(self) -> dict:
         """``identified``, ``identified_by_station`` and ``adequacy`` of the run's JSON."""
         fit = self.final()
-        force = np.frombuffer(self._force)
-        survey = variability_pct(force, np.frombuffer(self._model)) if force.size else math.nan
+        force = np.array(self._force)
+        survey = variability_pct(force, np.array(self._model)) if force.size else math.nan
         fitted = fit.variability_pct
         adequacy = {
             "variability_pct_survey": _round(survey),

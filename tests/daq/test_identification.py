@@ -7,6 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
+from daq import identification
 from daq.comparison import ModelComparison, SiteSetup
 from daq.identification import REFIT_MIN_WINDOWS, LiveIdentification, fitted_curve, statement
 from daq.records import WindowBatch
@@ -123,3 +124,18 @@ def test_fitted_curve_from_the_summary():
     slip = np.linspace(0.01, 0.5, 7)
     np.testing.assert_allclose(fitted_curve(slip, identified), traction_model(slip, 2e4, 0.08))
     assert np.isnan(fitted_curve(slip, {"parameters": {}})).all()
+
+
+def test_windows_still_arrive_while_a_fit_holds_on_to_its_inputs(monkeypatch):
+    held = []  # a fit (or a reference cycle of one) that keeps its inputs alive until much later
+    real_fit = identification.fit_traction
+
+    def holding_fit(slip, force, *args, **kwargs):
+        held.append((slip, force))
+        return real_fit(slip, force, *args, **kwargs)
+
+    monkeypatch.setattr(identification, "fit_traction", holding_fit)
+    ident = _identification()
+    _feed(ident, _windows(400), [50, 100, 200, 300])
+    assert len(held) >= 2  # refits happened while earlier inputs were held, and windows kept coming
+    assert ident.fit is not None and ident.fit.windows_used == len(held[-1][0])
