@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -22,6 +23,30 @@ def lgp30(*argv: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "daq", *argv], capture_output=True, text=True, cwd=cwd, timeout=300
     )
+
+
+def one_worker(seeds: int) -> list[str]:
+    """The arguments of a campaign of ``seeds`` runs of one scenario, one after the other."""
+    return ["campaign", "--scenarios", "26kn-15pct-12kmh", "--seeds", str(seeds), "--workers", "1", *DISTANCE]
+
+
+def start(argv: list[str], out: Path) -> subprocess.Popen:
+    """``lgp30 *argv --out out`` in the background."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "daq", *argv, "--out", str(out)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def wait_until(child: subprocess.Popen, ready: Callable[[], bool]) -> None:
+    """Return once ``ready()`` holds; fail with the child's output if it ends first or 120 s pass."""
+    deadline = time.monotonic() + 120
+    while not ready():
+        assert child.poll() is None and time.monotonic() < deadline, child.communicate()
+        time.sleep(0.02)
 
 
 def test_a_campaign_run_has_the_summary_of_lgp30_run(tmp_path: Path) -> None:
@@ -48,20 +73,10 @@ def test_a_campaign_run_has_the_summary_of_lgp30_run(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_an_interrupted_campaign_resumes_with_the_rest(tmp_path: Path, signum: int) -> None:
-    out = tmp_path / "c"
-    argv = ["campaign", "--scenarios", "26kn-15pct-12kmh", "--seeds", "5", "--workers", "1", *DISTANCE]
-    child = subprocess.Popen(
-        [sys.executable, "-m", "daq", *argv, "--out", str(out)],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    out, argv = tmp_path / "c", one_worker(5)
     runs = out / "runs"
-    deadline = time.monotonic() + 120
-    while len(list(runs.glob("*.json"))) < 2:  # readiness: two runs stored
-        assert child.poll() is None and time.monotonic() < deadline, child.communicate()
-        time.sleep(0.02)
+    child = start(argv, out)
+    wait_until(child, lambda: len(list(runs.glob("*.json"))) >= 2)  # readiness: two runs stored
     child.send_signal(signum)
     _, err = child.communicate(timeout=60)
     assert child.returncode == 130, err
@@ -144,20 +159,10 @@ def test_bad_input_is_one_line(tmp_path: Path, argv: list[str], message: str) ->
 
 
 def test_a_killed_worker_ends_the_campaign_on_one_line_and_it_resumes(tmp_path: Path) -> None:
-    out = tmp_path / "c"
-    argv = ["campaign", "--scenarios", "26kn-15pct-12kmh", "--seeds", "3", "--workers", "1", *DISTANCE]
-    child = subprocess.Popen(
-        [sys.executable, "-m", "daq", *argv, "--out", str(out)],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    out, argv = tmp_path / "c", one_worker(3)
+    child = start(argv, out)
     children = Path(f"/proc/{child.pid}/task/{child.pid}/children")
-    deadline = time.monotonic() + 120
-    while not (out / "runs").is_dir() or not children.read_text().split():  # readiness: the worker
-        assert child.poll() is None and time.monotonic() < deadline, child.communicate()
-        time.sleep(0.02)
+    wait_until(child, lambda: (out / "runs").is_dir() and bool(children.read_text().split()))  # the worker
     worker = int(children.read_text().split()[0])
     os.kill(worker, signal.SIGKILL)
     _, err = child.communicate(timeout=60)
