@@ -18,11 +18,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-from mcap.reader import make_reader
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "reliability"))
+
+from damage_harness import SAMPLE, frame_chunk_spans, swapped
 
 from daq.mcapio import RecordingReader
 
-SAMPLE = Path(__file__).resolve().parents[1] / "recordings" / "26kn-15pct-12kmh.mcap"
 CALIBRATION_KEYS = (
     "bridge_sensitivity_mv_v_per_nm",
     "pickup_gear_ratio",
@@ -40,22 +41,11 @@ def _analyze(blob: bytes, folder: str) -> tuple[dict, str]:
     return json.loads(done.stdout), done.stderr
 
 
-def _frame_spans(data: bytes) -> list[tuple[int, int]]:
-    summary = make_reader(io.BytesIO(data)).get_summary()
-    frames = next(c.id for c in summary.channels.values() if c.topic.startswith("/can/"))
-    return sorted(
-        (c.chunk_start_offset, c.chunk_start_offset + c.chunk_length + c.message_index_length)
-        for c in summary.chunk_indexes
-        if frames in c.message_index_offsets
-    )
-
-
 def swaps(data: bytes, full: dict, folder: str, n: int = 10) -> str:
-    rng, spans, ok = random.Random(13), _frame_spans(data), 0
+    rng, spans, ok = random.Random(13), frame_chunk_spans(data), 0
     for _ in range(n):
         i, j = sorted(rng.sample(range(len(spans)), 2))
-        (a0, a1), (b0, b1) = spans[i], spans[j]
-        summary, err = _analyze(data[:a0] + data[b0:b1] + data[a1:b0] + data[a0:a1] + data[b1:], folder)
+        summary, err = _analyze(swapped(data, spans[i], spans[j]), folder)
         ok += (
             summary["distance_m"] == full["distance_m"]
             and summary["frames_lost"] == 0

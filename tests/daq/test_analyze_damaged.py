@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
-import io
 import json
-from pathlib import Path
 
 import pytest
-from mcap.reader import make_reader
+from damage_harness import SAMPLE, frame_chunk_spans, swapped
 
 from daq.cli import main
-
-SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "26kn-15pct-12kmh.mcap"
 
 
 @pytest.mark.parametrize("keep", [0.3, 0.75])
@@ -45,17 +41,6 @@ def test_not_a_recording_is_a_one_line_error(tmp_path, capsys):
     assert err.count("\n") == 1 and "junk.mcap" in err
 
 
-def _frame_chunk_spans(data: bytes) -> list[tuple[int, int]]:
-    """(start, end) of each raw-frame chunk with its Message Index records, in file order."""
-    summary = make_reader(io.BytesIO(data)).get_summary()
-    frames = next(c.id for c in summary.channels.values() if c.topic.startswith("/can/"))
-    return sorted(
-        (c.chunk_start_offset, c.chunk_start_offset + c.chunk_length + c.message_index_length)
-        for c in summary.chunk_indexes
-        if frames in c.message_index_offsets
-    )
-
-
 def _analyze(tmp_path, capsys, data: bytes) -> tuple[dict, str]:
     path = tmp_path / "damaged.mcap"
     path.write_bytes(data)
@@ -67,9 +52,8 @@ def _analyze(tmp_path, capsys, data: bytes) -> tuple[dict, str]:
 @pytest.mark.parametrize("pair", [(10, 20), (0, 59)])
 def test_swapped_chunks_give_the_run_s_numbers_and_are_reported(tmp_path, capsys, pair):
     data = SAMPLE.read_bytes()
-    (a0, a1), (b0, b1) = (_frame_chunk_spans(data)[i] for i in pair)
-    swapped = data[:a0] + data[b0:b1] + data[a1:b0] + data[a0:a1] + data[b1:]
-    summary, err = _analyze(tmp_path, capsys, swapped)
+    spans = frame_chunk_spans(data)
+    summary, err = _analyze(tmp_path, capsys, swapped(data, *(spans[i] for i in pair)))
     full = json.loads(SAMPLE.with_suffix(".json").read_text())
     for key in ("distance_m", "frames_received", "frames_lost", "tractive_force_kn_mean", "slip_mean"):
         assert summary[key] == full[key], key
