@@ -12,7 +12,6 @@ Run: ``.venv/bin/python -m bench.bench_analyze [--quick]``.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import io
 import json
@@ -23,7 +22,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 import daq.cli
-from bench.measure import interleaved, run_measured
+from bench.measure import interleaved, json_main, run_measured
 from bench.recordings import LGP30, load_source, source_recording, tiled_recording
 from daq.cli._sinks import DBC_FILE
 
@@ -109,10 +108,7 @@ def run(quick: bool = False) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="3 M frames for the memory, fewer repeats")
-    args = parser.parse_args()
-    print(json.dumps(run(args.quick), indent=1))
+    json_main(run, __doc__, "3 M frames for the memory, fewer repeats")
 
 
 if __name__ == "__main__":

@@ -10,13 +10,14 @@ Run: ``.venv/bin/python -m bench.bench_campaign [--quick]``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from bench.measure import json_main
 
 SEEDS = 10
 
@@ -49,9 +50,7 @@ def run(quick: bool = False) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true")
-    print(json.dumps(run(parser.parse_args().quick), indent=2))
+    json_main(run, __doc__)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import cProfile
-import json
 import pstats
 import threading
 import time
@@ -31,7 +30,7 @@ from collections.abc import Callable
 import can
 import numpy as np
 
-from bench.measure import interleaved, timed
+from bench.measure import interleaved, json_main, timed
 from bridge.bus import open_bus
 from bridge.dbc import load_database
 from bridge.publisher import Publisher
@@ -231,10 +230,7 @@ def run(quick: bool = False) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="2 s of real time, fewer steps")
-    args = parser.parse_args()
-    print(json.dumps(run(args.quick), indent=1))
+    json_main(run, __doc__, "2 s of real time, fewer steps")
 
 
 if __name__ == "__main__":

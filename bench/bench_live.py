@@ -25,7 +25,6 @@ Run: ``.venv/bin/python -m bench.bench_live [--quick]``.
 from __future__ import annotations
 
 import argparse
-import json
 import threading
 import time
 from pathlib import Path
@@ -33,7 +32,7 @@ from pathlib import Path
 import can
 import numpy as np
 
-from bench.measure import percentiles_ms
+from bench.measure import json_main, percentiles_ms
 from bench.recordings import CACHE_DIR, load_source, source_recording
 from bridge.bus import open_bus
 from daq.analyze import recorded_setup
@@ -214,10 +213,7 @@ def run(quick: bool = False) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="30 000 frames, fewer runs")
-    args = parser.parse_args()
-    print(json.dumps(run(args.quick), indent=1))
+    json_main(run, __doc__, "30 000 frames, fewer runs")
 
 
 if __name__ == "__main__":

@@ -15,13 +15,12 @@ Run: ``.venv/bin/python -m bench.bench_mdf [--quick]``; prints the rates and the
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import io
 import json
 
 import daq.cli
-from bench.measure import interleaved
+from bench.measure import interleaved, json_main
 from bench.recordings import CACHE_DIR, load_source, source_recording, tiled_recording
 from daq.analyze import frames_of
 from daq.cli._sinks import DBC_FILE
@@ -89,10 +88,7 @@ def run(quick: bool = False) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="300 k frames, 3 repeats")
-    args = parser.parse_args()
-    print(json.dumps(run(args.quick), indent=1))
+    json_main(run, __doc__, "300 k frames, 3 repeats")
 
 
 if __name__ == "__main__":

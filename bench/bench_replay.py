@@ -13,10 +13,8 @@ Run: ``.venv/bin/python -m bench.bench_replay [--quick]``.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import io
-import json
 import sys
 import time
 from pathlib import Path
@@ -26,6 +24,7 @@ import can
 import can.player
 import numpy as np
 
+from bench.measure import json_main
 from bench.recordings import CACHE_DIR, load_source, source_recording, tiled_recording
 from bridge.bus import open_bus
 from daq.mcapio import RecordingReader
@@ -115,10 +114,7 @@ def run(quick: bool = False) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="10 s of each")
-    args = parser.parse_args()
-    print(json.dumps(run(args.quick), indent=1))
+    json_main(run, __doc__, "10 s of each")
 
 
 if __name__ == "__main__":

@@ -12,13 +12,11 @@ Run: ``.venv/bin/python -m bench.bench_startup [--quick]``.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 
 import numpy as np
 
-from bench.measure import run_measured
+from bench.measure import json_main, run_measured
 from daq.cli import _subcommands
 
 REPEATS = 5
@@ -42,9 +40,7 @@ def run(quick: bool = False) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true")
-    print(json.dumps(run(parser.parse_args().quick), indent=2))
+    json_main(run, __doc__)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Timing helpers shared by the benchmarks: medians of repeated runs, peak memory, the machine.
+"""Helpers shared by the benchmarks: medians of repeated runs, peak memory, the machine, the command line.
 
 This machine is shared and noisy, so every figure is the median of several runs, process CPU time
 is given beside wall time where one thread does the work, and ratios compare runs made side by
@@ -7,6 +7,7 @@ side (interleaved) in the same invocation.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import platform
@@ -107,3 +108,11 @@ def machine() -> dict[str, object]:
         "python": platform.python_version(),
         "load_1min": round(os.getloadavg()[0], 2),
     }
+
+
+def json_main(run: Callable[[bool], dict], doc: str, quick_help: str | None = None) -> None:
+    """The command line of a benchmark module: ``--quick`` (``quick_help``) goes to ``run``, whose
+    figures are printed as JSON; ``doc`` is the module's docstring (its first line describes it)."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help=quick_help)
+    print(json.dumps(run(parser.parse_args().quick), indent=1))
