@@ -18,6 +18,20 @@ from model.errors import ParameterError
 CYCLE = 10_000_000  # 10 ms
 
 
+def _frames(frame_id: int, t_ns: np.ndarray, payloads: list[bytes]) -> FrameBatch:
+    """8-byte data frames of ``frame_id`` carrying ``payloads`` at ``t_ns``."""
+    n = len(payloads)
+    return FrameBatch(
+        t_ns=t_ns,
+        arbitration_id=np.full(n, frame_id, np.uint32),
+        is_extended=np.zeros(n, bool),
+        is_remote=np.zeros(n, bool),
+        is_error=np.zeros(n, bool),
+        dlc=np.full(n, 8, np.uint8),
+        data=np.frombuffer(b"".join(payloads), np.uint8).reshape(n, 8),
+    )
+
+
 def _stream(n: int, drop: set[int], jitter_ns: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(t_ns, counter) of frames 0..n-1 sent every CYCLE with counter k mod 16, minus ``drop``."""
     k = np.array([i for i in range(n) if i not in drop], dtype=np.int64)
@@ -113,16 +127,7 @@ def test_tracker_from_dbc_reads_decoded_batches(codec):
     payloads = [
         stats.encode(dict(Polls=k, Timeouts=0, ProtocolErrors=0, Reconnects=0, Counter=k % 16)) for k in kept
     ]
-    n = len(kept)
-    frames = FrameBatch(
-        t_ns=np.array(kept, np.int64) * 1_000_000_000,
-        arbitration_id=np.full(n, stats.frame_id, np.uint32),
-        is_extended=np.zeros(n, bool),
-        is_remote=np.zeros(n, bool),
-        is_error=np.zeros(n, bool),
-        dlc=np.full(n, 8, np.uint8),
-        data=np.frombuffer(b"".join(payloads), np.uint8).reshape(n, 8),
-    )
+    frames = _frames(stats.frame_id, np.array(kept, np.int64) * 1_000_000_000, payloads)
     assert tracker.update_decoded(BatchDecoder().decode(frames)) == 3
     assert tracker.lost["K3GNGatewayStats"] == 3
     assert sum(tracker.lost.values()) == 3
@@ -176,16 +181,7 @@ def _radar_frames(counts: list[int], t_ns: list[int], codec) -> FrameBatch:
         )
         for i, n in enumerate(counts)
     ]
-    n = len(counts)
-    return FrameBatch(
-        t_ns=np.array(t_ns, np.int64),
-        arbitration_id=np.full(n, radar.frame_id, np.uint32),
-        is_extended=np.zeros(n, bool),
-        is_remote=np.zeros(n, bool),
-        is_error=np.zeros(n, bool),
-        dlc=np.full(n, 8, np.uint8),
-        data=np.frombuffer(b"".join(payloads), np.uint8).reshape(n, 8),
-    )
+    return _frames(radar.frame_id, np.array(t_ns, np.int64), payloads)
 
 
 def _kept_counts(
