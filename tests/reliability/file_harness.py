@@ -109,19 +109,28 @@ SPECIAL: dict[str, tuple[Callable[[Path], Path], str]] = {
 }
 
 
-def numeric_paths(table: dict[str, Any], prefix: tuple = ()) -> list[tuple]:
-    """The key paths of every number (not bool) in ``table``, through tables and arrays of tables."""
+def key_paths(
+    table: dict[str, Any], keep: Callable[[Any], bool] = lambda value: True, prefix: tuple = ()
+) -> list[tuple]:
+    """The key paths of the values ``keep`` accepts (all by default) in ``table``, through tables and
+    arrays of tables; a table's own path comes before its keys'."""
     out: list[tuple] = []
     for key, value in table.items():
+        path = (*prefix, key)
+        if keep(value):
+            out.append(path)
         if isinstance(value, dict):
-            out += numeric_paths(value, (*prefix, key))
+            out += key_paths(value, keep, path)
         elif isinstance(value, list):
             for i, item in enumerate(value):
                 if isinstance(item, dict):
-                    out += numeric_paths(item, (*prefix, key, i))
-        elif isinstance(value, int | float) and not isinstance(value, bool):
-            out.append((*prefix, key))
+                    out += key_paths(item, keep, (*path, i))
     return out
+
+
+def numeric_paths(table: dict[str, Any]) -> list[tuple]:
+    """The key paths of every number (not bool) in ``table``, through tables and arrays of tables."""
+    return key_paths(table, lambda value: isinstance(value, int | float) and not isinstance(value, bool))
 
 
 def with_value(table: dict[str, Any], path: tuple, value: Any) -> dict[str, Any]:

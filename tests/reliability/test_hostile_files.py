@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 import tomli_w
-from file_harness import LOADERS, MUST_REFUSE, SPECIAL, mutated_files, outcome, with_value
+from file_harness import LOADERS, MUST_REFUSE, SPECIAL, key_paths, mutated_files, outcome, with_value
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -33,19 +33,6 @@ HOSTILE = st.one_of(
 )
 
 
-def _paths(table: dict[str, Any], prefix: tuple = ()) -> list[tuple]:
-    out = []
-    for key, value in table.items():
-        out.append((*prefix, key))
-        if isinstance(value, dict):
-            out += _paths(value, (*prefix, key))
-        elif isinstance(value, list):
-            for i, item in enumerate(value):
-                if isinstance(item, dict):
-                    out += _paths(item, (*prefix, key, i))
-    return out
-
-
 def _mutated(table: dict[str, Any], path: tuple, action: str, value: Any) -> dict[str, Any]:
     if action == "add":
         return with_value(table, (*path[:-1], f"{path[-1]}_unknown"), value)
@@ -57,7 +44,7 @@ def hostile_files(draw: st.DrawFn, base: dict[str, Any]) -> dict[str, Any]:
     """``base`` with one to three mutations."""
     table = base
     for _ in range(draw(st.integers(1, 3))):
-        paths = _paths(table)
+        paths = key_paths(table)
         if not paths:
             break
         table = _mutated(
