@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import Field, StringConstraints, model_validator
 
@@ -243,19 +243,27 @@ class _Comparator(FileModel):
         return self
 
 
-class _StatusBits(FileModel):
+class _Distinct(FileModel):
+    """A table whose values must all differ; ``_values`` names them in the error."""
+
+    _values: ClassVar[str]
+
+    @model_validator(mode="after")
+    def _distinct(self) -> _Distinct:
+        if len(set(self.model_dump().values())) != len(type(self).model_fields):
+            raise ValueError(f"{self.model_dump()}: {self._values} must differ")
+        return self
+
+
+class _StatusBits(_Distinct):
+    _values = "bit positions"
+
     no_measurement: int = _int(0, 31)
     outside_display_range: int = _int(0, 31)
     input_error: int = _int(0, 31)
     output_h: int = _int(0, 31)
     output_pass: int = _int(0, 31)
     output_l: int = _int(0, 31)
-
-    @model_validator(mode="after")
-    def _distinct(self) -> _StatusBits:
-        if len(set(self.model_dump().values())) != len(type(self).model_fields):
-            raise ValueError(f"{self.model_dump()}: bit positions must differ")
-        return self
 
 
 class _Serial(FileModel):
@@ -279,19 +287,15 @@ class _Comms(FileModel):
     modbus: _ModbusSerial
 
 
-class _OperationCommands(FileModel):
+class _OperationCommands(_Distinct):
+    _values = "codes"
+
     communications_writing: int = _int(0, 0xFF)
     reset: int = _int(0, 0xFF)
     bank_select: int = _int(0, 0xFF)
     software_reset: int = _int(0, 0xFF)
     move_to_setting_area_1: int = _int(0, 0xFF)
     initialise_settings: int = _int(0, 0xFF)
-
-    @model_validator(mode="after")
-    def _distinct(self) -> _OperationCommands:
-        if len(set(self.model_dump().values())) != len(type(self).model_fields):
-            raise ValueError(f"{self.model_dump()}: codes must differ")
-        return self
 
 
 class _Conditioner(FileModel):
