@@ -165,31 +165,29 @@ class ModelComparison:
         def share(name: str) -> str:
             return f"in {100 * t.failed[name] / t.windows:.0f} % of the windows"
 
-        lim, reasons = self.limits, []
-        if t.failed["pressure_ok"]:
-            reasons.append(
+        lim = self.limits
+        why = {
+            "pressure_ok": (
                 f"ground pressure {self.contact.contact_pressure_pa / 1e3:.1f} kPa "
                 f"> {lim.critical_pressure_pa / 1e3:.0f} kPa"
-            )
-        if t.failed["sinkage_ok"]:
-            reasons.append(
+            ),
+            "sinkage_ok": (
                 f"sinkage {t.max_sinkage_m:.3f} m > {self.reading.critical_sinkage_m:.2f} m critical "
                 f"{share('sinkage_ok')}"
-            )
-        if t.failed["clearance_ok"]:
-            reasons.append(
+            ),
+            "clearance_ok": (
                 f"sinkage {t.max_sinkage_m:.3f} m >= ground clearance {lim.ground_clearance_m:.2f} m "
                 f"{share('clearance_ok')}"
-            )
-        if t.failed["slip_ok"]:
-            reasons.append(
+            ),
+            "slip_ok": (
                 f"slip {100 * t.max_slip:.0f} % > {100 * lim.critical_slip:.0f} % critical {share('slip_ok')}"
-            )
-        if t.failed["traction_ok"]:
-            reasons.append(
+            ),
+            "traction_ok": (
                 f"traction short of the motion resistance by up to {t.worst_deficit_n / 1e3:.1f} kN "
                 f"{share('traction_ok')}"
-            )
+            ),
+        }
+        reasons = [text for check, text in why.items() if t.failed[check]]
         return RunMobility(max(known, key=lambda k: known[k]), reasons or ["every check passed"])
 
     def setup(self) -> dict[str, float | int]:
