@@ -124,6 +124,12 @@ def _force_over_distance(ax: Axes, w: WindowBatch) -> None:
 Curve = tuple[np.ndarray, np.ndarray]
 
 
+def _curve(ax: Axes, curve: Curve, **style: str) -> None:
+    """A model's traction-slip curve, (slip [-], force [N]) drawn in % and kN."""
+    slip, force = curve
+    ax.plot(slip * PCT, force * KN_PER_N, linewidth=1.6, **style)
+
+
 def _traction_slip(
     ax: Axes, w: WindowBatch, model_curve: Curve | None, fitted_curve: Curve | None, critical_slip: float
 ) -> None:
@@ -142,26 +148,11 @@ def _traction_slip(
         gid="measured_points",
     )
     if model_curve is not None:
-        curve_slip, curve_force = model_curve
-        ax.plot(
-            curve_slip * PCT,
-            curve_force * KN_PER_N,
-            color=MODEL,
-            linewidth=1.6,
-            label="model (surveyed soil)" if fitted_curve is not None else "model",
-            gid="model_curve",
-        )
+        label = "model (surveyed soil)" if fitted_curve is not None else "model"
+        _curve(ax, model_curve, color=MODEL, label=label, gid="model_curve")
     if fitted_curve is not None:
-        fit_slip, fit_force = fitted_curve
-        ax.plot(
-            fit_slip * PCT,
-            fit_force * KN_PER_N,
-            color=FITTED,
-            linewidth=1.6,
-            linestyle="--",
-            label="model (soil identified from this run)",
-            gid="fitted_curve",
-        )
+        label = "model (soil identified from this run)"
+        _curve(ax, fitted_curve, color=FITTED, linestyle="--", label=label, gid="fitted_curve")
     critical = critical_slip * PCT
     ax.axvline(critical, color=LIMIT, linewidth=1.0, linestyle=":", label=f"critical slip {critical:g} %")
     ax.set_xlabel("slip $i$ [%]")
@@ -208,22 +199,11 @@ def _slip_and_sinkage(top: Axes, bottom: Axes, w: WindowBatch, limits: parameter
 
 def _speeds(ax: Axes, w: WindowBatch) -> None:
     distance = np.asarray(w.distance_m, dtype=float)
-    ax.plot(
-        distance,
-        _masked(w.v_true_mps) * KMH_PER_MPS,
-        color=MEASURED,
-        linewidth=1.0,
-        label="true (radar)",
-        gid="v_true",
-    )
-    ax.plot(
-        distance,
-        _masked(w.v_theoretical_mps) * KMH_PER_MPS,
-        color=THEORETICAL,
-        linewidth=1.0,
-        label="theoretical (wheel pickup)",
-        gid="v_theoretical",
-    )
+    for speed, color, label, gid in (
+        (w.v_true_mps, MEASURED, "true (radar)", "v_true"),
+        (w.v_theoretical_mps, THEORETICAL, "theoretical (wheel pickup)", "v_theoretical"),
+    ):
+        ax.plot(distance, _masked(speed) * KMH_PER_MPS, color=color, linewidth=1.0, label=label, gid=gid)
     blind = (np.asarray(w.faults, dtype=np.uint32) & K3GN_BLIND) != 0
     ax.plot(
         distance,
