@@ -13,6 +13,8 @@ refused rather than simulated.
 
 from __future__ import annotations
 
+import operator
+from collections.abc import Callable
 from dataclasses import field, fields
 from functools import cache
 from pathlib import Path
@@ -47,6 +49,40 @@ def check_bounds(params: object, section: str) -> None:
     """Raise ParameterError for the first field of ``params`` of the wrong type or outside its bounds."""
     values = {f.name: getattr(params, f.name) for f in fields(params)}  # type: ignore[arg-type]
     validate(schema_of(type(params), section), {section: values}, "instrument parameters")
+
+
+#: the orders :func:`check_order` checks, by the words of its error
+_ORDERS: dict[str, Callable[[Any, Any], bool]] = {
+    "must be below": operator.lt,
+    "must not exceed": operator.le,
+    "must exceed": operator.gt,
+}
+
+
+def check_order(params: object, section: str, key: str, order: str, other: str) -> None:
+    """Check that one field of a parameter dataclass stands in an order to another.
+
+    Parameters
+    ----------
+    params : object
+        The parameter dataclass.
+    section : str
+        Its table in the instrument file, the start of the error.
+    key : str
+        The field that is checked.
+    order : str
+        ``"must be below"``, ``"must not exceed"`` or ``"must exceed"``.
+    other : str
+        The field it is compared with.
+
+    Raises
+    ------
+    ParameterError
+        Naming both fields and their values where the order does not hold.
+    """
+    value, bound = getattr(params, key), getattr(params, other)
+    if not _ORDERS[order](value, bound):
+        raise ParameterError(f"{section}.{key} = {value!r}: {order} {other} = {bound!r}")
 
 
 def read_config(path: str | Path | None = None) -> dict[str, Any]:

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from model.errors import ParameterError
-from sensors.config import bounded, check_bounds, load_params
+from sensors.config import bounded, check_bounds, check_order, load_params
 from sensors.faults import switch_fault
 from sensors.noise import NormalStream
 from sensors.pulses import PhaseEdges, PulseInput
@@ -52,11 +52,7 @@ class WheelPickupParams:
 
     def __post_init__(self) -> None:
         check_bounds(self, SECTION)
-        if self.disarm_threshold_vpp > self.arm_threshold_vpp:
-            raise ParameterError(
-                f"{SECTION}.disarm_threshold_vpp = {self.disarm_threshold_vpp!r}: must not exceed "
-                f"arm_threshold_vpp = {self.arm_threshold_vpp!r}"
-            )
+        check_order(self, SECTION, "disarm_threshold_vpp", "must not exceed", "arm_threshold_vpp")
 
     @classmethod
     def from_config(cls, path: str | Path | None = None) -> WheelPickupParams:

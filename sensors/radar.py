@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from model.errors import ParameterError
-from sensors.config import bounded, check_bounds, load_params
+from sensors.config import bounded, check_bounds, check_order, load_params
 from sensors.faults import switch_fault
 from sensors.noise import NormalStream, OrnsteinUhlenbeck
 from sensors.pulses import PhaseEdges, PulseInput
@@ -56,11 +56,7 @@ class RadarParams:
                 f"{SECTION}.mount_angle_error_deg = {self.mount_angle_error_deg!r}: the true angle "
                 f"mount_angle_deg + mount_angle_error_deg must lie in (0, 90) deg"
             )
-        if self.full_quality_speed_kmh <= self.lock_speed_kmh:
-            raise ParameterError(
-                f"{SECTION}.full_quality_speed_kmh = {self.full_quality_speed_kmh!r}: must exceed "
-                f"lock_speed_kmh = {self.lock_speed_kmh!r}"
-            )
+        check_order(self, SECTION, "full_quality_speed_kmh", "must exceed", "lock_speed_kmh")
 
     @classmethod
     def from_config(cls, path: str | Path | None = None) -> RadarParams:

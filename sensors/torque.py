@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from model.errors import ParameterError
-from sensors.config import bounded, check_bounds, load_params
+from sensors.config import bounded, check_bounds, check_order, load_params
 from sensors.faults import switch_fault
 from sensors.noise import NormalStream, OrnsteinUhlenbeck
 
@@ -73,11 +73,7 @@ class TorqueTransducerParams:
 
     def __post_init__(self) -> None:
         check_bounds(self, SECTION)
-        if self.shaft_inner_diameter_m >= self.shaft_outer_diameter_m:
-            raise ParameterError(
-                f"{SECTION}.shaft_inner_diameter_m = {self.shaft_inner_diameter_m!r}: must be below "
-                f"shaft_outer_diameter_m = {self.shaft_outer_diameter_m!r}"
-            )
+        check_order(self, SECTION, "shaft_inner_diameter_m", "must be below", "shaft_outer_diameter_m")
 
     @classmethod
     def from_config(cls, path: str | Path | None = None) -> TorqueTransducerParams:
