@@ -33,7 +33,24 @@ DEFAULT_CONFIG = "data/instruments.toml"
 def bounded(
     *, gt: float | None = None, ge: float | None = None, lt: float | None = None, le: float | None = None
 ) -> Any:
-    """A dataclass field whose value must satisfy the given bounds (``gt < x``, ``ge <= x`` ...)."""
+    """A dataclass field whose value must satisfy the given bounds (``gt < x``, ``ge <= x`` ...).
+
+    Parameters
+    ----------
+    gt : float or None
+        Exclusive lower bound (``gt < x``); None for none.
+    ge : float or None
+        Inclusive lower bound (``ge <= x``); None for none.
+    lt : float or None
+        Exclusive upper bound (``x < lt``); None for none.
+    le : float or None
+        Inclusive upper bound (``x <= le``); None for none.
+
+    Returns
+    -------
+    dataclasses.Field
+        The field, its bound in ``metadata["bound"]``.
+    """
     return field(metadata={"bound": Bound("", gt=gt, ge=ge, lt=lt, le=le)})
 
 
@@ -44,13 +61,37 @@ def schema_of(cls: type, section: str) -> type[FileModel]:
 
 
 def check_bounds(params: object, section: str) -> None:
-    """Raise ParameterError for the first field of ``params`` of the wrong type or outside its bounds."""
+    """Raise ParameterError for the first field of ``params`` of the wrong type or outside its bounds.
+
+    Parameters
+    ----------
+    params : object
+        A parameter dataclass instance whose fields are declared with :func:`bounded`.
+    section : str
+        Its table name in the instrument file, named in the error.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For the first field of the wrong type or outside its bounds.
+    """
     values = {f.name: getattr(params, f.name) for f in fields(params)}  # type: ignore[arg-type]
     validate(schema_of(type(params), section), {section: values}, "instrument parameters")
 
 
 def read_config(path: str | Path | None = None) -> dict[str, Any]:
-    """The parsed instrument file: ``path``, or the packaged default when None."""
+    """The parsed instrument file: ``path``, or the packaged default when None.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path or None
+        The instrument TOML file; None for the packaged ``sensors/data/instruments.toml``.
+
+    Returns
+    -------
+    dict of str to Any
+        The file's tables.
+    """
     if path is None:
         return read_packaged_toml("sensors", DEFAULT_CONFIG)
     return read_user_toml(path, "instrument config")
@@ -60,7 +101,25 @@ def load_params(cls: type[T], section: str, path: str | Path | None = None) -> T
     """Build ``cls`` from table ``[section]`` of the instrument file; every key must be known and typed.
 
     Keys without a dataclass default are required; an ``int`` or ``float`` field refuses a bool, a
-    ``float`` field accepts an integer literal.
+    ``float`` field accepts an integer literal. ``cls`` is the parameter dataclass.
+
+    Parameters
+    ----------
+    section : str
+        The table of the instrument file holding its fields.
+    path : str or pathlib.Path or None
+        The instrument TOML file; None for the packaged default.
+
+    Returns
+    -------
+    T
+        The ``cls`` instance.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        Naming the file, ``<section>.<key>`` and the value, for a missing section, an unknown,
+        missing or mistyped key, or a value outside its bounds.
     """
     where = "instrument config" if path is None else f"instrument config {str(path)!r}"
     table = read_config(path).get(section)
@@ -72,7 +131,29 @@ def load_params(cls: type[T], section: str, path: str | Path | None = None) -> T
 def params_from_table(
     cls: type[T], section: str, table: dict[str, Any], where: str = "instrument config"
 ) -> T:
-    """Build ``cls`` from a mapping of its field names (the checks of :func:`load_params`)."""
+    """Build ``cls`` from a mapping of its field names (the checks of :func:`load_params`).
+
+    ``cls`` is the parameter dataclass.
+
+    Parameters
+    ----------
+    section : str
+        The table name, named in errors.
+    table : dict of str to Any
+        The field values by name.
+    where : str
+        What the table came from, named in errors.
+
+    Returns
+    -------
+    T
+        The ``cls`` instance.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        Prefixed by ``where``, as for :func:`load_params`.
+    """
     checked = validate(schema_of(cls, section), {section: table}, where)
     try:  # the dataclass's own checks across keys name the key, not the file
         return cls(**dict(getattr(checked, section)))

@@ -11,7 +11,13 @@ _BLOCK = 4096
 
 
 class NormalStream:
-    """Standard normal draws one at a time, from blocks of ``rng.standard_normal`` (same seed, same draws)."""
+    """Standard normal draws one at a time, from blocks of ``rng.standard_normal`` (same seed, same draws).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The seeded source of the blocks.
+    """
 
     def __init__(self, rng: np.random.Generator) -> None:
         self._rng = rng
@@ -19,7 +25,13 @@ class NormalStream:
         self._next = 0
 
     def draw(self) -> float:
-        """The next standard normal number."""
+        """The next standard normal number.
+
+        Returns
+        -------
+        float
+            A draw from N(0, 1).
+        """
         if self._next == self._block.size:
             self._block = self._rng.standard_normal(_BLOCK)
             self._next = 0
@@ -33,6 +45,20 @@ class OrnsteinUhlenbeck:
 
     Exact discretisation over a step dt: x <- x a + sigma sqrt(1 - a^2) n, a = exp(-dt / tau),
     n ~ N(0, 1). It starts from a stationary draw.
+
+    Parameters
+    ----------
+    sigma : float
+        Stationary standard deviation sigma, in the unit of x.
+    tau_s : float
+        Correlation time tau [s].
+    normals : NormalStream
+        The source of the draws n.
+
+    Attributes
+    ----------
+    value : float
+        The current x.
     """
 
     def __init__(self, sigma: float, tau_s: float, normals: NormalStream) -> None:
@@ -42,7 +68,18 @@ class OrnsteinUhlenbeck:
         self.value = sigma * normals.draw()
 
     def step(self, dt_s: float) -> float:
-        """Advance by ``dt_s`` [s] and return the new value."""
+        """Advance by ``dt_s`` [s] and return the new value.
+
+        Parameters
+        ----------
+        dt_s : float
+            Step dt [s].
+
+        Returns
+        -------
+        float
+            The new x, also kept in ``value``.
+        """
         a = math.exp(-dt_s / self._tau_s)
         self.value = self.value * a + self._sigma * math.sqrt(1.0 - a * a) * self._normals.draw()
         return self.value

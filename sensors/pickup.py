@@ -37,7 +37,31 @@ _MAX_PITCH_ERROR = 0.45
 
 @dataclass(frozen=True, slots=True)
 class WheelPickupParams:
-    """Toothed wheel, pickup amplitude law, comparator thresholds and timing errors (units in the names)."""
+    """Toothed wheel, pickup amplitude law, comparator thresholds and timing errors (units in the names).
+
+    Parameters
+    ----------
+    teeth : int
+        Teeth N of the toothed wheel.
+    gear_ratio : float
+        Gear ratio i: toothed-wheel revolutions per road-wheel revolution.
+    amplitude_vpp_per_hz : float
+        Amplitude constant k [V p-p / Hz], at the reference air gap.
+    air_gap_mm : float
+        Air gap g [mm].
+    reference_air_gap_mm : float
+        Air gap g_ref at which k holds [mm].
+    air_gap_decay_mm : float
+        Air gap g_0 over which the amplitude falls e-fold [mm].
+    arm_threshold_vpp : float
+        Comparator arming amplitude A_arm [V p-p].
+    disarm_threshold_vpp : float
+        Comparator disarming amplitude A_disarm [V p-p], not above A_arm (hysteresis).
+    edge_jitter_s : float
+        RMS timing jitter of an edge [s].
+    tooth_pitch_error_rms : float
+        RMS pitch error of a tooth [pitch], drawn once per tooth.
+    """
 
     teeth: int = bounded(ge=1, le=10000)
     gear_ratio: float = bounded(ge=0.01, le=100.0)
@@ -60,22 +84,69 @@ class WheelPickupParams:
 
     @classmethod
     def from_config(cls, path: str | Path | None = None) -> WheelPickupParams:
-        """The ``[pickup]`` table of ``path`` (default: the packaged instruments.toml)."""
+        """The ``[pickup]`` table of ``path`` (default: the packaged instruments.toml).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path or None
+            The instrument TOML file; None for the packaged one.
+
+        Returns
+        -------
+        WheelPickupParams
+            The parameters of the table.
+        """
         return load_params(cls, SECTION, path)
 
     def tooth_frequency_hz(self, wheel_omega_radps: float) -> float:
-        """Tooth frequency f = N i |omega| / (2 pi) [Hz]."""
+        """Tooth frequency f = N i |omega| / (2 pi) [Hz].
+
+        Parameters
+        ----------
+        wheel_omega_radps : float
+            Road-wheel angular speed omega [rad/s].
+
+        Returns
+        -------
+        float
+            Tooth frequency f [Hz].
+        """
         return self.teeth * self.gear_ratio * abs(wheel_omega_radps) / (2.0 * math.pi)
 
     def amplitude_vpp(self, frequency_hz: float) -> float:
-        """Peak-to-peak pickup voltage A = k f exp(-(g - g_ref) / g_0) [V]."""
+        """Peak-to-peak pickup voltage A = k f exp(-(g - g_ref) / g_0) [V].
+
+        Parameters
+        ----------
+        frequency_hz : float
+            Tooth frequency f [Hz].
+
+        Returns
+        -------
+        float
+            Amplitude A [V p-p].
+        """
         gap = (self.air_gap_mm - self.reference_air_gap_mm) / self.air_gap_decay_mm
         return self.amplitude_vpp_per_hz * frequency_hz * math.exp(-gap)
 
 
 @dataclass(frozen=True, slots=True)
 class WheelPickupReading:
-    """DBC message WheelPickup without Counter: count (wraps 2^16), rate [Hz], edge age [s], A [V p-p]."""
+    """DBC message WheelPickup without Counter: count (wraps 2^16), rate [Hz], edge age [s], A [V p-p].
+
+    Parameters
+    ----------
+    pulse_count : int
+        PulseCount: cumulative tooth edges modulo 2^16.
+    pulse_rate : float
+        PulseRate: 1 / last period [Hz].
+    last_edge_age : float
+        LastEdgeAge: time since the last edge [s].
+    amplitude : float
+        Amplitude: pickup voltage A [V p-p], capped at 51 V.
+    armed : bool
+        Armed: whether the comparator is armed.
+    """
 
     pulse_count: int
     pulse_rate: float
@@ -89,6 +160,18 @@ class WheelPickup:
 
     Faults (:data:`FAULTS`): ``missing_pulse`` (tooth 0 gives no pulse: teeth - 1 pulses per
     revolution), ``open_coil`` (amplitude 0, never armed, no pulses).
+
+    Parameters
+    ----------
+    params : WheelPickupParams
+        The pickup's parameters.
+    rng : numpy.random.Generator
+        Seeded source, spawned into the pitch errors and the edge jitter.
+
+    Attributes
+    ----------
+    params : WheelPickupParams
+        The pickup's parameters.
     """
 
     def __init__(self, params: WheelPickupParams, rng: np.random.Generator) -> None:
@@ -105,11 +188,37 @@ class WheelPickup:
         self._armed = False
 
     def inject(self, fault: str, active: bool) -> None:
-        """Switch ``fault`` (one of :data:`FAULTS`) on or off."""
+        """Switch ``fault`` (one of :data:`FAULTS`) on or off.
+
+        Parameters
+        ----------
+        fault : str
+            The fault's name.
+        active : bool
+            True to switch it on, False to switch it off.
+
+        Raises
+        ------
+        model.errors.ParameterError
+            If ``fault`` is not one of :data:`FAULTS`.
+        """
         switch_fault(self._faults, fault, active, FAULTS, "pickup")
 
     def update(self, t_ns: int, truth: Truth) -> None:
-        """Advance to ``t_ns``: comparator state from the amplitude, then the tooth edges passed."""
+        """Advance to ``t_ns``: comparator state from the amplitude, then the tooth edges passed.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time of the physics step [ns], after the previous one.
+        truth : model.plant.truth.Truth
+            The plant's state at ``t_ns`` (wheel angle and angular speed).
+
+        Raises
+        ------
+        model.errors.ParameterError
+            If ``t_ns`` is not after the previous step.
+        """
         p = self.params
         teeth_per_rad = p.teeth * p.gear_ratio / (2.0 * math.pi)
         if self._last_ns is not None and t_ns <= self._last_ns:
@@ -132,7 +241,18 @@ class WheelPickup:
         self._last_angle_rad = truth.wheel_angle_rad
 
     def read(self, t_ns: int) -> WheelPickupReading:
-        """The WheelPickup signals at ``t_ns`` (edges counted up to the latest physics step)."""
+        """The WheelPickup signals at ``t_ns`` (edges counted up to the latest physics step).
+
+        Parameters
+        ----------
+        t_ns : int
+            Read time [ns].
+
+        Returns
+        -------
+        WheelPickupReading
+            The signals in DBC units.
+        """
         pulses = self._input.sample(t_ns)
         return WheelPickupReading(
             pulse_count=pulses.pulse_count,

@@ -31,8 +31,17 @@ _LEAST_FRACTION = math.nextafter(0.0, 1.0)
 class PhaseEdges:
     """Edges of a pulse train whose phase (in pulses) only grows.
 
-    :offsets: threshold offset of each pulse position, in pulses (|offset| < 0.5), cyclic.
-    :phase: the starting phase [pulses].
+    Parameters
+    ----------
+    offsets : numpy.ndarray
+        Threshold offset of each pulse position, in pulses (|offset| < 0.5), cyclic.
+    phase : float
+        The starting phase [pulses].
+
+    Attributes
+    ----------
+    phase : float
+        The current phase [pulses].
     """
 
     def __init__(self, offsets: np.ndarray, phase: float) -> None:
@@ -44,7 +53,18 @@ class PhaseEdges:
         self._next = n
 
     def advance(self, dphase: float) -> Iterator[tuple[int, float]]:
-        """Grow the phase by ``dphase >= 0``; yield (pulse index, fraction of the step) per edge crossed."""
+        """Grow the phase by ``dphase >= 0``; yield (pulse index, fraction of the step) per edge crossed.
+
+        Parameters
+        ----------
+        dphase : float
+            Phase growth over the step [pulses], >= 0.
+
+        Yields
+        ------
+        tuple of (int, float)
+            The pulse index of an edge crossed and where it lies in the step, a fraction in (0, 1].
+        """
         start = self.phase
         self.phase = start + dphase
         while (threshold := self._next + self._offsets[self._next % len(self._offsets)]) <= self.phase:
@@ -57,8 +77,14 @@ class PhaseEdges:
 class PulseSample:
     """What a counter/timer input reports at one instant (DBC units).
 
-    :pulse_count: cumulative edges modulo 2^16; :pulse_rate: 1 / last period [Hz], 0 without a
-    period; :last_edge_age: time since the last edge [s], clipped to 0.65535.
+    Parameters
+    ----------
+    pulse_count : int
+        Cumulative edges modulo 2^16.
+    pulse_rate : float
+        1 / last period [Hz], 0 without a period.
+    last_edge_age : float
+        Time since the last edge [s], clipped to 0.65535.
     """
 
     pulse_count: int
@@ -69,8 +95,15 @@ class PulseSample:
 class PulseInput:
     """Counter/timer input fed with edges that carry a Gaussian timing jitter.
 
-    :jitter_s: rms timing jitter of an edge [s]; :normals: its random source. An edge time is
-    clamped to the physics step it fell in and after the previous edge, so time order is kept.
+    An edge time is clamped to the physics step it fell in and after the previous edge, so time
+    order is kept.
+
+    Parameters
+    ----------
+    jitter_s : float
+        RMS timing jitter of an edge [s].
+    normals : NormalStream
+        Its random source.
     """
 
     def __init__(self, jitter_s: float, normals: NormalStream) -> None:
@@ -81,7 +114,17 @@ class PulseInput:
         self._period_ns: int | None = None
 
     def edge(self, t_ns: int, step_start_ns: int, step_end_ns: int) -> None:
-        """Record an edge nominally at ``t_ns`` inside the step [step_start_ns, step_end_ns]."""
+        """Record an edge nominally at ``t_ns`` inside the step [step_start_ns, step_end_ns].
+
+        Parameters
+        ----------
+        t_ns : int
+            Nominal edge time [ns].
+        step_start_ns : int
+            Start of the physics step the edge fell in [ns].
+        step_end_ns : int
+            End of that step [ns].
+        """
         jittered = t_ns + round(self._jitter_ns * self._normals.draw())
         earliest = step_start_ns if self._last_ns is None else max(step_start_ns, self._last_ns)
         jittered = min(max(jittered, earliest), step_end_ns)
@@ -95,6 +138,16 @@ class PulseInput:
 
         The rate is 1 / max(last period, age): it falls once the current period outlasts the last
         one, and is 0 when no period is known or the age reaches 0.65535 s.
+
+        Parameters
+        ----------
+        t_ns : int
+            Sample time [ns].
+
+        Returns
+        -------
+        PulseSample
+            Count, rate and last-edge age in DBC units.
         """
         if self._last_ns is None:
             return PulseSample(self._count % COUNT_MODULUS, 0.0, MAX_EDGE_AGE_S)

@@ -34,7 +34,35 @@ _KMH = 1 / 3.6
 
 @dataclass(frozen=True, slots=True)
 class RadarParams:
-    """Radar constant, scale errors, noise, lock speed and dropouts (units in the names)."""
+    """Radar constant, scale errors, noise, lock speed and dropouts (units in the names).
+
+    Parameters
+    ----------
+    pulses_per_m : float
+        Radar constant n_m [1/m] (130, ISO 11786).
+    mount_angle_deg : float
+        Nominal depression angle theta [deg], in (0, 90).
+    mount_angle_error_deg : float
+        Mounting error delta [deg]; theta + delta must lie in (0, 90).
+    calibration_error : float
+        Calibration error c (relative).
+    speed_noise_rms : float
+        Stationary rms of the relative speed noise e(t).
+    speed_noise_correlation_time_s : float
+        Correlation time of e(t) [s].
+    edge_jitter_s : float
+        RMS timing jitter of an edge [s].
+    lock_speed_kmh : float
+        Speed below which the radar has no lock [km/h].
+    quality_at_lock_pct : float
+        Quality at the lock speed [%].
+    full_quality_speed_kmh : float
+        Speed at which the quality reaches 100 % [km/h], above the lock speed.
+    dropout_rate_per_s : float
+        Rate of the random dropouts (Poisson starts) [1/s].
+    dropout_mean_duration_s : float
+        Mean duration of a dropout (exponential) [s].
+    """
 
     pulses_per_m: float = bounded(ge=1.0, le=10_000.0)
     mount_angle_deg: float = bounded(gt=0.0, lt=90.0)
@@ -64,7 +92,18 @@ class RadarParams:
 
     @classmethod
     def from_config(cls, path: str | Path | None = None) -> RadarParams:
-        """The ``[radar]`` table of ``path`` (default: the packaged instruments.toml)."""
+        """The ``[radar]`` table of ``path`` (default: the packaged instruments.toml).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path or None
+            The instrument TOML file; None for the packaged one.
+
+        Returns
+        -------
+        RadarParams
+            The parameters of the table.
+        """
         return load_params(cls, SECTION, path)
 
     @property
@@ -77,7 +116,21 @@ class RadarParams:
 
 @dataclass(frozen=True, slots=True)
 class RadarSpeedReading:
-    """DBC message RadarSpeed without Counter: count (wraps 2^16), rate [Hz], edge age [s], quality [%]."""
+    """DBC message RadarSpeed without Counter: count (wraps 2^16), rate [Hz], edge age [s], quality [%].
+
+    Parameters
+    ----------
+    pulse_count : int
+        PulseCount: cumulative edges modulo 2^16.
+    pulse_rate : float
+        PulseRate: 1 / last period [Hz].
+    last_edge_age : float
+        LastEdgeAge: time since the last edge [s].
+    quality : int
+        Quality [%], 0 without lock.
+    signal_valid : bool
+        SignalValid: whether the radar has lock.
+    """
 
     pulse_count: int
     pulse_rate: float
@@ -90,6 +143,20 @@ class DopplerRadar:
     """The emulated Doppler radar and its counter/timer input.
 
     Faults (:data:`FAULTS`): ``dropout`` (no pulses, Quality 0, SignalValid 0 while active).
+
+    Parameters
+    ----------
+    params : RadarParams
+        The radar's parameters.
+    rng : numpy.random.Generator
+        Seeded source, spawned into the speed noise, the edge jitter and the dropouts.
+
+    Attributes
+    ----------
+    params : RadarParams
+        The radar's parameters.
+    frequency_hz : float
+        The present output frequency [Hz] (0 without lock), fed to the K3GN's F/V conditioner.
     """
 
     def __init__(self, params: RadarParams, rng: np.random.Generator) -> None:
@@ -112,11 +179,37 @@ class DopplerRadar:
         self.frequency_hz = 0.0
 
     def inject(self, fault: str, active: bool) -> None:
-        """Switch ``fault`` (one of :data:`FAULTS`) on or off."""
+        """Switch ``fault`` (one of :data:`FAULTS`) on or off.
+
+        Parameters
+        ----------
+        fault : str
+            The fault's name.
+        active : bool
+            True to switch it on, False to switch it off.
+
+        Raises
+        ------
+        model.errors.ParameterError
+            If ``fault`` is not one of :data:`FAULTS`.
+        """
         switch_fault(self._faults, fault, active, FAULTS, "radar")
 
     def update(self, t_ns: int, truth: Truth) -> None:
-        """Advance to ``t_ns``: count the edges of the distance travelled since the previous step."""
+        """Advance to ``t_ns``: count the edges of the distance travelled since the previous step.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time of the physics step [ns], after the previous one.
+        truth : model.plant.truth.Truth
+            The plant's state at ``t_ns`` (position and true speed).
+
+        Raises
+        ------
+        model.errors.ParameterError
+            If ``t_ns`` is not after the previous step.
+        """
         p = self.params
         if self._last_ns is None:
             self._dropout_end_ns = t_ns
@@ -146,7 +239,18 @@ class DopplerRadar:
         self._quality = self._quality_pct(speed) if self._locked else 0
 
     def read(self, t_ns: int) -> RadarSpeedReading:
-        """The RadarSpeed signals at ``t_ns`` (edges counted up to the latest physics step)."""
+        """The RadarSpeed signals at ``t_ns`` (edges counted up to the latest physics step).
+
+        Parameters
+        ----------
+        t_ns : int
+            Read time [ns].
+
+        Returns
+        -------
+        RadarSpeedReading
+            The signals in DBC units.
+        """
         pulses = self._input.sample(t_ns)
         return RadarSpeedReading(
             pulse_count=pulses.pulse_count,

@@ -44,7 +44,59 @@ _OPEN_OHM = 1e15
 
 @dataclass(frozen=True, slots=True)
 class TorqueTransducerParams:
-    """Hub section, bridge, amplifier, ADC and drift of the torque chain (units in the names)."""
+    """Hub section, bridge, amplifier, ADC and drift of the torque chain (units in the names).
+
+    Parameters
+    ----------
+    shaft_outer_diameter_m : float
+        Outer diameter D of the hub section [m].
+    shaft_inner_diameter_m : float
+        Inner diameter d [m], below D (0: solid shaft).
+    shear_modulus_pa : float
+        Shear modulus G of the shaft [Pa].
+    gauge_factor : float
+        Gauge factor k of the strain gauges.
+    gauge_resistance_ohm : float
+        Arm resistance R [Ohm].
+    excitation_v : float
+        Bridge excitation Vex [V].
+    amplifier_gain : int
+        Amplifier gain G_a.
+    filter_cutoff_hz : float
+        Low-pass -3 dB cut-off [Hz], below half the physics rate.
+    filter_order : int
+        Low-pass order: 1 (first order) or 2 (Butterworth).
+    amplifier_rail_v : float
+        Amplifier output rails +-[V].
+    adc_full_scale_v : float
+        ADC input full scale +-AdcFullScale [V].
+    zero_offset_uv_per_v : float
+        Zero offset referred to the bridge [uV/V].
+    noise_uv_per_v_rms : float
+        Amplifier noise referred to the bridge, rms at the output (filter bandwidth) [uV/V].
+    zero_drift_uv_per_v_per_k : float
+        Zero drift with the hub temperature [uV/V/K].
+    gain_drift_ppm_per_k : float
+        Gain drift with the hub temperature [ppm/K].
+    reference_temperature_c : float
+        Calibration temperature T_ref [degC].
+    ambient_temperature_c : float
+        Ambient, the hub temperature at t = 0 [degC].
+    warmup_rise_k : float
+        Warm-up rise of the hub temperature [K].
+    warmup_time_constant_s : float
+        Warm-up time constant tau_w [s].
+    temperature_fluctuation_k_rms : float
+        RMS of the Ornstein-Uhlenbeck temperature fluctuation [K].
+    temperature_correlation_time_s : float
+        Correlation time of that fluctuation [s].
+    shunt_resistance_ohm : float
+        Shunt-calibration resistor Rs [Ohm].
+    excitation_current_min_ratio : float
+        Lower end of the ExcitationFault window, as a fraction of Vex / R.
+    excitation_current_max_ratio : float
+        Upper end of that window, as a fraction of Vex / R.
+    """
 
     shaft_outer_diameter_m: float = bounded(ge=1e-3, le=1.0)
     shaft_inner_diameter_m: float = bounded(ge=0.0, le=1.0)
@@ -81,13 +133,40 @@ class TorqueTransducerParams:
 
     @classmethod
     def from_config(cls, path: str | Path | None = None) -> TorqueTransducerParams:
-        """The ``[torque]`` table of ``path`` (default: the packaged instruments.toml)."""
+        """The ``[torque]`` table of ``path`` (default: the packaged instruments.toml).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path or None
+            The instrument TOML file; None for the packaged one.
+
+        Returns
+        -------
+        TorqueTransducerParams
+            The parameters of the table.
+        """
         return load_params(cls, SECTION, path)
 
 
 @dataclass(frozen=True, slots=True)
 class TorqueBridgeReading:
-    """DBC message TorqueBridge without Counter: counts, flags, excitation sense [V] and current [mA]."""
+    """DBC message TorqueBridge without Counter: counts, flags, excitation sense [V] and current [mA].
+
+    Parameters
+    ----------
+    bridge_counts : int
+        BridgeCounts: signed 24-bit ADC counts.
+    overrange : bool
+        Overrange: the ADC clipped.
+    shunt_cal_active : bool
+        ShuntCalActive: the shunt-calibration resistor is switched in.
+    excitation_fault : bool
+        ExcitationFault: the excitation current lies outside its window.
+    excitation_sense : float
+        ExcitationSense: Vex at the bridge [V].
+    excitation_current : float
+        ExcitationCurrent: Vex / R_bridge [mA].
+    """
 
     bridge_counts: int
     overrange: bool
@@ -99,7 +178,19 @@ class TorqueBridgeReading:
 
 @dataclass(frozen=True, slots=True)
 class TorqueAmpConfigReading:
-    """DBC message TorqueAmpConfig without Counter: gain, cut-off [Hz], hub temperature [degC], ADC FS [V]."""
+    """DBC message TorqueAmpConfig without Counter: gain, cut-off [Hz], hub temperature [degC], ADC FS [V].
+
+    Parameters
+    ----------
+    amplifier_gain : int
+        AmplifierGain: nominal gain G_a.
+    filter_cutoff : float
+        FilterCutoff: low-pass cut-off [Hz].
+    amplifier_temp : float
+        AmplifierTemp: hub temperature [degC].
+    adc_full_scale : float
+        AdcFullScale: ADC full scale [V].
+    """
 
     amplifier_gain: int
     filter_cutoff: float
@@ -108,18 +199,53 @@ class TorqueAmpConfigReading:
 
 
 def shear_stress_pa(torque_nm: np.ndarray | float, params: TorqueTransducerParams) -> np.ndarray | float:
-    """Torsional shear stress at the hub surface, tau = 16 T D / (pi (D^4 - d^4)) [Pa]."""
+    """Torsional shear stress at the hub surface, tau = 16 T D / (pi (D^4 - d^4)) [Pa].
+
+    Parameters
+    ----------
+    torque_nm : numpy.ndarray or float
+        Hub torque T [N·m].
+    params : TorqueTransducerParams
+        The hub section (D, d).
+
+    Returns
+    -------
+    numpy.ndarray or float
+        Shear stress tau [Pa].
+    """
     d_out, d_in = params.shaft_outer_diameter_m, params.shaft_inner_diameter_m
     return 16.0 * np.asarray(torque_nm, dtype=float) * d_out / (math.pi * (d_out**4 - d_in**4))
 
 
 def bridge_sensitivity_per_nm(params: TorqueTransducerParams) -> float:
-    """Bare-bridge output per N·m, k eps45 / T = 8 k D / (pi G (D^4 - d^4)) [V/V/(N·m)]."""
+    """Bare-bridge output per N·m, k eps45 / T = 8 k D / (pi G (D^4 - d^4)) [V/V/(N·m)].
+
+    Parameters
+    ----------
+    params : TorqueTransducerParams
+        The hub section, shear modulus and gauge factor.
+
+    Returns
+    -------
+    float
+        Bridge sensitivity [V/V/(N·m)].
+    """
     return float(params.gauge_factor * shear_stress_pa(1.0, params) / (2.0 * params.shear_modulus_pa))
 
 
 def chain_sensitivity_v_per_nm(params: TorqueTransducerParams) -> float:
-    """Amplifier output per N·m at the reference temperature, bridge V/V/(N·m) x Vex x gain [V/(N·m)]."""
+    """Amplifier output per N·m at the reference temperature, bridge V/V/(N·m) x Vex x gain [V/(N·m)].
+
+    Parameters
+    ----------
+    params : TorqueTransducerParams
+        The chain's parameters.
+
+    Returns
+    -------
+    float
+        Chain sensitivity [V/(N·m)] (the paper's "20.04 mV/V per N·m", read as mV per N·m).
+    """
     return bridge_sensitivity_per_nm(params) * params.excitation_v * params.amplifier_gain
 
 
@@ -186,6 +312,20 @@ class TorqueTransducer:
     Faults (:data:`FAULTS`): ``open_arm`` and ``short_arm`` (one arm open or shorted: the output
     saturates, ExcitationFault from the current, x0.5 or x1.5), ``saturation`` (the amplifier output
     stuck at its positive rail: Overrange). ``shunt_cal(True)`` switches Rs across one arm.
+
+    Parameters
+    ----------
+    params : TorqueTransducerParams
+        The chain's parameters.
+    rng : numpy.random.Generator
+        Seeded source, spawned into the amplifier noise and the temperature fluctuation.
+
+    Attributes
+    ----------
+    params : TorqueTransducerParams
+        The chain's parameters.
+    temperature_c : float
+        Hub temperature at the latest step [degC].
     """
 
     def __init__(self, params: TorqueTransducerParams, rng: np.random.Generator) -> None:
@@ -207,15 +347,48 @@ class TorqueTransducer:
         self.temperature_c = params.ambient_temperature_c
 
     def inject(self, fault: str, active: bool) -> None:
-        """Switch ``fault`` (one of :data:`FAULTS`) on or off."""
+        """Switch ``fault`` (one of :data:`FAULTS`) on or off.
+
+        Parameters
+        ----------
+        fault : str
+            The fault's name.
+        active : bool
+            True to switch it on, False to switch it off.
+
+        Raises
+        ------
+        model.errors.ParameterError
+            If ``fault`` is not one of :data:`FAULTS`.
+        """
         switch_fault(self._faults, fault, active, FAULTS, "torque")
 
     def shunt_cal(self, active: bool) -> None:
-        """Switch the shunt-calibration resistor across one bridge arm (Vout/Vex += R / (2R + 4Rs))."""
+        """Switch the shunt-calibration resistor across one bridge arm (Vout/Vex += R / (2R + 4Rs)).
+
+        Parameters
+        ----------
+        active : bool
+            True to switch Rs in, False to switch it out.
+        """
         self._shunt = active
 
     def update(self, t_ns: int, truth: Truth) -> None:
-        """Advance the chain to ``t_ns`` with the plant's hub torque (called at every physics step)."""
+        """Advance the chain to ``t_ns`` with the plant's hub torque (called at every physics step).
+
+        Parameters
+        ----------
+        t_ns : int
+            Time of the physics step [ns], after the previous one.
+        truth : model.plant.truth.Truth
+            The plant's state at ``t_ns`` (hub torque).
+
+        Raises
+        ------
+        model.errors.ParameterError
+            If ``t_ns`` is not after the previous step, or the cut-off is not below half the
+            physics rate.
+        """
         p = self.params
         if self._last_ns is not None and t_ns <= self._last_ns:
             raise ParameterError(f"torque update t_ns = {t_ns}: not after the previous step {self._last_ns}")
@@ -254,13 +427,40 @@ class TorqueTransducer:
         )
 
     def read(self, t_ns: int) -> TorqueBridgeReading:
-        """The TorqueBridge signals as sampled by the ADC at the latest physics step."""
+        """The TorqueBridge signals as sampled by the ADC at the latest physics step.
+
+        Parameters
+        ----------
+        t_ns : int
+            Read time [ns].
+
+        Returns
+        -------
+        TorqueBridgeReading
+            The signals in DBC units.
+
+        Raises
+        ------
+        RuntimeError
+            Before the first :meth:`update`.
+        """
         if self._reading is None:
             raise RuntimeError("TorqueTransducer.read() before the first update()")
         return self._reading
 
     def read_config(self, t_ns: int) -> TorqueAmpConfigReading:
-        """The TorqueAmpConfig signals (configuration and the hub temperature at the latest step)."""
+        """The TorqueAmpConfig signals (configuration and the hub temperature at the latest step).
+
+        Parameters
+        ----------
+        t_ns : int
+            Read time [ns].
+
+        Returns
+        -------
+        TorqueAmpConfigReading
+            The signals in DBC units.
+        """
         p = self.params
         return TorqueAmpConfigReading(
             amplifier_gain=p.amplifier_gain,
