@@ -13,7 +13,22 @@ from sensors.k3gn.modbus import ModbusServer
 
 
 def make_server(services: K3GNServices, protocol: str, unit: int) -> ProtocolServer:
-    """The protocol server for ``protocol`` ('compoway' or 'modbus') answering as ``unit``."""
+    """The protocol server for ``protocol`` ('compoway' or 'modbus') answering as ``unit``.
+
+    Parameters
+    ----------
+    services : K3GNServices
+        The meter's services the server answers with.
+    protocol : str
+        'compoway'; anything else gives Modbus RTU.
+    unit : int
+        The unit (node) number it answers as.
+
+    Returns
+    -------
+    ProtocolServer
+        A :class:`CompowayFServer` or a :class:`ModbusServer`.
+    """
     return CompowayFServer(services, unit) if protocol == "compoway" else ModbusServer(services, unit)
 
 

@@ -12,7 +12,18 @@ from enum import StrEnum
 
 
 class EndCode(StrEnum):
-    """End code of a CompoWay/F response."""
+    """End code of a CompoWay/F response.
+
+    Parameters
+    ----------
+    value : str
+        The code's 2 characters, such as "13" (BCC error).
+
+    Other Parameters
+    ----------------
+    names, module, qualname, type, start, boundary
+        The functional API of :class:`enum.Enum` (a new enum from names); not used here.
+    """
 
     NORMAL = "00"
     COMMAND = "0F"  # FINS command error: see the response code
@@ -30,7 +41,18 @@ LINE_ERRORS = (EndCode.FRAMING, EndCode.PARITY, EndCode.OVERRUN)
 
 
 class ResponseCode(StrEnum):
-    """Response code of a CompoWay/F service (also mapped to Modbus exceptions)."""
+    """Response code of a CompoWay/F service (also mapped to Modbus exceptions).
+
+    Parameters
+    ----------
+    value : str
+        The code's 4 characters, such as "1101" (area type error).
+
+    Other Parameters
+    ----------------
+    names, module, qualname, type, start, boundary
+        The functional API of :class:`enum.Enum` (a new enum from names); not used here.
+    """
 
     NORMAL = "0000"
     UNSUPPORTED = "0401"

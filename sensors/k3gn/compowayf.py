@@ -34,7 +34,20 @@ OPERATION_COMMAND = "3005"
 
 
 class FrameError(ValueError):
-    """A received frame that cannot be taken; ``kind`` is 'bcc' or 'garbage'."""
+    """A received frame that cannot be taken; ``kind`` is 'bcc' or 'garbage'.
+
+    Parameters
+    ----------
+    kind : str
+        'bcc' for a wrong BCC, 'garbage' for anything not shaped like a response.
+    message : str
+        The error message.
+
+    Attributes
+    ----------
+    kind : str
+        As given.
+    """
 
     def __init__(self, kind: str, message: str) -> None:
         super().__init__(message)
@@ -42,7 +55,18 @@ class FrameError(ValueError):
 
 
 def bcc(data: bytes) -> int:
-    """Block check character: XOR of ``data`` (node ... ETX)."""
+    """Block check character: XOR of ``data`` (node ... ETX).
+
+    Parameters
+    ----------
+    data : bytes
+        The bytes after STX up to and including ETX.
+
+    Returns
+    -------
+    int
+        The BCC byte, 0..255.
+    """
     return reduce(lambda acc, byte: acc ^ byte, data, 0)
 
 
@@ -52,20 +76,73 @@ def _frame(text: str) -> bytes:
 
 
 def encode_command(node: int | str, mrc_src: str, data: str = "", sub_address: str = "00") -> bytes:
-    """A command frame; ``node`` 0..99 or "XX" (broadcast), ``mrc_src`` such as "0101"."""
+    """A command frame; ``node`` 0..99 or "XX" (broadcast), ``mrc_src`` such as "0101".
+
+    Parameters
+    ----------
+    node : int or str
+        Node number 0..99, or "XX" (broadcast).
+    mrc_src : str
+        Main and sub request codes, 4 hex characters such as "0101".
+    data : str
+        The command's data characters.
+    sub_address : str
+        2 characters; the K3GN takes only "00".
+
+    Returns
+    -------
+    bytes
+        ``STX node sub-address SID MRC SRC data ETX BCC`` (SID "0").
+    """
     node_text = node if isinstance(node, str) else f"{node:02d}"
     return _frame(f"{node_text}{sub_address}0{mrc_src}{data}")
 
 
 def encode_read(node: int | str, var_type: int, address: int, count: int) -> bytes:
-    """01 01 read-variable-area command for ``count`` elements from (type, address)."""
+    """01 01 read-variable-area command for ``count`` elements from (type, address).
+
+    Parameters
+    ----------
+    node : int or str
+        Node number 0..99, or "XX" (broadcast).
+    var_type : int
+        CompoWay/F variable type, such as 0xC0.
+    address : int
+        First element's address, 0..0xFFFF.
+    count : int
+        Number of elements.
+
+    Returns
+    -------
+    bytes
+        The command frame (bit position 00).
+    """
     return encode_command(node, READ_VARIABLE, f"{var_type:02X}{address:04X}00{count:04X}")
 
 
 def encode_response(
     node: str, end_code: str, mrc_src: str = "", response_code: str = "", data: str = ""
 ) -> bytes:
-    """A response frame; for end codes other than 00/0F only node, sub-address and end code."""
+    """A response frame; for end codes other than 00/0F only node, sub-address and end code.
+
+    Parameters
+    ----------
+    node : str
+        The responding node, 2 characters.
+    end_code : str
+        End code, 2 characters (an :class:`~sensors.k3gn.codes.EndCode`).
+    mrc_src : str
+        Main and sub request codes of the command answered (end codes 00/0F only).
+    response_code : str
+        Response code, 4 characters (end codes 00/0F only).
+    data : str
+        The response's data characters (end codes 00/0F only).
+
+    Returns
+    -------
+    bytes
+        ``STX node 00 end-code [MRC SRC response-code data] ETX BCC``.
+    """
     if end_code not in (EndCode.NORMAL, EndCode.COMMAND):
         return _frame(f"{node}00{end_code}")
     return _frame(f"{node}00{end_code}{mrc_src}{response_code}{data}")
@@ -73,7 +150,23 @@ def encode_response(
 
 @dataclass(frozen=True)
 class CompowayFResponse:
-    """A decoded response; ``mrc_src`` and ``response_code`` are empty for frame-level end codes."""
+    """A decoded response; ``mrc_src`` and ``response_code`` are empty for frame-level end codes.
+
+    Parameters
+    ----------
+    node : str
+        The responding node, 2 characters.
+    sub_address : str
+        Sub-address, 2 characters.
+    end_code : str
+        End code, 2 characters.
+    mrc_src : str
+        Main and sub request codes, 4 characters, or empty.
+    response_code : str
+        Response code, 4 characters, or empty.
+    data : str
+        The data characters, or empty.
+    """
 
     node: str
     sub_address: str
@@ -85,6 +178,16 @@ class CompowayFResponse:
 
 def decode_response(frame: bytes) -> CompowayFResponse:
     """Decode one complete response frame ``STX ... ETX BCC``.
+
+    Parameters
+    ----------
+    frame : bytes
+        The frame, STX to BCC.
+
+    Returns
+    -------
+    CompowayFResponse
+        Its fields as text.
 
     Raises
     ------
@@ -112,9 +215,26 @@ def decode_response(frame: bytes) -> CompowayFResponse:
 class CompowayFServer:
     """The K3GN's CompoWay/F server: bytes in, response bytes out, no port involved.
 
-    ``served`` counts frames processed normally; ``rejected`` counts the others by reason
-    (end-code names such as 'bcc' or 'format', 'command' for 0F, and 'node', 'restarted' for
-    frames that get no reply). Frames for other nodes are counted in ``ignored``.
+    Parameters
+    ----------
+    services : K3GNServices
+        The meter's services.
+    unit : int
+        The node number it answers as, 0..99.
+
+    Attributes
+    ----------
+    services : K3GNServices
+        As given.
+    node : str
+        The node number as 2 characters.
+    served : int
+        Frames processed normally.
+    rejected : dict of str to int
+        The others by reason: end-code names such as 'bcc' or 'format', 'command' for 0F, and
+        'node', 'restarted' for frames that get no reply.
+    ignored : int
+        Frames for other nodes.
     """
 
     def __init__(self, services: K3GNServices, unit: int) -> None:
@@ -130,15 +250,33 @@ class CompowayFServer:
         self._line_errors: set[EndCode] = set()
 
     def frame_gap_characters(self) -> float | None:
-        """None: CompoWay/F frames end by content (ETX + BCC), not by a silent interval."""
+        """None: CompoWay/F frames end by content (ETX + BCC), not by a silent interval.
+
+        Returns
+        -------
+        None
+            Always.
+        """
         return None
 
     def silence(self) -> bytes:
-        """No effect: an unfinished frame waits for its ETX or a new STX."""
+        """No effect: an unfinished frame waits for its ETX or a new STX.
+
+        Returns
+        -------
+        bytes
+            Always empty.
+        """
         return b""
 
     def line_error(self, code: EndCode) -> None:
-        """The UART flagged a framing, parity or overrun error on a byte of the frame in reception."""
+        """The UART flagged a framing, parity or overrun error on a byte of the frame in reception.
+
+        Parameters
+        ----------
+        code : EndCode
+            ``EndCode.FRAMING``, ``PARITY`` or ``OVERRUN``; ignored outside a frame.
+        """
         if self._state != "idle":
             self._line_errors.add(code)
 
@@ -146,7 +284,18 @@ class CompowayFServer:
         self.rejected[reason] = self.rejected.get(reason, 0) + 1
 
     def feed(self, data: bytes) -> bytes:
-        """Take received bytes; return the responses to send."""
+        """Take received bytes; return the responses to send.
+
+        Parameters
+        ----------
+        data : bytes
+            The bytes received, any part of one or more frames.
+
+        Returns
+        -------
+        bytes
+            The response frames to send (possibly empty).
+        """
         out = bytearray()
         for byte in data:
             if byte == STX and self._state != "bcc":

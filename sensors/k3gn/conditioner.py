@@ -22,7 +22,18 @@ from sensors.k3gn.config import ConditionerConfig
 
 
 class FrequencyConditioner:
-    """Frequency-to-analog converter with span, saturation and first-order lag."""
+    """Frequency-to-analog converter with span, saturation and first-order lag.
+
+    Parameters
+    ----------
+    config : ConditionerConfig
+        Outputs, full scale, lag and saturation (``[conditioner]``).
+
+    Attributes
+    ----------
+    config : ConditionerConfig
+        As given.
+    """
 
     def __init__(self, config: ConditionerConfig) -> None:
         self.config = config
@@ -31,7 +42,23 @@ class FrequencyConditioner:
         self._target = config.output_low
 
     def static_output(self, frequency_hz: float) -> float:
-        """The settled output for a constant ``frequency_hz`` [A or V]."""
+        """The settled output for a constant ``frequency_hz`` [A or V].
+
+        Parameters
+        ----------
+        frequency_hz : float
+            Input frequency f [Hz], >= 0.
+
+        Returns
+        -------
+        float
+            u = y_0 + (y_1 - y_0) min(f / f_fs, s) [A or V].
+
+        Raises
+        ------
+        model.errors.ParameterError
+            If ``frequency_hz`` is negative or NaN.
+        """
         if not frequency_hz >= 0.0:
             raise ParameterError(f"conditioner: frequency_hz = {frequency_hz!r} (expected >= 0)")
         cfg = self.config
@@ -42,6 +69,18 @@ class FrequencyConditioner:
         """Advance to ``t_ns`` with the frequency held since the previous call, then hold ``frequency_hz``.
 
         The first call starts the output settled at ``frequency_hz``.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time [ns], not before the previous call.
+        frequency_hz : float
+            Input frequency f held from ``t_ns`` on [Hz], >= 0.
+
+        Raises
+        ------
+        model.errors.ParameterError
+            If ``t_ns`` is before the previous call, or ``frequency_hz`` is negative or NaN.
         """
         dt_s = 0.0
         if self._last_t_ns is not None:

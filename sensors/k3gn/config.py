@@ -25,7 +25,17 @@ SIGNALS = ("current", "voltage")
 
 @dataclass(frozen=True)
 class IdentityConfig:
-    """05 03 machine attributes and the C0/0000 version word."""
+    """05 03 machine attributes and the C0/0000 version word.
+
+    Parameters
+    ----------
+    model : str
+        05 03 model string, 10 ASCII characters at most.
+    buffer_size : int
+        05 03 buffer size [byte].
+    version : int
+        C0/0000 version word.
+    """
 
     model: str
     buffer_size: int
@@ -34,7 +44,19 @@ class IdentityConfig:
 
 @dataclass(frozen=True)
 class InputConfig:
-    """DC input: ``signal`` 'current' [A] or 'voltage' [V], range and input-error margin (fraction)."""
+    """DC input: ``signal`` 'current' [A] or 'voltage' [V], range and input-error margin (fraction).
+
+    Parameters
+    ----------
+    signal : str
+        'current' (values in A) or 'voltage' (values in V).
+    range_low : float
+        Lower end of the input range [A or V].
+    range_high : float
+        Upper end of the input range [A or V].
+    error_margin : float
+        Input error beyond this fraction of the span outside the range.
+    """
 
     signal: str
     range_low: float
@@ -44,7 +66,21 @@ class InputConfig:
 
 @dataclass(frozen=True)
 class ScalingConfig:
-    """Two-point scaling input_1 -> display_1, input_2 -> display_2 [input unit -> km/h]."""
+    """Two-point scaling input_1 -> display_1, input_2 -> display_2 [input unit -> km/h].
+
+    Parameters
+    ----------
+    input_1 : float
+        Input of scaling point 1 [A or V].
+    display_1 : float
+        Display of scaling point 1 [km/h].
+    input_2 : float
+        Input of scaling point 2 [A or V], not input_1.
+    display_2 : float
+        Display of scaling point 2 [km/h].
+    decimal_point : int
+        Digits after the decimal point, 0..4.
+    """
 
     input_1: float
     display_1: float
@@ -55,7 +91,15 @@ class ScalingConfig:
 
 @dataclass(frozen=True)
 class DisplayConfig:
-    """Display limits as integers without the decimal point."""
+    """Display limits as integers without the decimal point.
+
+    Parameters
+    ----------
+    minimum : int
+        Lowest display value, -19999..0.
+    maximum : int
+        Highest display value, 1..99999.
+    """
 
     minimum: int
     maximum: int
@@ -63,7 +107,15 @@ class DisplayConfig:
 
 @dataclass(frozen=True)
 class SamplingConfig:
-    """Sampling period [ns] and number of samples averaged per display refresh."""
+    """Sampling period [ns] and number of samples averaged per display refresh.
+
+    Parameters
+    ----------
+    period_ns : int
+        Sampling period [ns].
+    averaging_samples : int
+        Samples averaged per display refresh.
+    """
 
     period_ns: int
     averaging_samples: int
@@ -76,7 +128,17 @@ class SamplingConfig:
 
 @dataclass(frozen=True)
 class ComparatorConfig:
-    """Default speed band [km/h]: H above ``high``, L below ``low``, with ``hysteresis``."""
+    """Default speed band [km/h]: H above ``high``, L below ``low``, with ``hysteresis``.
+
+    Parameters
+    ----------
+    high : float
+        Output H above this speed [km/h].
+    low : float
+        Output L below this speed [km/h], not above ``high``.
+    hysteresis : float
+        Hysteresis of both outputs [km/h].
+    """
 
     high: float
     low: float
@@ -85,7 +147,23 @@ class ComparatorConfig:
 
 @dataclass(frozen=True)
 class StatusBits:
-    """Bit positions in the status variable (C0/0001)."""
+    """Bit positions in the status variable (C0/0001).
+
+    Parameters
+    ----------
+    no_measurement : int
+        Bit of "no measurement".
+    outside_display_range : int
+        Bit of "outside display range".
+    input_error : int
+        Bit of "input error".
+    output_h : int
+        Bit of comparator output H.
+    output_pass : int
+        Bit of comparator output PASS.
+    output_l : int
+        Bit of comparator output L.
+    """
 
     no_measurement: int
     outside_display_range: int
@@ -97,7 +175,17 @@ class StatusBits:
 
 @dataclass(frozen=True)
 class SerialSettings:
-    """Character framing of one protocol: data bits, parity ('N', 'E', 'O'), stop bits."""
+    """Character framing of one protocol: data bits, parity ('N', 'E', 'O'), stop bits.
+
+    Parameters
+    ----------
+    data_bits : int
+        Data bits per character (Modbus RTU needs 8).
+    parity : str
+        'N' (none), 'E' (even) or 'O' (odd).
+    stop_bits : int
+        Stop bits, 1 or 2.
+    """
 
     data_bits: int
     parity: str
@@ -111,7 +199,27 @@ class SerialSettings:
 
 @dataclass(frozen=True)
 class CommsConfig:
-    """RS-485 settings and protocol limits."""
+    """RS-485 settings and protocol limits.
+
+    Parameters
+    ----------
+    protocol : str
+        'compoway' or 'modbus'.
+    unit : int
+        Unit number, 0..99 (CompoWay/F) or 1..99 (Modbus).
+    baud : int
+        Bit rate [bit/s].
+    send_wait_s : float
+        Delay before every response [s].
+    max_read_elements : int
+        Most elements of one read (more: response code 110B).
+    max_write_elements : int
+        Most elements of one write (more: response code 1001).
+    compoway : SerialSettings
+        Character framing of CompoWay/F.
+    modbus : SerialSettings
+        Character framing of Modbus RTU.
+    """
 
     protocol: str
     unit: int
@@ -123,13 +231,40 @@ class CommsConfig:
     modbus: SerialSettings
 
     def framing(self, protocol: str) -> SerialSettings:
-        """The character framing of ``protocol``."""
+        """The character framing of ``protocol``.
+
+        Parameters
+        ----------
+        protocol : str
+            'compoway'; anything else gives the Modbus framing.
+
+        Returns
+        -------
+        SerialSettings
+            Data bits, parity and stop bits of that protocol.
+        """
         return self.compoway if protocol == "compoway" else self.modbus
 
 
 @dataclass(frozen=True)
 class ConditionerConfig:
-    """F/V conditioner: output at 0 Hz and at full scale [A or V], lag [s], saturation (fraction)."""
+    """F/V conditioner: output at 0 Hz and at full scale [A or V], lag [s], saturation (fraction).
+
+    Parameters
+    ----------
+    output : str
+        'current' or 'voltage'; must match the meter's input signal.
+    output_low : float
+        Output at 0 Hz [A or V].
+    output_high : float
+        Output at ``full_scale_hz`` [A or V].
+    full_scale_hz : float
+        Input frequency at full scale [Hz].
+    time_constant_s : float
+        First-order lag [s] (0: none).
+    saturation : float
+        Output limited to output_low + saturation x span (a fraction of the span, >= 1).
+    """
 
     output: str
     output_low: float
@@ -141,7 +276,19 @@ class ConditionerConfig:
 
 @dataclass(frozen=True)
 class DemoConfig:
-    """Demo speed signal of ``lgp30 k3gn``: mean + amplitude x sin(2 pi t / period) [km/h]."""
+    """Demo speed signal of ``lgp30 k3gn``: mean + amplitude x sin(2 pi t / period) [km/h].
+
+    Parameters
+    ----------
+    pulses_per_m : float
+        Pulses per metre: the frequency fed to the conditioner is speed x pulses_per_m [1/m].
+    mean_speed_kmh : float
+        Mean speed [km/h].
+    amplitude_kmh : float
+        Amplitude of the sine [km/h].
+    period_s : float
+        Period of the sine [s].
+    """
 
     pulses_per_m: float
     mean_speed_kmh: float
@@ -151,7 +298,37 @@ class DemoConfig:
 
 @dataclass(frozen=True)
 class K3GNConfig:
-    """The whole K3GN configuration."""
+    """The whole K3GN configuration.
+
+    Parameters
+    ----------
+    identity : IdentityConfig
+        Machine attributes and version (``[identity]``).
+    input : InputConfig
+        The DC analog input (``[input]``).
+    scaling : ScalingConfig
+        Two-point scaling (``[scaling]``).
+    display : DisplayConfig
+        Display limits (``[display]``).
+    sampling : SamplingConfig
+        Sampling period and averaging (``[sampling]``).
+    comparator : ComparatorConfig
+        The default speed band (``[comparator]``).
+    status_bits : StatusBits
+        Bit positions in the status word (``[status_bits]``).
+    comms : CommsConfig
+        RS-485 settings and protocol limits (``[comms]``).
+    modbus_exceptions : dict of str to int
+        CompoWay/F response code such as '1101' -> Modbus exception code.
+    operation_commands : dict of str to int
+        Operation command name -> its code (30 05, Modbus register 0000h).
+    conditioner : ConditionerConfig
+        The F/V conditioner ahead of the meter (``[conditioner]``).
+    demo : DemoConfig
+        The demo speed signal of ``lgp30 k3gn`` (``[demo]``).
+    variable_map : VariableMap
+        The variable map (``[variable_map]``).
+    """
 
     identity: IdentityConfig
     input: InputConfig
@@ -411,12 +588,28 @@ def _build(raw: dict[str, Any], where: str) -> K3GNConfig:
 
 
 def default_table() -> dict[str, Any]:
-    """The shipped ``k3gn.toml`` as a raw table."""
+    """The shipped ``k3gn.toml`` as a raw table.
+
+    Returns
+    -------
+    dict of str to Any
+        The file's tables, unchecked.
+    """
     return read_packaged_toml("sensors.k3gn", "k3gn.toml")
 
 
 def load_config(path: str | Path | None = None) -> K3GNConfig:
     """The shipped configuration, with the file at ``path`` (if any) merged over it.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path or None
+        A TOML file merged over the shipped ``k3gn.toml`` table by table; None for the shipped one.
+
+    Returns
+    -------
+    K3GNConfig
+        The checked configuration.
 
     Raises
     ------
@@ -429,5 +622,21 @@ def load_config(path: str | Path | None = None) -> K3GNConfig:
 
 
 def config_from_table(raw: dict[str, Any]) -> K3GNConfig:
-    """A configuration from an already parsed table merged over the shipped defaults."""
+    """A configuration from an already parsed table merged over the shipped defaults.
+
+    Parameters
+    ----------
+    raw : dict of str to Any
+        Tables in the layout of ``k3gn.toml``, merged over it table by table.
+
+    Returns
+    -------
+    K3GNConfig
+        The checked configuration.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        An unknown key or an impossible value (the message names it).
+    """
     return _build(_merge(default_table(), raw), "k3gn config")

@@ -16,41 +16,130 @@ from sensors.k3gn.variables import Variable, element_width
 
 
 class ProtocolServer(Protocol):
-    """A server side of one protocol as a byte-stream state machine."""
+    """A server side of one protocol as a byte-stream state machine.
+
+    Attributes
+    ----------
+    served : int
+        Frames processed normally.
+    rejected : dict of str to int
+        The other frames, counted by reason.
+
+    Other Parameters
+    ----------------
+    *args, **kwargs
+        Not used: a protocol class describes a type and is not instantiated.
+    """
 
     served: int
     rejected: dict[str, int]
 
     def feed(self, data: bytes) -> bytes:
-        """Take received bytes, return the response bytes to send (possibly empty)."""
+        """Take received bytes, return the response bytes to send (possibly empty).
+
+        Parameters
+        ----------
+        data : bytes
+            The bytes received.
+
+        Returns
+        -------
+        bytes
+            The response bytes to send (possibly empty).
+        """
         ...
 
     def silence(self) -> bytes:
-        """The line has been silent for the protocol's frame gap; return any response to send."""
+        """The line has been silent for the protocol's frame gap; return any response to send.
+
+        Returns
+        -------
+        bytes
+            The response bytes to send (possibly empty).
+        """
         ...
 
     def frame_gap_characters(self) -> float | None:
-        """Silent interval that ends a frame [characters], or None if frames end by content."""
+        """Silent interval that ends a frame [characters], or None if frames end by content.
+
+        Returns
+        -------
+        float or None
+            The interval [characters], or None.
+        """
         ...
 
     def line_error(self, code: EndCode) -> None:
-        """The UART flagged a framing, parity or overrun error in the frame in reception."""
+        """The UART flagged a framing, parity or overrun error in the frame in reception.
+
+        Parameters
+        ----------
+        code : EndCode
+            ``EndCode.FRAMING``, ``PARITY`` or ``OVERRUN``.
+        """
         ...
 
 
 def to_unsigned(value: int, width: int) -> int:
-    """``value`` as two's complement in ``width`` hex characters."""
+    """``value`` as two's complement in ``width`` hex characters.
+
+    Parameters
+    ----------
+    value : int
+        A signed integer.
+    width : int
+        Width [hex characters].
+
+    Returns
+    -------
+    int
+        The unsigned raw value.
+    """
     return value & ((1 << (4 * width)) - 1)
 
 
 def to_signed(raw: int, width: int) -> int:
-    """Two's complement ``raw`` of ``width`` hex characters as a signed integer."""
+    """Two's complement ``raw`` of ``width`` hex characters as a signed integer.
+
+    Parameters
+    ----------
+    raw : int
+        The unsigned raw value.
+    width : int
+        Width [hex characters].
+
+    Returns
+    -------
+    int
+        The signed integer.
+    """
     bits = 4 * width
     return raw - (1 << bits) if raw >> (bits - 1) else raw
 
 
 class K3GNServices:
-    """Services of the K3GN on one :class:`~sensors.k3gn.meter.K3GNMeter`."""
+    """Services of the K3GN on one :class:`~sensors.k3gn.meter.K3GNMeter`.
+
+    Parameters
+    ----------
+    meter : K3GNMeter
+        The meter served.
+
+    Attributes
+    ----------
+    meter : K3GNMeter
+        As given.
+    config : K3GNConfig
+        The meter's configuration.
+    variables : VariableMap
+        Its variable map.
+    comms_writing : bool
+        Whether communications writing is on.
+    setting_area : int
+        Setting area, 0 or 1.
+    bank : int
+        Bank selected, 0..7 (stored only).
+    """
 
     def __init__(self, meter: K3GNMeter) -> None:
         self.meter = meter
@@ -82,6 +171,24 @@ class K3GNServices:
         """Read ``count`` elements from (type, start): response code and unsigned raw values.
 
         Addresses between mapped variables read as 0.
+
+        Parameters
+        ----------
+        var_type : int
+            CompoWay/F variable type.
+        start : int
+            First element's address.
+        bit_position : int
+            Bit position; only 0 is accepted.
+        count : int
+            Number of elements.
+
+        Returns
+        -------
+        code : ResponseCode
+            The response code, in the priority of instruments.md 1.9.
+        values : list of int
+            The unsigned raw values, empty unless ``code`` is NORMAL.
         """
         code, span = self._span(var_type, start, count)
         if code is not ResponseCode.NORMAL:
@@ -97,7 +204,26 @@ class K3GNServices:
     def write(
         self, var_type: int, start: int, bit_position: int, count: int, raw_values: list[int] | None
     ) -> ResponseCode:
-        """Write unsigned raw values from (type, start); ``raw_values`` None: data not whole elements."""
+        """Write unsigned raw values from (type, start); ``raw_values`` None: data not whole elements.
+
+        Parameters
+        ----------
+        var_type : int
+            CompoWay/F variable type.
+        start : int
+            First element's address.
+        bit_position : int
+            Bit position; only 0 is accepted.
+        count : int
+            Number of elements.
+        raw_values : list of int or None
+            The unsigned raw values, or None when the data are not whole elements.
+
+        Returns
+        -------
+        ResponseCode
+            NORMAL when written, else the first failed check's code.
+        """
         if count > self.config.comms.max_write_elements:
             return ResponseCode.TOO_LONG
         code, span = self._span(var_type, start, count)
@@ -121,7 +247,20 @@ class K3GNServices:
         return ResponseCode.NORMAL
 
     def operate(self, command: int, info: int) -> ResponseCode | None:
-        """Operation command ``command`` with related information ``info``; None: no reply."""
+        """Operation command ``command`` with related information ``info``; None: no reply.
+
+        Parameters
+        ----------
+        command : int
+            Command code (``[operation_commands]``).
+        info : int
+            Related information.
+
+        Returns
+        -------
+        ResponseCode or None
+            The response code, or None for a software reset (no reply).
+        """
         name = self._commands.get(command)
         allowed = {"communications_writing": (0, 1), "bank_select": tuple(range(8))}.get(name, (0,))
         if name is None or info not in allowed:
@@ -147,10 +286,26 @@ class K3GNServices:
         return ResponseCode.NORMAL
 
     def machine_attributes(self) -> tuple[str, int]:
-        """Model string (10 characters, space-padded) and buffer size [byte]."""
+        """Model string (10 characters, space-padded) and buffer size [byte].
+
+        Returns
+        -------
+        model : str
+            The model string, space-padded to 10 characters.
+        buffer_size : int
+            Buffer size [byte].
+        """
         ident = self.config.identity
         return ident.model.ljust(10), ident.buffer_size
 
     def controller_status(self) -> tuple[int, int]:
-        """Operating state (0 running, 1 stopped: measurement held in setting area 1), related info."""
+        """Operating state (0 running, 1 stopped: measurement held in setting area 1), related info.
+
+        Returns
+        -------
+        state : int
+            0 running, 1 stopped (measurement held in setting area 1).
+        info : int
+            Related information: the meter's error bits (low byte).
+        """
         return (1 if self.meter.held else 0), self.meter.error_bits & 0xFF

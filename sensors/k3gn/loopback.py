@@ -25,7 +25,28 @@ NOISE_LOW, NOISE_HIGH = 0x04, 0x100  # random noise bytes avoid STX (02h) and ET
 
 
 class LoopbackPort:
-    """pyserial subset (write, read, timeout, in_waiting, reset_input_buffer, close, is_open)."""
+    """pyserial subset (write, read, timeout, in_waiting, reset_input_buffer, close, is_open).
+
+    Parameters
+    ----------
+    server : ProtocolServer
+        The protocol server that answers.
+    rng : numpy.random.Generator or None
+        Source of the ``"garbage"`` bytes; None for ``default_rng(0)``.
+    timeout : float or None
+        pyserial's read timeout [s]; kept for clients, a read never waits.
+
+    Attributes
+    ----------
+    server : ProtocolServer
+        As given.
+    rng : numpy.random.Generator
+        Source of the ``"garbage"`` bytes.
+    timeout : float or None
+        As given.
+    is_open : bool
+        False once closed.
+    """
 
     def __init__(
         self, server: ProtocolServer, rng: np.random.Generator | None = None, timeout: float | None = 0.05
@@ -38,7 +59,20 @@ class LoopbackPort:
         self._faults: set[str] = set()
 
     def inject(self, fault: str, active: bool) -> None:
-        """Switch a fault on or off (see the module docstring)."""
+        """Switch a fault on or off (see the module docstring).
+
+        Parameters
+        ----------
+        fault : str
+            One of "drop", "stall", "garbage", "corrupt", "line_error", "vanish".
+        active : bool
+            True to switch it on, False to switch it off.
+
+        Raises
+        ------
+        model.errors.ParameterError
+            For any other fault name.
+        """
         switch_fault(self._faults, fault, active, FAULTS, "k3gn port")
 
     def _check(self) -> None:
@@ -48,7 +82,23 @@ class LoopbackPort:
             raise serial.PortNotOpenError()
 
     def write(self, data: bytes) -> int:
-        """Send ``data`` to the server; its response becomes readable at once."""
+        """Send ``data`` to the server; its response becomes readable at once.
+
+        Parameters
+        ----------
+        data : bytes
+            The request bytes.
+
+        Returns
+        -------
+        int
+            ``len(data)``: the port takes everything.
+
+        Raises
+        ------
+        serial.SerialException
+            While the ``"vanish"`` fault is on, or the port is closed (``PortNotOpenError``).
+        """
         self._check()
         if "stall" in self._faults:
             return len(data)
@@ -75,7 +125,23 @@ class LoopbackPort:
         return response
 
     def read(self, size: int = 1) -> bytes:
-        """Up to ``size`` bytes of what the server sent (never waits: nothing more will come)."""
+        """Up to ``size`` bytes of what the server sent (never waits: nothing more will come).
+
+        Parameters
+        ----------
+        size : int
+            Most bytes to return.
+
+        Returns
+        -------
+        bytes
+            What was waiting, at most ``size`` bytes (possibly empty).
+
+        Raises
+        ------
+        serial.SerialException
+            While the ``"vanish"`` fault is on, or the port is closed (``PortNotOpenError``).
+        """
         self._check()
         data = bytes(self._rx[:size])
         del self._rx[:size]

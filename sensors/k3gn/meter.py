@@ -28,7 +28,17 @@ FAULTS = ("offline", "input_open")
 
 
 class Comparators(NamedTuple):
-    """Comparator outputs H, PASS, L."""
+    """Comparator outputs H, PASS, L.
+
+    Parameters
+    ----------
+    h : bool
+        Output H: the present value above the band.
+    pass_ : bool
+        Output PASS: neither H nor L (after the first measurement).
+    l : bool
+        Output L: the present value below the band.
+    """
 
     h: bool
     pass_: bool
@@ -40,7 +50,20 @@ def _round_half_away(value: float) -> int:
 
 
 class K3GNMeter:
-    """The emulated K3GN panel meter, driven at the physics rate with :meth:`update`."""
+    """The emulated K3GN panel meter, driven at the physics rate with :meth:`update`.
+
+    Parameters
+    ----------
+    config : K3GNConfig
+        The meter's configuration.
+
+    Attributes
+    ----------
+    config : K3GNConfig
+        As given.
+    held : bool
+        Whether measurement is held (setting area 1): nothing is sampled.
+    """
 
     def __init__(self, config: K3GNConfig) -> None:
         self.config = config
@@ -83,6 +106,18 @@ class K3GNMeter:
 
         Samples fall every sampling period from the first call; the display changes only when
         ``averaging_samples`` samples are in. While :attr:`held` (setting area 1) nothing is sampled.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time [ns]; not more than a sampling period before the next sample due.
+        input_value : float
+            The DC input x [A or V], finite.
+
+        Raises
+        ------
+        model.errors.ParameterError
+            For a non-finite ``input_value`` or a ``t_ns`` that goes back in time.
         """
         if not math.isfinite(input_value):
             raise ParameterError(f"k3gn meter: input_value = {input_value!r} (expected a finite number)")
@@ -140,7 +175,20 @@ class K3GNMeter:
 
     # --- faults ---------------------------------------------------------------------------------
     def inject(self, fault: str, active: bool) -> None:
-        """Switch a fault on or off: ``"offline"`` or ``"input_open"``."""
+        """Switch a fault on or off: ``"offline"`` or ``"input_open"``.
+
+        Parameters
+        ----------
+        fault : str
+            ``"offline"`` or ``"input_open"``.
+        active : bool
+            True to switch it on, False to switch it off.
+
+        Raises
+        ------
+        model.errors.ParameterError
+            For any other fault name.
+        """
         switch_fault(self._faults, fault, active, FAULTS, "k3gn meter")
 
     @property
@@ -204,7 +252,18 @@ class K3GNMeter:
 
     # --- variables on the wire ------------------------------------------------------------------
     def read_variable(self, name: str) -> int:
-        """A variable of the map as the integer sent on the wire."""
+        """A variable of the map as the integer sent on the wire.
+
+        Parameters
+        ----------
+        name : str
+            The variable's name in the map, such as "present_value".
+
+        Returns
+        -------
+        int
+            Its value (signed; display integers without the decimal point).
+        """
         measured = {
             "version": self.config.identity.version,
             "status": self.status_bits,
@@ -216,7 +275,20 @@ class K3GNMeter:
         return measured[name] if name in measured else self._settings[name]
 
     def setting_in_range(self, name: str, value: int) -> bool:
-        """Whether a setting accepts ``value`` (display integers; decimal point 0..4)."""
+        """Whether a setting accepts ``value`` (display integers; decimal point 0..4).
+
+        Parameters
+        ----------
+        name : str
+            The setting's name, such as "comparator_high".
+        value : int
+            The value (a display integer, or the decimal point).
+
+        Returns
+        -------
+        bool
+            True if ``value`` lies in the setting's range.
+        """
         disp = self.config.display
         if name == "decimal_point":
             return 0 <= value <= 4
@@ -224,6 +296,13 @@ class K3GNMeter:
 
     def write_variable(self, name: str, value: int) -> None:
         """Set a setting from the wire (a decimal-point change restarts the max/min hold).
+
+        Parameters
+        ----------
+        name : str
+            The setting's name.
+        value : int
+            Its new value (a display integer, or the decimal point).
 
         Raises
         ------

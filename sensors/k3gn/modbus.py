@@ -30,7 +30,18 @@ ECHOBACK_SUBFUNCTION = 0x0000
 
 
 def crc16(data: bytes) -> int:
-    """Modbus CRC-16 of ``data`` (init FFFFh, reflected polynomial A001h)."""
+    """Modbus CRC-16 of ``data`` (init FFFFh, reflected polynomial A001h).
+
+    Parameters
+    ----------
+    data : bytes
+        The bytes covered.
+
+    Returns
+    -------
+    int
+        The CRC, 0..FFFFh.
+    """
     crc = 0xFFFF
     for byte in data:
         crc ^= byte
@@ -40,22 +51,70 @@ def crc16(data: bytes) -> int:
 
 
 def with_crc(pdu: bytes) -> bytes:
-    """``pdu`` (address + function + data) followed by its CRC, low byte first."""
+    """``pdu`` (address + function + data) followed by its CRC, low byte first.
+
+    Parameters
+    ----------
+    pdu : bytes
+        Address, function code and data.
+
+    Returns
+    -------
+    bytes
+        The frame with its CRC.
+    """
     return pdu + crc16(pdu).to_bytes(2, "little")
 
 
 def crc_ok(frame: bytes) -> bool:
-    """Whether the last two bytes of ``frame`` are the CRC of the rest."""
+    """Whether the last two bytes of ``frame`` are the CRC of the rest.
+
+    Parameters
+    ----------
+    frame : bytes
+        A frame with its CRC.
+
+    Returns
+    -------
+    bool
+        True if the CRC matches (and the frame has at least 4 bytes).
+    """
     return len(frame) >= 4 and crc16(frame[:-2]) == int.from_bytes(frame[-2:], "little")
 
 
 def encode_read_holding(unit: int, register: int, count: int) -> bytes:
-    """Function 03 request for ``count`` registers from ``register``."""
+    """Function 03 request for ``count`` registers from ``register``.
+
+    Parameters
+    ----------
+    unit : int
+        Unit address (0: broadcast).
+    register : int
+        First register.
+    count : int
+        Number of registers (two per 32-bit variable).
+
+    Returns
+    -------
+    bytes
+        The request frame with its CRC.
+    """
     return with_crc(bytes([unit, READ_HOLDING]) + register.to_bytes(2, "big") + count.to_bytes(2, "big"))
 
 
 def expected_length(frame: bytes) -> int | None:
-    """Length of the request starting ``frame`` if its function code fixes it (None: not yet known)."""
+    """Length of the request starting ``frame`` if its function code fixes it (None: not yet known).
+
+    Parameters
+    ----------
+    frame : bytes
+        The bytes received so far.
+
+    Returns
+    -------
+    int or None
+        The request's length [byte], or None.
+    """
     if len(frame) < 2:
         return None
     if frame[1] in (READ_HOLDING, WRITE_SINGLE, DIAGNOSTICS):
@@ -68,9 +127,25 @@ def expected_length(frame: bytes) -> int | None:
 class ModbusServer:
     """The K3GN's Modbus RTU server: bytes in, response bytes out, no port involved.
 
-    ``served`` counts requests processed normally, ``rejected`` the others by reason ('crc',
-    'too_short', 'too_long', 'line_error', 'exception'); requests for other units count in
-    ``ignored``.
+    Parameters
+    ----------
+    services : K3GNServices
+        The meter's services.
+    unit : int
+        The unit address it answers as, 1..99.
+
+    Attributes
+    ----------
+    services : K3GNServices
+        As given.
+    unit : int
+        As given.
+    served : int
+        Requests processed normally.
+    rejected : dict of str to int
+        The others by reason ('crc', 'too_short', 'too_long', 'line_error', 'exception').
+    ignored : int
+        Requests for other units.
     """
 
     def __init__(self, services: K3GNServices, unit: int) -> None:
@@ -86,20 +161,43 @@ class ModbusServer:
         self._discarding = False
 
     def frame_gap_characters(self) -> float:
-        """The RTU end-of-frame silence [characters]."""
+        """The RTU end-of-frame silence [characters].
+
+        Returns
+        -------
+        float
+            3.5 characters.
+        """
         return 3.5
 
     def _reject(self, reason: str) -> None:
         self.rejected[reason] = self.rejected.get(reason, 0) + 1
 
     def line_error(self, code: EndCode) -> None:
-        """A UART error in the frame in reception: the frame is discarded up to the next silence."""
+        """A UART error in the frame in reception: the frame is discarded up to the next silence.
+
+        Parameters
+        ----------
+        code : EndCode
+            The UART's error (framing, parity or overrun); any of them discards the frame.
+        """
         if self._buffer and not self._discarding:
             self._reject("line_error")
             self._discarding = True
 
     def feed(self, data: bytes) -> bytes:
-        """Take received bytes; return the responses to requests completed by them."""
+        """Take received bytes; return the responses to requests completed by them.
+
+        Parameters
+        ----------
+        data : bytes
+            The bytes received.
+
+        Returns
+        -------
+        bytes
+            The responses to send (possibly empty).
+        """
         if self._discarding:
             return b""
         self._buffer += data
@@ -116,7 +214,13 @@ class ModbusServer:
         return bytes(out)
 
     def silence(self) -> bytes:
-        """End of frame: whatever is buffered is one frame; reception starts afresh."""
+        """End of frame: whatever is buffered is one frame; reception starts afresh.
+
+        Returns
+        -------
+        bytes
+            The response to that frame (possibly empty).
+        """
         frame = bytes(self._buffer)
         self._buffer.clear()
         response = b"" if self._discarding or not frame else self._frame(frame)

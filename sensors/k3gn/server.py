@@ -27,27 +27,96 @@ FIXED_GAP_S = 1.75e-3
 
 
 class SerialLike(Protocol):
-    """The pyserial subset the server uses."""
+    """The pyserial subset the server uses.
+
+    Attributes
+    ----------
+    timeout : float or None
+        Read timeout [s] (None: wait for ever); the server sets it.
+
+    Other Parameters
+    ----------------
+    *args, **kwargs
+        Not used: a protocol class describes a type and is not instantiated.
+    """
 
     timeout: float | None
 
-    def read(self, size: int = 1) -> bytes: ...
+    def read(self, size: int = 1) -> bytes:
+        """Up to ``size`` bytes, waiting at most :attr:`timeout` for the first.
 
-    def write(self, data: bytes) -> int | None: ...
+        Parameters
+        ----------
+        size : int
+            Most bytes to return.
+
+        Returns
+        -------
+        bytes
+            What arrived (empty on a timeout).
+        """
+        ...
+
+    def write(self, data: bytes) -> int | None:
+        """Send ``data``.
+
+        Parameters
+        ----------
+        data : bytes
+            The bytes to send.
+
+        Returns
+        -------
+        int or None
+            Bytes written, if the port tells.
+        """
+        ...
 
     @property
-    def in_waiting(self) -> int: ...
+    def in_waiting(self) -> int:
+        """Bytes ready to read."""
+        ...
 
 
 def frame_gap_s(characters: float, baud: int, bits_per_character: int) -> float:
-    """A silent interval of ``characters`` character times [s] (fixed 1.75 ms above 19200 bit/s)."""
+    """A silent interval of ``characters`` character times [s] (fixed 1.75 ms above 19200 bit/s).
+
+    Parameters
+    ----------
+    characters : float
+        The interval [characters], such as 3.5 for Modbus RTU.
+    baud : int
+        Bit rate [bit/s].
+    bits_per_character : int
+        Start, data, parity and stop bits of one character.
+
+    Returns
+    -------
+    float
+        The interval [s].
+    """
     if baud > FIXED_GAP_ABOVE_BAUD:
         return FIXED_GAP_S
     return characters * bits_per_character / baud
 
 
 class PtyPort:
-    """Master side of a raw pseudo-terminal; clients open :attr:`device_path` with pyserial."""
+    """Master side of a raw pseudo-terminal; clients open :attr:`device_path` with pyserial.
+
+    Parameters
+    ----------
+    timeout : float
+        Read timeout [s].
+
+    Attributes
+    ----------
+    device_path : str
+        The slave side's device path, for clients.
+    timeout : float or None
+        Read timeout [s]; the server may change it.
+    dropped_bytes : int
+        Bytes of responses dropped because nobody drained the pty.
+    """
 
     def __init__(self, timeout: float = 0.005) -> None:
         self._master, self._slave = os.openpty()
@@ -59,7 +128,18 @@ class PtyPort:
         self.dropped_bytes = 0
 
     def read(self, size: int = 1) -> bytes:
-        """Up to ``size`` bytes, waiting at most :attr:`timeout` for the first."""
+        """Up to ``size`` bytes, waiting at most :attr:`timeout` for the first.
+
+        Parameters
+        ----------
+        size : int
+            Most bytes to return.
+
+        Returns
+        -------
+        bytes
+            What arrived (empty on a timeout).
+        """
         ready, _, _ = select.select([self._master], [], [], self.timeout)
         if not ready:
             return b""
@@ -69,7 +149,18 @@ class PtyPort:
             return b""
 
     def write(self, data: bytes) -> int:
-        """Write what the pty takes now, without waiting; the rest is dropped. Returns bytes written."""
+        """Write what the pty takes now, without waiting; the rest is dropped.
+
+        Parameters
+        ----------
+        data : bytes
+            The bytes to send.
+
+        Returns
+        -------
+        int
+            Bytes written; the rest counts in :attr:`dropped_bytes`.
+        """
         try:
             written = os.write(self._master, data)
         except BlockingIOError:
@@ -92,7 +183,28 @@ class PtyPort:
 
 
 class SerialServer:
-    """Serve ``protocol`` on ``port``; ``on_tick(t_ns)`` is called with monotonic time every step."""
+    """Serve ``protocol`` on ``port``; ``on_tick(t_ns)`` is called with monotonic time every step.
+
+    Parameters
+    ----------
+    port : SerialLike
+        The serial port; its timeout is set from the frame gap (at most 5 ms).
+    protocol : ProtocolServer
+        The protocol state machine.
+    baud : int
+        Bit rate [bit/s], for the frame gap.
+    bits_per_character : int
+        Start, data, parity and stop bits of one character, for the frame gap.
+    send_wait_s : float
+        Delay before each response [s].
+    on_tick : callable or None
+        Called with ``time.monotonic_ns()`` every step; None for nothing.
+
+    Attributes
+    ----------
+    gap_s : float or None
+        The silent interval that ends a frame [s], None if frames end by content.
+    """
 
     def __init__(
         self,
@@ -131,6 +243,12 @@ class SerialServer:
             self.port.write(response)
 
     def serve_forever(self, stop: Callable[[], bool]) -> None:
-        """Run :meth:`step` until ``stop()`` is true."""
+        """Run :meth:`step` until ``stop()`` is true.
+
+        Parameters
+        ----------
+        stop : callable
+            Called before every step; true ends the loop.
+        """
         while not stop():
             self.step()

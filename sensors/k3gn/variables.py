@@ -16,13 +16,38 @@ SETTING_NAMES = ("comparator_high", "comparator_low", "hysteresis", "decimal_poi
 
 
 def element_width(var_type: int) -> int | None:
-    """Hex characters per element of a variable type: 8 for Cx, 4 for 8x, None for others."""
+    """Hex characters per element of a variable type: 8 for Cx, 4 for 8x, None for others.
+
+    Parameters
+    ----------
+    var_type : int
+        CompoWay/F variable type, such as 0xC0.
+
+    Returns
+    -------
+    int or None
+        8, 4 or None.
+    """
     return {0xC: 8, 0x8: 4}.get(var_type >> 4)
 
 
 @dataclass(frozen=True)
 class Variable:
-    """One variable: its name, CompoWay/F type and address, access and setting area."""
+    """One variable: its name, CompoWay/F type and address, access and setting area.
+
+    Parameters
+    ----------
+    name : str
+        The variable's name, such as "present_value".
+    var_type : int
+        CompoWay/F variable type, Cx or 8x.
+    address : int
+        Address, 0..0xFFFF.
+    writable : bool
+        Whether a client may write it.
+    area : int
+        Setting area: 0 (writable with comms writing on) or 1 (also needs setting area 1).
+    """
 
     name: str
     var_type: int
@@ -38,32 +63,93 @@ class Variable:
 
 @dataclass(frozen=True)
 class VariableMap:
-    """A set of variables; ``confirmed`` says whether the layout is checked for the K3GN."""
+    """A set of variables; ``confirmed`` says whether the layout is checked for the K3GN.
+
+    Parameters
+    ----------
+    name : str
+        The map's name, such as "K3HB-proxy".
+    confirmed : bool
+        Whether the layout is checked for the K3GN.
+    variables : tuple of Variable
+        The variables.
+    """
 
     name: str
     confirmed: bool
     variables: tuple[Variable, ...]
 
     def by_name(self, name: str) -> Variable:
-        """The variable called ``name`` (KeyError if the map has none)."""
+        """The variable called ``name`` (KeyError if the map has none).
+
+        Parameters
+        ----------
+        name : str
+            The variable's name.
+
+        Returns
+        -------
+        Variable
+            That variable.
+
+        Raises
+        ------
+        KeyError
+            If the map has none.
+        """
         for var in self.variables:
             if var.name == name:
                 return var
         raise KeyError(name)
 
     def at(self, var_type: int, address: int) -> Variable | None:
-        """The variable at (type, address), or None."""
+        """The variable at (type, address), or None.
+
+        Parameters
+        ----------
+        var_type : int
+            CompoWay/F variable type.
+        address : int
+            Address.
+
+        Returns
+        -------
+        Variable or None
+            The variable there, or None.
+        """
         for var in self.variables:
             if var.var_type == var_type and var.address == address:
                 return var
         return None
 
     def has_type(self, var_type: int) -> bool:
-        """Whether any variable of this type exists."""
+        """Whether any variable of this type exists.
+
+        Parameters
+        ----------
+        var_type : int
+            CompoWay/F variable type.
+
+        Returns
+        -------
+        bool
+            True if the map has a variable of that type.
+        """
         return any(var.var_type == var_type for var in self.variables)
 
     def at_register(self, register: int) -> Variable | None:
-        """The variable whose first Modbus register is ``register``, or None."""
+        """The variable whose first Modbus register is ``register``, or None.
+
+        Parameters
+        ----------
+        register : int
+            Modbus register (4-byte mode).
+
+        Returns
+        -------
+        Variable or None
+            The variable starting there, or None.
+        """
         for var in self.variables:
             if var.modbus_register == register:
                 return var
