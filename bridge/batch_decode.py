@@ -35,7 +35,19 @@ STATUS = {reason: code for code, reason in enumerate(REJECT_REASONS, start=1)}
 
 @dataclass(frozen=True)
 class DecodedMessage:
-    """The decoded frames of one message: ``rows`` index the batch, ``signals`` are physical, float64."""
+    """The decoded frames of one message: ``rows`` index the batch, ``signals`` are physical, float64.
+
+    Parameters
+    ----------
+    name : str
+        The DBC message name.
+    rows : numpy.ndarray
+        Row of each frame in the batch, int64, ascending (arrival order).
+    t_ns : numpy.ndarray
+        Receive time of each frame [ns], int64.
+    signals : dict of str to numpy.ndarray
+        Physical values per DBC signal name [DBC units], float64.
+    """
 
     name: str
     rows: np.ndarray  # int64, ascending (arrival order)
@@ -46,7 +58,20 @@ class DecodedMessage:
         return int(self.rows.shape[0])
 
     def rows_in(self, start: int, stop: int) -> DecodedMessage:
-        """The frames of batch rows ``start:stop``, their ``rows`` counted from ``start``."""
+        """The frames of batch rows ``start:stop``, their ``rows`` counted from ``start``.
+
+        Parameters
+        ----------
+        start : int
+            First batch row.
+        stop : int
+            Batch row after the last.
+
+        Returns
+        -------
+        DecodedMessage
+            Those frames (views of these arrays).
+        """
         lo, hi = (int(i) for i in np.searchsorted(self.rows, (start, stop)))
         return DecodedMessage(
             name=self.name,
@@ -57,7 +82,18 @@ class DecodedMessage:
 
     @staticmethod
     def concat(parts: Sequence[tuple[DecodedMessage, int]]) -> DecodedMessage:
-        """One message from those of consecutive batches, each given with its batch's first row."""
+        """One message from those of consecutive batches, each given with its batch's first row.
+
+        Parameters
+        ----------
+        parts : sequence of (DecodedMessage, int)
+            Each batch's message with the row of the joined batch its first frame lands on; not empty.
+
+        Returns
+        -------
+        DecodedMessage
+            The joined message, its ``rows`` counted in the joined batch.
+        """
         first = parts[0][0]
         return DecodedMessage(
             name=first.name,
@@ -69,7 +105,21 @@ class DecodedMessage:
 
 @dataclass(frozen=True)
 class DecodedBatch:
-    """Result of :meth:`BatchDecoder.decode`: every known message (possibly empty) and the counts."""
+    """Result of :meth:`BatchDecoder.decode`: every known message (possibly empty) and the counts.
+
+    Parameters
+    ----------
+    messages : dict of str to DecodedMessage
+        Every message of the DBC by name, possibly without frames.
+    received : int
+        Frames in the batch.
+    rejected : dict of str to int
+        Frames rejected, per reason of :data:`REJECT_REASONS`.
+    error_frames : int
+        Error frames in the batch (also counted as malformed).
+    status : numpy.ndarray
+        Per frame of the batch: 0 decoded, else 1 + the index of its reason in REJECT_REASONS.
+    """
 
     messages: dict[str, DecodedMessage]
     received: int
@@ -84,7 +134,13 @@ class DecodedBatch:
         return sum(len(m) for m in self.messages.values())
 
     def add_to(self, stats: BusStatistics) -> None:
-        """Accumulate this batch's counts into ``stats`` (received, decoded, rejected, error frames)."""
+        """Accumulate this batch's counts into ``stats`` (received, decoded, rejected, error frames).
+
+        Parameters
+        ----------
+        stats : BusStatistics
+            The running counts, changed in place.
+        """
         stats.received += self.received
         stats.decoded += self.decoded
         stats.error_frames += self.error_frames
@@ -93,7 +149,13 @@ class DecodedBatch:
 
 
 class BatchDecoder:
-    """Decode whole :class:`FrameBatch` columns with the messages of ``db`` (the package DBC by default)."""
+    """Decode whole :class:`FrameBatch` columns with the messages of ``db`` (the package DBC by default).
+
+    Parameters
+    ----------
+    db : cantools.database.can.Database or None
+        The DBC; None for the package's ``lgp30.dbc``.
+    """
 
     def __init__(self, db: Database | None = None) -> None:
         db = load_database() if db is None else db
@@ -102,7 +164,18 @@ class BatchDecoder:
         self._none = tuple(_no_frames(c) for c in self._codecs)
 
     def decode(self, frames: FrameBatch) -> DecodedBatch:
-        """Classify and decode every frame of ``frames``."""
+        """Classify and decode every frame of ``frames``.
+
+        Parameters
+        ----------
+        frames : FrameBatch
+            The frames, in arrival order.
+
+        Returns
+        -------
+        DecodedBatch
+            The decoded messages, each frame's status and the counts per reason.
+        """
         n = len(frames)
         dlc = frames.dlc.astype(np.int64)
         malformed = frames.is_remote | frames.is_error | frames.is_extended | (dlc > MAX_CLASSIC_DLC)

@@ -36,7 +36,13 @@ _ERRNO_HINTS = {
 
 
 def known_interfaces() -> list[str]:
-    """python-can interface names available here (built in and from plugins), sorted."""
+    """python-can interface names available here (built in and from plugins), sorted.
+
+    Returns
+    -------
+    list of str
+        The interface names.
+    """
     return sorted(can.interfaces.VALID_INTERFACES)
 
 
@@ -50,15 +56,25 @@ def open_bus(
 
     Parameters
     ----------
-    interface : python-can interface name (``virtual``, ``socketcan``, ``pcan``...)
-    channel : interface channel; ``"lgp30"`` for ``virtual`` when None; required for ``socketcan``
-    bitrate : bit rate [bit/s]
-    kwargs : interface-specific options, passed on (``virtual`` preserves the sender's timestamps
-        unless ``preserve_timestamps=False``)
+    interface : str
+        python-can interface name (``virtual``, ``socketcan``, ``pcan``...).
+    channel : str or None
+        Interface channel; ``"lgp30"`` for ``virtual`` when None; required for ``socketcan``.
+    bitrate : int
+        Bit rate [bit/s].
+    **kwargs
+        Interface-specific options, passed on (``virtual`` preserves the sender's timestamps
+        unless ``preserve_timestamps=False``).
+
+    Returns
+    -------
+    can.BusABC
+        The open bus.
 
     Raises
     ------
-    BusError : unknown interface, no such device, interface down, permission denied, ...
+    BusError
+        Unknown interface, no such device, interface down, permission denied, ...
     """
     if interface not in can.interfaces.VALID_INTERFACES:
         raise BusError(f"unknown interface {interface!r} (known: {', '.join(known_interfaces())})")
@@ -74,7 +90,24 @@ def open_bus(
 
 
 def bus_error(exc: BaseException, interface: str, channel: str | None, action: str = "open") -> BusError:
-    """A one-line BusError: ``exc`` raised by ``interface``/``channel`` on ``action``, errno explained."""
+    """A one-line BusError: ``exc`` raised by ``interface``/``channel`` on ``action``, errno explained.
+
+    Parameters
+    ----------
+    exc : BaseException
+        What the driver raised; the first errno along its cause/context chain is explained.
+    interface : str
+        python-can interface name.
+    channel : str or None
+        Interface channel, if any.
+    action : str
+        What failed, such as "open" or "send".
+
+    Returns
+    -------
+    BusError
+        The error, not raised.
+    """
     where = f"{interface} channel {channel!r}" if channel is not None else interface
     code = _errno_of(exc)
     reason = _ERRNO_HINTS.get(code) if code is not None else None
@@ -100,7 +133,24 @@ def _errno_of(exc: BaseException) -> int | None:
 def load_bus_config(path: str | PathLike[str], section: str = "default") -> dict[str, Any]:
     """Options from a python-can configuration file's ``[section]`` (values cast like python-can).
 
-    Only called when the user names the file; BusError if it does not exist or lacks the section.
+    Only called when the user names the file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The configuration file.
+    section : str
+        Its section to read.
+
+    Returns
+    -------
+    dict of str to Any
+        The options, for :func:`open_bus`.
+
+    Raises
+    ------
+    BusError
+        If the file does not exist or lacks the section (or it is empty).
     """
     if not Path(path).is_file():
         raise BusError(f"bus config file {str(path)!r} does not exist")

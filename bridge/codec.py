@@ -30,7 +30,31 @@ _MAX_SIGNAL_BITS = 63
 
 @dataclass(frozen=True)
 class SignalLayout:
-    """Where a signal sits in the frame and how raw maps to physical: ``x = raw * scale + offset``."""
+    """Where a signal sits in the frame and how raw maps to physical: ``x = raw * scale + offset``.
+
+    Parameters
+    ----------
+    name : str
+        The DBC signal name.
+    start : int
+        First bit of the field in the frame read as one little-endian integer.
+    length : int
+        Field width [bit], at most 63.
+    signed : bool
+        Whether the raw value is two's complement.
+    scale : float
+        Scale of the raw value, > 0 [DBC unit per raw step].
+    offset : float
+        Offset of the physical value [DBC unit].
+    minimum : float
+        The DBC's physical minimum [DBC unit].
+    maximum : float
+        The DBC's physical maximum [DBC unit].
+    raw_min : int
+        Lowest raw grid point inside ``[minimum, maximum]``.
+    raw_max : int
+        Highest raw grid point inside ``[minimum, maximum]``.
+    """
 
     name: str
     start: int
@@ -45,7 +69,26 @@ class SignalLayout:
 
     @classmethod
     def from_signal(cls, message: Message, signal: Signal) -> SignalLayout:
-        """Layout of a cantools signal; DbcError for what this codec does not handle."""
+        """Layout of a cantools signal; DbcError for what this codec does not handle.
+
+        Parameters
+        ----------
+        message : cantools.database.can.Message
+            The message holding the signal.
+        signal : cantools.database.can.Signal
+            The signal.
+
+        Returns
+        -------
+        SignalLayout
+            Its layout, with the raw limits of its DBC range.
+
+        Raises
+        ------
+        DbcError
+            For a big-endian, float or multiplexed signal, one longer than 63 bits, a scale not
+            > 0, a range that does not fit the field, or bits past the message's DLC.
+        """
         where = f"{message.name}.{signal.name}"
         if signal.byte_order != "little_endian" or signal.is_float or signal.multiplexer_ids:
             raise DbcError(f"signal {where}: only little-endian (@1) integer signals are supported")
@@ -96,7 +139,29 @@ class SignalLayout:
 
 
 class MessageCodec:
-    """Packer of one DBC message: physical values -> ``dlc`` bytes."""
+    """Packer of one DBC message: physical values -> ``dlc`` bytes.
+
+    Parameters
+    ----------
+    message : cantools.database.can.Message
+        A classic 11-bit data frame message (not extended, FD or container).
+
+    Attributes
+    ----------
+    name : str
+        The message name.
+    frame_id : int
+        Its identifier.
+    length : int
+        Its DLC [byte].
+    signals : tuple of SignalLayout
+        Its signals' layouts.
+
+    Raises
+    ------
+    DbcError
+        For a message or a signal this codec does not handle.
+    """
 
     def __init__(self, message: Message) -> None:
         if message.is_extended_frame or message.is_fd or message.is_container:
@@ -113,7 +178,24 @@ class MessageCodec:
         )
 
     def encode(self, values: Mapping[str, float | int]) -> bytes:
-        """The frame's data bytes for ``values`` (every signal, physical units); EncodeError if not."""
+        """The frame's data bytes for ``values`` (every signal, physical units); EncodeError if not.
+
+        Parameters
+        ----------
+        values : mapping of str to float or int
+            A physical value for every signal of the message, and nothing else [DBC units].
+
+        Returns
+        -------
+        bytes
+            The data bytes, ``length`` of them.
+
+        Raises
+        ------
+        EncodeError
+            For a missing or unknown signal, a value that is not a finite number, or one outside
+            the DBC range.
+        """
         word = 0
         for name, start, mask, scale, offset, raw_min, raw_max in self._packers:
             try:
@@ -141,7 +223,20 @@ class MessageCodec:
 
 
 class Codec:
-    """Packers for every message of a database (the package DBC by default), by name and by ID."""
+    """Packers for every message of a database (the package DBC by default), by name and by ID.
+
+    Parameters
+    ----------
+    db : cantools.database.can.Database or None
+        The DBC; None for the package's ``lgp30.dbc``.
+
+    Attributes
+    ----------
+    messages : dict of str to MessageCodec
+        The packers by message name.
+    by_id : dict of int to MessageCodec
+        The packers by frame identifier.
+    """
 
     def __init__(self, db: Database | None = None) -> None:
         db = load_database() if db is None else db
@@ -157,7 +252,25 @@ class Codec:
             ) from None
 
     def encode(self, message_name: str, values: Mapping[str, float | int]) -> bytes:
-        """The data bytes of ``message_name`` for ``values`` (physical units)."""
+        """The data bytes of ``message_name`` for ``values`` (physical units).
+
+        Parameters
+        ----------
+        message_name : str
+            The DBC message name.
+        values : mapping of str to float or int
+            A physical value for every signal of the message [DBC units].
+
+        Returns
+        -------
+        bytes
+            The data bytes.
+
+        Raises
+        ------
+        EncodeError
+            For an unknown message, or values :meth:`MessageCodec.encode` refuses.
+        """
         return self[message_name].encode(values)
 
 
@@ -168,5 +281,23 @@ def default_codec() -> Codec:
 
 
 def encode(message_name: str, values: Mapping[str, float | int]) -> bytes:
-    """Encode with the package DBC: ``values`` (every signal, physical units) -> data bytes."""
+    """Encode with the package DBC: ``values`` (every signal, physical units) -> data bytes.
+
+    Parameters
+    ----------
+    message_name : str
+        The DBC message name.
+    values : mapping of str to float or int
+        A physical value for every signal of the message [DBC units].
+
+    Returns
+    -------
+    bytes
+        The data bytes.
+
+    Raises
+    ------
+    EncodeError
+        For an unknown message, or values :meth:`MessageCodec.encode` refuses.
+    """
     return default_codec().encode(message_name, values)

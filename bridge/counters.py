@@ -59,12 +59,28 @@ def lost_per_gap(
 ) -> np.ndarray:
     """Frames certainly lost in each gap between consecutive frames (length ``len(t_ns) - 1``), int64.
 
+    r = (c1 - c0 - 1) mod 16 per gap: the counter's residue.
+
     Parameters
     ----------
-    t_ns : arrival times [ns], in arrival order
-    counter : rolling counter values, same length
-    cycle_ns : the message's cycle time [ns]
-    modulus : counter modulus (16 for a 4-bit counter)
+    t_ns : numpy.ndarray
+        Arrival times [ns], in arrival order.
+    counter : numpy.ndarray
+        Rolling counter values, same length.
+    cycle_ns : int
+        The message's cycle time [ns], > 0.
+    modulus : int
+        Counter modulus (16 for a 4-bit counter).
+
+    Returns
+    -------
+    numpy.ndarray
+        Frames certainly lost per gap, int64, ``len(t_ns) - 1`` of them.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        If ``cycle_ns`` is not > 0 or the arrays differ in shape.
     """
     return _residue_and_cycles(t_ns, counter, cycle_ns, modulus)[0]
 
@@ -72,13 +88,57 @@ def lost_per_gap(
 def unresolved_per_gap(
     t_ns: np.ndarray, counter: np.ndarray, cycle_ns: int, modulus: int = COUNTER_MODULUS
 ) -> np.ndarray:
-    """Per gap (as :func:`lost_per_gap`): True where the time gap may hide whole counter wraps."""
+    """Per gap (as :func:`lost_per_gap`): True where the time gap may hide whole counter wraps.
+
+    A gap is unresolved where n_t - r + 2 >= modulus, n_t = round((t1 - t0) / cycle) - 1 the frames
+    missing as far as the time gap can tell.
+
+    Parameters
+    ----------
+    t_ns : numpy.ndarray
+        Arrival times [ns], in arrival order.
+    counter : numpy.ndarray
+        Rolling counter values, same length.
+    cycle_ns : int
+        The message's cycle time [ns], > 0.
+    modulus : int
+        Counter modulus (16 for a 4-bit counter).
+
+    Returns
+    -------
+    numpy.ndarray
+        Bool per gap, ``len(t_ns) - 1`` of them.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        If ``cycle_ns`` is not > 0 or the arrays differ in shape.
+    """
     residue, from_time = _residue_and_cycles(t_ns, counter, cycle_ns, modulus)
     return from_time - residue + WRAP_SLACK >= modulus
 
 
 class CounterTracker:
-    """Running lost-frame totals per message, carrying the last (t_ns, counter) across batches."""
+    """Running lost-frame totals per message, carrying the last (t_ns, counter) across batches.
+
+    Parameters
+    ----------
+    cycle_ns : mapping of str to int
+        Cycle time of each tracked message [ns].
+    modulus : int
+        Counter modulus (16 for a 4-bit counter).
+
+    Attributes
+    ----------
+    cycle_ns : dict of str to int
+        As given.
+    modulus : int
+        As given.
+    lost : dict of str to int
+        Frames certainly lost so far, per message.
+    unresolved : dict of str to int
+        Gaps the counter cannot resolve (loss of 16 k frames, or a sender stall), per message.
+    """
 
     def __init__(self, cycle_ns: Mapping[str, int], modulus: int = COUNTER_MODULUS) -> None:
         self.cycle_ns = dict(cycle_ns)
@@ -91,17 +151,69 @@ class CounterTracker:
 
     @classmethod
     def from_database(cls, db: Database | None = None) -> CounterTracker:
-        """A tracker for every message of ``db`` (the package DBC by default) with its cycle time."""
+        """A tracker for every message of ``db`` (the package DBC by default) with its cycle time.
+
+        Parameters
+        ----------
+        db : cantools.database.can.Database or None
+            The DBC; None for the package's ``lgp30.dbc``.
+
+        Returns
+        -------
+        CounterTracker
+            The tracker, with the DBC's counter modulus.
+        """
         db = load_database() if db is None else db
         return cls({m.name: cycle_time_ns(m) for m in db.messages})
 
     def update(self, message: str, t_ns: np.ndarray, counter: np.ndarray) -> int:
-        """Count the frames lost in this batch of ``message`` (including the gap to the last batch)."""
+        """Count the frames lost in this batch of ``message`` (including the gap to the last batch).
+
+        Parameters
+        ----------
+        message : str
+            The message name, one of :attr:`cycle_ns`.
+        t_ns : numpy.ndarray
+            Arrival times of its frames [ns], in arrival order.
+        counter : numpy.ndarray
+            Their rolling counter values.
+
+        Returns
+        -------
+        int
+            Frames certainly lost (also added to :attr:`lost`).
+
+        Raises
+        ------
+        model.errors.ParameterError
+            For a message without a cycle time.
+        """
         return int(self.gaps(message, t_ns, counter)[1].sum())
 
     def gaps(self, message: str, t_ns: np.ndarray, counter: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Like :meth:`update`, but per gap: (time of the frame after each lossy or unresolved gap [ns],
-        frames certainly lost in it)."""
+        """Like :meth:`update`, but per lossy or unresolved gap.
+
+        Parameters
+        ----------
+        message : str
+            The message name, one of :attr:`cycle_ns`.
+        t_ns : numpy.ndarray
+            Arrival times of its frames [ns], in arrival order.
+        counter : numpy.ndarray
+            Their rolling counter values.
+
+        Returns
+        -------
+        t_ns : numpy.ndarray
+            Time of the frame after each lossy or unresolved gap [ns], int64.
+        lost : numpy.ndarray
+            Frames certainly lost in it, int64.
+
+        Raises
+        ------
+        model.errors.ParameterError
+            For a message without a cycle time.
+        """
         if message not in self.cycle_ns:
             raise ParameterError(f"message={message!r} has no cycle time (known: {', '.join(self.cycle_ns)})")
         t = np.asarray(t_ns, dtype=np.int64)
@@ -120,7 +232,18 @@ class CounterTracker:
         return t[1:][lossy], lost[lossy]
 
     def update_decoded(self, batch: DecodedBatch) -> int:
-        """Update from every message of a decoded batch that carries a ``Counter``; total lost."""
+        """Update from every message of a decoded batch that carries a ``Counter``; total lost.
+
+        Parameters
+        ----------
+        batch : DecodedBatch
+            The decoded frames.
+
+        Returns
+        -------
+        int
+            Frames certainly lost over the tracked messages.
+        """
         return sum(
             self.update(name, decoded.t_ns, decoded.signals[COUNTER_SIGNAL])
             for name, decoded in batch.messages.items()
@@ -130,7 +253,17 @@ class CounterTracker:
 
 @dataclasses.dataclass(frozen=True)
 class PulseLimit:
-    """How fast one message's cumulative pulse count can move: at most ``max_rate_hz``."""
+    """How fast one message's cumulative pulse count can move: at most ``max_rate_hz``.
+
+    Parameters
+    ----------
+    max_rate_hz : float
+        Largest pulse rate, the DBC maximum of ``PulseRate`` [Hz].
+    cycle_ns : int
+        The message's cycle time [ns].
+    modulus : int
+        Wrap of the ``PulseCount`` signal (2 ** its length).
+    """
 
     max_rate_hz: float
     cycle_ns: int
@@ -147,6 +280,16 @@ class JumpFilter:
     implausible after it but plausible after the rejected frame just before (the count restarted)
     is accepted and becomes the reference. State is carried across batches, so the result does not
     depend on how frames were batched.
+
+    Parameters
+    ----------
+    limits : mapping of str to PulseLimit
+        The limit of each filtered message.
+
+    Attributes
+    ----------
+    limits : dict of str to PulseLimit
+        As given.
     """
 
     def __init__(self, limits: Mapping[str, PulseLimit]) -> None:
@@ -156,7 +299,18 @@ class JumpFilter:
 
     @classmethod
     def from_database(cls, db: Database | None = None) -> JumpFilter:
-        """Limits for every message of ``db`` with PulseCount and PulseRate: the rate's DBC maximum."""
+        """Limits for every message of ``db`` with PulseCount and PulseRate: the rate's DBC maximum.
+
+        Parameters
+        ----------
+        db : cantools.database.can.Database or None
+            The DBC; None for the package's ``lgp30.dbc``.
+
+        Returns
+        -------
+        JumpFilter
+            The filter.
+        """
         db = load_database() if db is None else db
         limits = {}
         for message in db.messages:
@@ -203,7 +357,18 @@ class JumpFilter:
         return keep
 
     def apply(self, batch: DecodedBatch) -> DecodedBatch:
-        """``batch`` less the implausible frames, counted under ``implausible_jump``."""
+        """``batch`` less the implausible frames, counted under ``implausible_jump``.
+
+        Parameters
+        ----------
+        batch : DecodedBatch
+            The decoded frames.
+
+        Returns
+        -------
+        DecodedBatch
+            ``batch`` itself if every frame is plausible, else a copy without the implausible ones.
+        """
         messages, status, rejected = dict(batch.messages), batch.status, dict(batch.rejected)
         for name in self.limits.keys() & messages.keys():
             message = messages[name]

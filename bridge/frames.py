@@ -17,7 +17,25 @@ MAX_CLASSIC_DLC = 8
 
 @dataclass(frozen=True)
 class FrameBatch:
-    """Raw CAN frames as columns: ``data`` is (n, 8) uint8, zero-padded past ``dlc``."""
+    """Raw CAN frames as columns: ``data`` is (n, 8) uint8, zero-padded past ``dlc``.
+
+    Parameters
+    ----------
+    t_ns : numpy.ndarray
+        Receive times [ns], int64.
+    arbitration_id : numpy.ndarray
+        Identifiers, uint32.
+    is_extended : numpy.ndarray
+        Whether each identifier is extended (29-bit), bool.
+    is_remote : numpy.ndarray
+        Whether each frame is a remote frame, bool.
+    is_error : numpy.ndarray
+        Whether each frame is an error frame, bool.
+    dlc : numpy.ndarray
+        Data length codes, uint8.
+    data : numpy.ndarray
+        Data bytes, uint8, shape (n, 8), zero-padded past ``dlc``.
+    """
 
     t_ns: np.ndarray  # int64
     arbitration_id: np.ndarray  # uint32
@@ -31,16 +49,51 @@ class FrameBatch:
         return int(self.t_ns.shape[0])
 
     def slice(self, start: int, stop: int) -> FrameBatch:
-        """Frames ``start:stop``."""
+        """Frames ``start:stop``.
+
+        Parameters
+        ----------
+        start : int
+            First row.
+        stop : int
+            Row after the last.
+
+        Returns
+        -------
+        FrameBatch
+            Those frames (views of these columns).
+        """
         return FrameBatch(**{f: getattr(self, f)[start:stop] for f in self.__dataclass_fields__})
 
     def select(self, rows: np.ndarray) -> FrameBatch:
-        """The frames at ``rows`` (a boolean mask or an index array), in that order."""
+        """The frames at ``rows`` (a boolean mask or an index array), in that order.
+
+        Parameters
+        ----------
+        rows : numpy.ndarray
+            A boolean mask or an index array.
+
+        Returns
+        -------
+        FrameBatch
+            Those frames (copies).
+        """
         return FrameBatch(**{f: getattr(self, f)[rows] for f in self.__dataclass_fields__})
 
     @classmethod
     def concat(cls, batches: Sequence[FrameBatch]) -> FrameBatch:
-        """One batch of the frames of ``batches``, in order."""
+        """One batch of the frames of ``batches``, in order.
+
+        Parameters
+        ----------
+        batches : sequence of FrameBatch
+            The batches, at least one.
+
+        Returns
+        -------
+        FrameBatch
+            The joined batch (the only one itself, if one is given).
+        """
         if len(batches) == 1:
             return batches[0]
         return cls(**{f: np.concatenate([getattr(b, f) for b in batches]) for f in cls.__dataclass_fields__})
@@ -61,7 +114,26 @@ class FrameBatch:
 
 @dataclass
 class BusStatistics:
-    """Counters of the receive and decode path; ``received == decoded + sum(rejected)``."""
+    """Counters of the receive and decode path; ``received == decoded + sum(rejected)``.
+
+    Parameters
+    ----------
+    received : int
+        Frames received.
+    decoded : int
+        Frames decoded.
+    rejected : dict of str to int
+        Frames rejected, per reason (``unknown_id``, ``wrong_dlc``, ``out_of_range``, ``malformed``,
+        ``implausible_jump``).
+    lost : dict of str to int
+        Per message, frames certainly lost (counter residues).
+    unresolved : dict of str to int
+        Per message, rolling-counter gaps that may hide whole counter wraps (or a sender stall).
+    error_frames : int
+        Error frames received.
+    queue_overflow : int
+        Frames dropped because the receive queue was full.
+    """
 
     received: int = 0
     decoded: int = 0
@@ -82,14 +154,17 @@ class BusStatistics:
 
     @property
     def rejected_total(self) -> int:
+        """Frames rejected, all reasons."""
         return sum(self.rejected.values())
 
     @property
     def lost_total(self) -> int:
+        """Frames certainly lost, all messages."""
         return sum(self.lost.values())
 
     @property
     def unresolved_total(self) -> int:
+        """Unresolved counter gaps, all messages."""
         return sum(self.unresolved.values())
 
 
@@ -97,6 +172,16 @@ def frames_from_messages(messages: Iterable[can.Message]) -> FrameBatch:
     """Received python-can messages as a :class:`FrameBatch`; ``t_ns = round(timestamp * 1e9)``.
 
     Data past 8 bytes (CAN FD) is cut, the DLC kept, so such frames are classified ``malformed``.
+
+    Parameters
+    ----------
+    messages : iterable of can.Message
+        The received messages, in arrival order.
+
+    Returns
+    -------
+    FrameBatch
+        Their columns.
     """
     rows = list(messages)
     data = np.zeros((len(rows), MAX_CLASSIC_DLC), dtype=np.uint8)

@@ -12,7 +12,13 @@ import can
 
 
 class HandOverBus(can.BusABC):
-    """Keeps what is sent until :meth:`take`; receives nothing (``recv`` always times out)."""
+    """Keeps what is sent until :meth:`take`; receives nothing (``recv`` always times out).
+
+    Parameters
+    ----------
+    channel : str
+        The channel name, shown in ``channel_info``.
+    """
 
     def __init__(self, channel: str = "handover") -> None:
         super().__init__(channel=channel)
@@ -20,6 +26,15 @@ class HandOverBus(can.BusABC):
         self._sent: list[can.Message] = []
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        """Keep ``msg`` for :meth:`take` (never blocks).
+
+        Parameters
+        ----------
+        msg : can.Message
+            The frame, kept as is (not copied).
+        timeout : float or None
+            Ignored.
+        """
         self._sent.append(msg)
 
     def _recv_internal(self, timeout: float | None) -> tuple[None, bool]:
@@ -29,6 +44,12 @@ class HandOverBus(can.BusABC):
         return len(self._sent)
 
     def take(self) -> list[can.Message]:
-        """The frames sent since the last call, oldest first."""
+        """The frames sent since the last call, oldest first.
+
+        Returns
+        -------
+        list of can.Message
+            The frames, the very messages sent.
+        """
         out, self._sent = self._sent, []
         return out

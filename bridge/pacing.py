@@ -18,7 +18,19 @@ def wait_until(
 ) -> int | None:
     """Sleep until :data:`SPIN_WINDOW_NS` before ``deadline_ns`` on ``clock_ns``, then spin to it.
 
-    Returns how late the wait ended [ns], or None if ``stop`` was set meanwhile.
+    Parameters
+    ----------
+    deadline_ns : int
+        The deadline on ``clock_ns`` [ns].
+    clock_ns : callable
+        The clock, returning integer nanoseconds.
+    stop : threading.Event or None
+        Ends the wait early when set; None for none.
+
+    Returns
+    -------
+    int or None
+        How late the wait ended [ns], or None if ``stop`` was set meanwhile.
     """
     remaining = deadline_ns - clock_ns()
     if remaining > SPIN_WINDOW_NS:
