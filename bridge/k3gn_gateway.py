@@ -32,13 +32,44 @@ from sensors.k3gn.variables import Variable, element_width
 DBC_POLLS_MODULO = signal_modulus("K3GNGatewayStats", "Polls")
 DBC_RECONNECTS_MODULO = signal_modulus("K3GNGatewayStats", "Reconnects")
 
-#: Result of a poll: the DBC value table of K3GNDisplay.CommsStatus (OK, TIMEOUT ... PORT_LOST, STALE)
 CommsStatus = IntEnum("CommsStatus", value_table("K3GNDisplay", "CommsStatus"))
+CommsStatus.__doc__ = """Result of a poll: the DBC value table of K3GNDisplay.CommsStatus.
+
+Members OK, TIMEOUT ... PORT_LOST, STALE, named from the table's texts in UPPER_SNAKE case.
+
+Parameters
+----------
+value : int
+    The DBC value, such as 1 (TIMEOUT).
+
+Other Parameters
+----------------
+names, module, qualname, type, start, boundary
+    The functional API of :class:`enum.Enum` (a new enum from names); not used here.
+"""
 
 
 @dataclass(frozen=True)
 class K3GNReading:
-    """Signals of DBC message K3GNDisplay (without Counter)."""
+    """Signals of DBC message K3GNDisplay (without Counter).
+
+    Parameters
+    ----------
+    present_value : int
+        PresentValue: the display as an integer without the decimal point.
+    decimal_point : int
+        DecimalPoint: digits after the decimal point.
+    comp_h : int
+        CompH: comparator output H, 0 or 1.
+    comp_pass : int
+        CompPass: comparator output PASS, 0 or 1.
+    comp_l : int
+        CompL: comparator output L, 0 or 1.
+    comms_status : int
+        CommsStatus: result of the last poll (a :data:`CommsStatus` value).
+    meter_status : int
+        MeterStatus: bit 0 no measurement, bit 1 outside display range, bit 2 input error.
+    """
 
     present_value: int
     decimal_point: int
@@ -51,7 +82,19 @@ class K3GNReading:
 
 @dataclass(frozen=True)
 class K3GNGatewayStats:
-    """Signals of DBC message K3GNGatewayStats (without Counter), wrapped to their widths."""
+    """Signals of DBC message K3GNGatewayStats (without Counter), wrapped to their widths.
+
+    Parameters
+    ----------
+    polls : int
+        Polls: polls since start, modulo 2^16.
+    timeouts : int
+        Timeouts: polls that timed out, modulo 2^16.
+    protocol_errors : int
+        ProtocolErrors: polls with a checksum, end-code, response-code or garbage error, modulo 2^16.
+    reconnects : int
+        Reconnects: ports reopened, modulo 2^8.
+    """
 
     polls: int
     timeouts: int
@@ -70,7 +113,46 @@ class _PollError(Exception):
 
 
 class K3GNGateway:
-    """Polling client of one K3GN on ``port`` (anything with the pyserial read/write subset)."""
+    """Polling client of one K3GN on ``port`` (anything with the pyserial read/write subset).
+
+    Parameters
+    ----------
+    port : Any
+        The open port (pyserial ``read``, ``write``, ``timeout``, ``reset_input_buffer``, ``close``).
+    protocol : str
+        'compoway' or 'modbus'.
+    unit : int
+        The meter's unit number, 0..99.
+    timeout_s : float
+        Read timeout set on the port [s], > 0.
+    port_factory : callable or None
+        Opens a new port after the old one has gone away; None: no reconnect.
+    config : K3GNConfig or None
+        The meter's configuration (variable map, status bits); None for the shipped one.
+    stale_after_polls : int
+        Failed polls in a row after which the status reads Stale.
+
+    Attributes
+    ----------
+    config : K3GNConfig
+        The meter's configuration.
+    protocol : str
+        As given.
+    unit : int
+        As given.
+    timeout_s : float
+        As given.
+    port_factory : callable or None
+        As given.
+    stale_after_polls : int
+        As given.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For an unknown protocol, a unit outside 0..99, a timeout not > 0, or a variable map whose
+        status and present value differ in type.
+    """
 
     def __init__(
         self,
@@ -124,7 +206,13 @@ class K3GNGateway:
         )
 
     def reopen(self) -> bool:
-        """Close the port and open a new one with ``port_factory``; True on success."""
+        """Close the port and open a new one with ``port_factory``; True on success.
+
+        Returns
+        -------
+        bool
+            True if a new port is open; False without ``port_factory`` or if it failed.
+        """
         self.close()
         if self.port_factory is None:
             return False
@@ -144,7 +232,13 @@ class K3GNGateway:
             self._port = None
 
     def poll(self) -> K3GNReading:
-        """One poll of the meter: the fresh reading, or the last good one marked with the cause."""
+        """One poll of the meter: the fresh reading, or the last good one marked with the cause.
+
+        Returns
+        -------
+        K3GNReading
+            The signals of K3GNDisplay; ``comms_status`` OK, the cause of the failure, or Stale.
+        """
         self._polls += 1
         try:
             if self._port is None and not self.reopen():

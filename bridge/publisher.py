@@ -29,12 +29,31 @@ class Publisher:
 
     Parameters
     ----------
-    bus : an open python-can bus
-    realtime : wait for each frame's deadline (True) or send as fast as possible (False)
-    codec : the message packers (the package DBC by default)
-    epoch_ns : wall-clock time [ns since 1970] of simulated ``t_ns = 0``; now when None
-    send_timeout_s : how long ``bus.send`` may block on a full queue [s]
-    clock_ns : monotonic clock for the deadlines [ns]
+    bus : can.BusABC
+        An open python-can bus.
+    realtime : bool
+        Wait for each frame's deadline (True) or send as fast as possible (False).
+    codec : Codec or None
+        The message packers; None for the package DBC's.
+    epoch_ns : int or None
+        Wall-clock time [ns since 1970] of simulated ``t_ns = 0``; now when None.
+    send_timeout_s : float or None
+        How long ``bus.send`` may block on a full queue [s].
+    clock_ns : callable
+        Monotonic clock for the deadlines [ns].
+
+    Attributes
+    ----------
+    start_monotonic_ns : int or None
+        Monotonic time [ns] of simulated t = 0, fixed by the first send (so set-up time is not lost).
+    frames_sent : int
+        Frames handed to the bus without error.
+    send_errors : int
+        Frames the bus refused without failing (full queue, transmit buffer busy).
+    error_frames_sent : int
+        Error frames sent on request (fault injection).
+    max_late_ns : int
+        Worst lateness of a real-time send after its deadline [ns].
     """
 
     def __init__(
@@ -67,8 +86,26 @@ class Publisher:
     def send(self, message_name: str, values: Mapping[str, float | int], t_ns: int) -> bool:
         """Send ``message_name`` with ``values`` (physical, without ``Counter``) stamped at ``t_ns``.
 
-        Returns True when sent, False when the bus refused it (counted in :attr:`send_errors`).
-        Raises EncodeError for bad values and BusError when the interface has gone away.
+        Parameters
+        ----------
+        message_name : str
+            The DBC message name.
+        values : mapping of str to float or int
+            A physical value for every signal but ``Counter`` [DBC units].
+        t_ns : int
+            Simulated time of the frame [ns].
+
+        Returns
+        -------
+        bool
+            True when sent, False when the bus refused it (counted in :attr:`send_errors`).
+
+        Raises
+        ------
+        EncodeError
+            For bad values, or a ``Counter`` among them.
+        BusError
+            When the interface has gone away.
         """
         codec = self.codec[message_name]
         if COUNTER_SIGNAL in values:
@@ -100,7 +137,18 @@ class Publisher:
         return True
 
     def send_error_frame(self, t_ns: int) -> bool:
-        """Send a CAN error frame stamped at ``t_ns`` (fault injection), counted in ``error_frames_sent``."""
+        """Send a CAN error frame stamped at ``t_ns`` (fault injection), counted in ``error_frames_sent``.
+
+        Parameters
+        ----------
+        t_ns : int
+            Simulated time of the frame [ns].
+
+        Returns
+        -------
+        bool
+            True when sent, False when the bus refused it (counted in :attr:`send_errors`).
+        """
         message = can.Message(
             timestamp=(self.epoch_ns + t_ns) / 1e9,
             is_error_frame=True,
@@ -126,8 +174,22 @@ class Schedule:
 
     Parameters
     ----------
-    cycle_ns : cycle time [ns] per message name, in sending order
-    step_ns : the physics step [ns]; every cycle must be a multiple of it so no message is skipped
+    cycle_ns : mapping of str to int
+        Cycle time [ns] per message name, in sending order.
+    step_ns : int
+        The physics step [ns]; every cycle must be a multiple of it so no message is skipped.
+
+    Attributes
+    ----------
+    cycle_ns : dict of str to int
+        As given.
+    step_ns : int
+        As given.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        If ``step_ns`` is not > 0 or a cycle is not a positive multiple of it.
     """
 
     def __init__(self, cycle_ns: Mapping[str, int], step_ns: int) -> None:
@@ -143,12 +205,41 @@ class Schedule:
 
     @classmethod
     def from_database(cls, step_ns: int, db: Database | None = None) -> Schedule:
-        """The schedule of every message of ``db`` (the package DBC by default), in DBC order."""
+        """The schedule of every message of ``db`` (the package DBC by default), in DBC order.
+
+        Parameters
+        ----------
+        step_ns : int
+            The physics step [ns].
+        db : cantools.database.can.Database or None
+            The DBC; None for the package's ``lgp30.dbc``.
+
+        Returns
+        -------
+        Schedule
+            The schedule.
+        """
         db = load_database() if db is None else db
         return cls({m.name: cycle_time_ns(m) for m in db.messages}, step_ns)
 
     def due(self, t_ns: int) -> tuple[str, ...]:
-        """Names of the messages due at tick ``t_ns`` (a multiple of ``step_ns``), in schedule order."""
+        """Names of the messages due at tick ``t_ns`` (a multiple of ``step_ns``), in schedule order.
+
+        Parameters
+        ----------
+        t_ns : int
+            The tick [ns], a multiple of ``step_ns``.
+
+        Returns
+        -------
+        tuple of str
+            The message names.
+
+        Raises
+        ------
+        model.errors.ParameterError
+            If ``t_ns`` is not a multiple of ``step_ns``.
+        """
         if t_ns % self.step_ns:
             raise ParameterError(f"t_ns={t_ns} is not a multiple of step_ns={self.step_ns}")
         return tuple(name for name, cycle in self.cycle_ns.items() if t_ns % cycle == 0)

@@ -38,7 +38,18 @@ GATEWAY_MESSAGES = ("K3GNDisplay", "K3GNGatewayStats")
 
 
 def signal_values(reading: object) -> dict[str, float | int]:
-    """A reading dataclass as DBC signal values (snake_case field -> CamelCase signal)."""
+    """A reading dataclass as DBC signal values (snake_case field -> CamelCase signal).
+
+    Parameters
+    ----------
+    reading : object
+        A reading dataclass instance, its fields the message's signals in snake_case.
+
+    Returns
+    -------
+    dict of str to float or int
+        The values by DBC signal name; a bool becomes 0 or 1.
+    """
     out = {}
     for field_name, signal in _signal_names(type(reading)):
         value = getattr(reading, field_name)
@@ -58,14 +69,30 @@ _FORCE, _SLIP, _STEPS = range(3)  # columns of a TruthWindows row
 
 @dataclass
 class TruthWindows:
-    """Truth averaged per logger window (for the run summary's ``truth``; never sent on the bus)."""
+    """Truth averaged per logger window (for the run summary's ``truth``; never sent on the bus).
+
+    Parameters
+    ----------
+    period_ns : int
+        The logger window [ns].
+    epoch_ns : int
+        Wall-clock time [ns since 1970] of simulated t = 0.
+    sums : dict of int to list of float
+        Per window end [ns since 1970]: sums of tractive force [N] and slip, and the step count.
+    """
 
     period_ns: int
     epoch_ns: int
     sums: dict[int, list[float]]
 
     def add(self, truth: Truth) -> None:
-        """Fold one physics step into the window it ends in (a Rig ``on_truth`` callback)."""
+        """Fold one physics step into the window it ends in (a Rig ``on_truth`` callback).
+
+        Parameters
+        ----------
+        truth : model.plant.truth.Truth
+            The plant's state after the step (a non-finite slip counts as 0).
+        """
         end = ((self.epoch_ns + truth.t_ns) // self.period_ns + 1) * self.period_ns
         row = self.sums.setdefault(end, [0.0, 0.0, 0])
         row[_FORCE] += truth.tractive_force_n
@@ -73,11 +100,37 @@ class TruthWindows:
         row[_STEPS] += 1
 
     def mean_force_n(self, window_ends: list[int], gate: int) -> float:
-        """Mean truth tractive force [N] over the gates ending at ``window_ends``."""
+        """Mean truth tractive force [N] over the gates ending at ``window_ends``.
+
+        Parameters
+        ----------
+        window_ends : list of int
+            End times of the gates [ns since 1970], logger window ends.
+        gate : int
+            Logger windows per gate, the last ending at each of ``window_ends``.
+
+        Returns
+        -------
+        float
+            The mean of the gates' means [N]; NaN without gates.
+        """
         return self._mean(window_ends, gate, _FORCE)
 
     def mean_slip(self, window_ends: list[int], gate: int) -> float:
-        """Mean truth slip [-] over the gates ending at ``window_ends``."""
+        """Mean truth slip [-] over the gates ending at ``window_ends``.
+
+        Parameters
+        ----------
+        window_ends : list of int
+            End times of the gates [ns since 1970], logger window ends.
+        gate : int
+            Logger windows per gate, the last ending at each of ``window_ends``.
+
+        Returns
+        -------
+        float
+            The mean of the gates' means [-]; NaN without gates.
+        """
         return self._mean(window_ends, gate, _SLIP)
 
     def _mean(self, window_ends: list[int], gate: int, column: int) -> float:
@@ -97,6 +150,49 @@ class Rig:
     The meter is polled in-process through a :class:`LoopbackPort` with the real protocol bytes;
     with ``serve_gateway=False`` the rig leaves the gateway's messages to a gateway in another
     process (the meter is then served on a serial port by the caller, see ``lgp30 emulate --k3gn-pty``).
+
+    Parameters
+    ----------
+    scenario : model.scenario.Scenario
+        The run: plant, driver, faults and seed.
+    publisher : Publisher
+        Sends the frames.
+    protocol : str
+        The K3GN's protocol, 'compoway' or 'modbus'.
+    on_truth : callable or None
+        Called with the truth of every physics step; None for nothing.
+    serve_gateway : bool
+        Whether the rig publishes the gateway's messages (K3GNDisplay, K3GNGatewayStats).
+
+    Attributes
+    ----------
+    run : model.plant.FieldRun
+        The plant and its driver.
+    torque : TorqueTransducer
+        The hub torque transducer.
+    radar : DopplerRadar
+        The Doppler radar.
+    pickup : WheelPickup
+        The wheel pickup.
+    meter : K3GNMeter
+        The K3GN panel meter.
+    conditioner : FrequencyConditioner
+        The F/V conditioner from the radar to the meter.
+    k3gn_server : ProtocolServer
+        The meter's protocol server.
+    k3gn_port : LoopbackPort
+        The in-process port to it.
+    gateway : K3GNGateway
+        The gateway polling it.
+    schedule : Schedule
+        The messages sent and their cycles.
+    t_ns : int
+        Simulated time of the latest step [ns].
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a fault of the scenario with an unknown target or name.
     """
 
     def __init__(
@@ -165,10 +261,17 @@ class Rig:
 
     @property
     def done(self) -> bool:
+        """Whether the plant's run is over."""
         return self.run.done
 
     def step(self) -> Truth:
-        """One physics step: driver, plant, instruments, and the frames that are due."""
+        """One physics step: driver, plant, instruments, and the frames that are due.
+
+        Returns
+        -------
+        model.plant.truth.Truth
+            The plant's state after the step.
+        """
         display = self.meter.display if self.meter.online and math.isfinite(self.meter.display) else None
         throttle = self.run.driver.command(self.t_ns, display)
         truth = self.run.step(throttle)
@@ -206,7 +309,18 @@ class Rig:
             self.publisher.send_error_frame(t_ns)
 
     def run_to_end(self, max_steps: int | None = None) -> int:
-        """Step until the plant is done; returns the number of steps."""
+        """Step until the plant is done; returns the number of steps.
+
+        Parameters
+        ----------
+        max_steps : int or None
+            Stop after this many steps at the latest; None for no limit.
+
+        Returns
+        -------
+        int
+            The number of steps taken.
+        """
         steps = 0
         while not self.run.done and (max_steps is None or steps < max_steps):
             self.step()
