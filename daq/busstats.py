@@ -28,7 +28,17 @@ class BusSnapshots:
     def add(
         self, frames: FrameBatch, decoded: DecodedBatch, lost: dict[str, tuple[np.ndarray, np.ndarray]]
     ) -> None:
-        """Queue a batch's outcomes; ``lost`` maps a message to (times of its lossy gaps, frames lost)."""
+        """Queue a batch's outcomes.
+
+        Parameters
+        ----------
+        frames : bridge.frames.FrameBatch
+            The batch's frames.
+        decoded : bridge.batch_decode.DecodedBatch
+            The batch's decoding outcomes, one per frame.
+        lost : dict of str to tuple of numpy.ndarray
+            Maps a message to (times of its lossy gaps [ns], frames lost).
+        """
         self._t = np.concatenate((self._t, frames.t_ns))
         self._status = np.concatenate((self._status, decoded.status))
         self._error = np.concatenate((self._error, frames.is_error))
@@ -76,7 +86,18 @@ class BusSnapshots:
         return out
 
     def due(self, window_ends: np.ndarray) -> list[tuple[int, BusStatistics]]:
-        """Snapshots at the window ends that fall on whole periods; consumes what they counted."""
+        """Snapshots at the window ends that fall on whole periods; consumes what they counted.
+
+        Parameters
+        ----------
+        window_ends : numpy.ndarray
+            Ends of the windows just emitted [ns of frame time].
+
+        Returns
+        -------
+        list of tuple of (int, bridge.frames.BusStatistics)
+            (instant [ns], totals of the frames stamped before it) for each end on a whole period.
+        """
         ends = [int(e) for e in window_ends if int(e) % SNAPSHOT_PERIOD_NS == 0]
         if not ends:
             return []
@@ -89,5 +110,11 @@ class BusSnapshots:
         return list(zip(ends, snapshots, strict=True))
 
     def final(self) -> BusStatistics:
-        """Totals of everything seen."""
+        """Totals of everything seen.
+
+        Returns
+        -------
+        bridge.frames.BusStatistics
+            Totals of all the frames queued and counted.
+        """
         return self._snapshots([None])[0]

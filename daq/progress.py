@@ -21,7 +21,20 @@ FRAME_SCHEMA = "can_msgs/msg/Frame"
 
 
 def recorded_frames(path: str | os.PathLike[str], topics: Iterable[str] | None = None) -> int | None:
-    """Frames on the ``can_msgs/msg/Frame`` channels (only ``topics`` if given) by the MCAP's summary."""
+    """Frames on the ``can_msgs/msg/Frame`` channels by the MCAP's summary.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The recording.
+    topics : iterable of str, optional
+        Count only these channels' topics (default: every frame channel).
+
+    Returns
+    -------
+    int or None
+        Frames counted, or None for a file without a (readable) summary.
+    """
     wanted = None if topics is None else set(topics)
     try:
         with open(path, "rb") as stream:
@@ -40,8 +53,24 @@ def recorded_frames(path: str | os.PathLike[str], topics: Iterable[str] | None =
 
 
 def counted(batches: Iterable[FrameBatch], total: int | None, desc: str) -> Iterator[FrameBatch]:
-    """``batches`` unchanged, with a tqdm bar on stderr counting their frames: with ``total`` it
-    shows the percentage and an ETA, without it a count and a rate."""
+    """``batches`` unchanged, with a tqdm bar on stderr counting their frames.
+
+    With ``total`` the bar shows the percentage and an ETA, without it a count and a rate.
+
+    Parameters
+    ----------
+    batches : iterable of bridge.frames.FrameBatch
+        The batches to pass through.
+    total : int or None
+        Frames expected in all, or None if unknown.
+    desc : str
+        The bar's label.
+
+    Yields
+    ------
+    bridge.frames.FrameBatch
+        Each of ``batches``, in order.
+    """
     with tqdm(total=total, desc=desc, unit=" frames", unit_scale=True, file=sys.stderr, leave=False) as bar:
         for batch in batches:
             yield batch
