@@ -95,7 +95,43 @@ class CalibrationFile(FileModel):
 
 @dataclass(frozen=True)
 class Calibration:
-    """Conversion constants of the logger (SI units unless the name says otherwise)."""
+    """Conversion constants of the logger (SI units unless the name says otherwise).
+
+    Parameters
+    ----------
+    bridge_sensitivity_mv_v_per_nm : float
+        Torque bridge output per hub torque [mV/V per N*m].
+    zero_offset_mv_v : float
+        Torque bridge zero offset [mV/V].
+    adc_bits : int
+        ADC resolution [bit].
+    default_amplifier_gain : float
+        Amplifier gain until a TorqueAmpConfig frame [-].
+    default_adc_full_scale_v : float
+        ADC full scale until a TorqueAmpConfig frame [V].
+    driven_wheels : int
+        Driven wheels [-].
+    rolling_radius_m : float
+        Hard-surface rolling radius [m].
+    radar_pulses_per_m : float
+        Radar pulses per metre [1/m].
+    pickup_teeth : int
+        Wheel-speed pickup teeth [-].
+    pickup_gear_ratio : float
+        Pickup shaft to wheel gear ratio [-].
+    k3gn_display_to_mps : float
+        K3GN display units to speed [m/s per count].
+    period_s : float
+        Output period of the derived channels [s].
+    gate_s : float
+        Averaging gate [s], a whole multiple of ``period_s``.
+    min_speed_mps : float
+        Slip is undefined below this theoretical speed [m/s].
+    source : str, optional
+        Where the values come from (provenance).
+    method : str, optional
+        How they were obtained (provenance).
+    """
 
     bridge_sensitivity_mv_v_per_nm: float
     zero_offset_mv_v: float
@@ -119,7 +155,13 @@ class Calibration:
         ROLLING_RADIUS.check(self.rolling_radius_m, "calibration: wheel.rolling_radius_m")
 
     def as_table(self) -> dict[str, dict[str, Any]]:
-        """The calibration with the tables and keys of a calibration file."""
+        """The calibration with the tables and keys of a calibration file.
+
+        Returns
+        -------
+        dict of str to dict
+            Table name to (key to value), as in ``daq/calibration.toml``.
+        """
         table: dict[str, dict[str, Any]] = {}
         for (section, key), name in _KEYS.items():
             table.setdefault(section, {})[key] = getattr(self, name)
@@ -127,6 +169,7 @@ class Calibration:
 
     @property
     def period_ns(self) -> int:
+        """The output period [ns]."""
         return round(self.period_s * 1e9)
 
     @property
@@ -135,12 +178,34 @@ class Calibration:
         return round(self.gate_s / self.period_s)
 
     def as_metadata(self) -> dict[str, str]:
-        """The calibration as MCAP metadata (string to string)."""
+        """The calibration as MCAP metadata (string to string).
+
+        Returns
+        -------
+        dict of str to str
+            Field name to its value (numbers as their ``repr``).
+        """
         return {k: repr(v) if not isinstance(v, str) else v for k, v in asdict(self).items()}
 
     @classmethod
     def from_metadata(cls, meta: dict[str, str]) -> Calibration:
-        """Inverse of :meth:`as_metadata`; unknown keys are an error."""
+        """Inverse of :meth:`as_metadata`; unknown keys are an error.
+
+        Parameters
+        ----------
+        meta : dict of str to str
+            The MCAP metadata ``calibration``.
+
+        Returns
+        -------
+        Calibration
+            The calibration it records.
+
+        Raises
+        ------
+        model.errors.ParameterError
+            For an unknown key or a value that is not a number.
+        """
         kinds = {f.name: f.type for f in fields(cls)}
         unknown = sorted(set(meta) - set(kinds))
         if unknown:
@@ -155,7 +220,18 @@ class Calibration:
         return cls(**values)  # type: ignore[arg-type]
 
     def with_rolling_radius(self, radius_m: float) -> Calibration:
-        """A copy with the rolling radius set (used when the file leaves it to the scenario)."""
+        """A copy with the rolling radius set (used when the file leaves it to the scenario).
+
+        Parameters
+        ----------
+        radius_m : float
+            Rolling radius [m].
+
+        Returns
+        -------
+        Calibration
+            The copy.
+        """
         return replace(self, rolling_radius_m=radius_m)
 
 
@@ -183,8 +259,23 @@ def load_calibration(path: str | Path | None = None, *, rolling_radius_m: float 
     """Read a calibration TOML (default: the packaged ``daq/calibration.toml``).
 
     A rolling radius of 0 in the file means "from the scenario": pass ``rolling_radius_m``.
-    Raises ``ParameterError`` naming the file, the key and the value for anything the
-    :class:`CalibrationFile` schema refuses.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path, optional
+        The calibration file; None for the packaged one.
+    rolling_radius_m : float, optional
+        Rolling radius [m] used where the file gives 0.
+
+    Returns
+    -------
+    Calibration
+        The calibration.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        Naming the file, the key and the value for anything the :class:`CalibrationFile` schema refuses.
     """
     if path is None:
         table, where = read_packaged_toml("daq", "calibration.toml"), "calibration 'daq/calibration.toml'"

@@ -34,7 +34,22 @@ _stop: threading.Event | None = None
 
 
 def run_arguments(task: Task, settings: Settings, record_dir: Path | None) -> list[str]:
-    """The ``lgp30 run`` options of one task."""
+    """The ``lgp30 run`` options of one task.
+
+    Parameters
+    ----------
+    task : daq.campaign.plan.Task
+        The run.
+    settings : daq.campaign.plan.Settings
+        What every run of the campaign shares.
+    record_dir : pathlib.Path or None
+        Directory of the run's recording ``<key>.mcap``; None for ``--no-record``.
+
+    Returns
+    -------
+    list of str
+        The command-line words.
+    """
     argv = ["--scenario", task.scenario, "--seed", str(task.seed), "--protocol", settings.protocol]
     if settings.distance_m is not None:
         argv += ["--distance", repr(settings.distance_m)]
@@ -45,7 +60,22 @@ def run_arguments(task: Task, settings: Settings, record_dir: Path | None) -> li
 
 
 def run_task(task: Task, settings: Settings, record_dir: Path | None) -> dict:
-    """One run of the whole chain; the result to store, or ``{"key", "error"}`` if it failed."""
+    """One run of the whole chain.
+
+    Parameters
+    ----------
+    task : daq.campaign.plan.Task
+        The run.
+    settings : daq.campaign.plan.Settings
+        What every run of the campaign shares.
+    record_dir : pathlib.Path or None
+        Directory of the run's recording; None records nothing.
+
+    Returns
+    -------
+    dict
+        The result to store, or ``{"key", "error"}`` if it failed.
+    """
     from daq.cli import run as run_command
 
     parser = argparse.ArgumentParser(prog="lgp30 run")
@@ -81,7 +111,13 @@ def _init_worker(stop: threading.Event) -> None:
 
 
 def default_workers() -> int:
-    """All the cores this process may run on."""
+    """All the cores this process may run on.
+
+    Returns
+    -------
+    int
+        The number of cores.
+    """
     return len(os.sched_getaffinity(0))
 
 
@@ -92,7 +128,26 @@ def run_local(
     on_result: Callable[[dict], None],
     workers: int,
 ) -> None:
-    """Run ``tasks`` on ``workers`` processes; Ctrl-C stops the runs under way and raises."""
+    """Run ``tasks`` on ``workers`` processes; Ctrl-C stops the runs under way and raises.
+
+    Parameters
+    ----------
+    tasks : iterable of daq.campaign.plan.Task
+        The runs.
+    settings : daq.campaign.plan.Settings
+        What every run of the campaign shares.
+    record_dir : pathlib.Path or None
+        Directory of the runs' recordings; None records nothing.
+    on_result : callable
+        Called in this process with each run's result as it finishes.
+    workers : int
+        Worker processes.
+
+    Raises
+    ------
+    CampaignError
+        When a worker process dies.
+    """
     stop = multiprocessing.get_context().Event()
     with ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(stop,)) as pool:
         pending: set[Future] = {pool.submit(run_task, t, settings, record_dir) for t in tasks}
@@ -121,7 +176,26 @@ def run_dask(
     on_result: Callable[[dict], None],
     address: str,
 ) -> None:
-    """Run ``tasks`` on the Dask distributed cluster at ``address`` (``pip install lgp30-daq[dask]``)."""
+    """Run ``tasks`` on the Dask distributed cluster at ``address`` (``pip install lgp30-daq[dask]``).
+
+    Parameters
+    ----------
+    tasks : iterable of daq.campaign.plan.Task
+        The runs.
+    settings : daq.campaign.plan.Settings
+        What every run of the campaign shares.
+    record_dir : pathlib.Path or None
+        Directory of the runs' recordings; None records nothing.
+    on_result : callable
+        Called in this process with each run's result as it finishes.
+    address : str
+        The scheduler's address.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        Without dask's distributed, or when the scheduler cannot be reached.
+    """
     try:
         from distributed import Client, as_completed
     except ImportError:

@@ -42,7 +42,18 @@ def _groups(rows: Sequence[dict], keys: tuple[str, ...]) -> dict[tuple, list[dic
 
 
 def deflation_figure(rows: Sequence[dict]) -> Figure:
-    """Force against inflation reduction at 12 km/h, one series per load and terrain."""
+    """Force against inflation reduction at 12 km/h, one series per load and terrain.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The campaign table's scenario rows.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig = Figure(figsize=(6.4, 4.2), layout="constrained")
     ax = fig.add_subplot()
     at_speed = [r for r in rows if r["target_speed_kmh"] == DEFLATION_SPEED_KMH]
@@ -56,7 +67,22 @@ def deflation_figure(rows: Sequence[dict]) -> Figure:
 
 
 def speed_figure(rows: Sequence[dict]) -> Figure:
-    """Force against target speed per load, inflation and terrain, with the field means overlaid."""
+    """Force against target speed per load, inflation and terrain, with the field means overlaid.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The campaign table's scenario rows.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    References
+    ----------
+    P1 Sect 4, Tests I and II (the field means).
+    """
     fig = Figure(figsize=(6.4, 4.2), layout="constrained")
     ax = fig.add_subplot()
     keys = ("load_kn", "inflation_reduction_pct", "terrain")
@@ -80,6 +106,16 @@ def speed_figure(rows: Sequence[dict]) -> Figure:
 
 
 def save(fig: Figure, path: Path, dpi: int = 120) -> None:
-    """Draw ``fig`` into a PNG at ``path``."""
+    """Draw ``fig`` into a PNG at ``path``.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : pathlib.Path
+        The PNG file.
+    dpi : int, optional
+        Resolution [dots per inch].
+    """
     FigureCanvasAgg(fig)
     fig.savefig(path, dpi=dpi, format="png")

@@ -13,19 +13,54 @@ MATRICES = {"papers": tuple(n for n in list_scenarios() if not n.endswith(DRAINE
 
 @dataclass(frozen=True)
 class Settings:
-    """What every run of a campaign shares; a stored run is reused only under equal settings."""
+    """What every run of a campaign shares; a stored run is reused only under equal settings.
+
+    Parameters
+    ----------
+    distance_m : float, optional
+        Path length of each run [m]; None for the scenario's own.
+    calibration : str, optional
+        Calibration file; None for the packaged one.
+    protocol : str, optional
+        The K3GN panel meter's protocol.
+    """
 
     distance_m: float | None = None
     calibration: str | None = None
     protocol: str = "compoway"
 
     def as_dict(self) -> dict:
+        """The settings as a dict (as stored with each run).
+
+        Returns
+        -------
+        dict
+            Field name to value.
+        """
         return asdict(self)
 
 
 @dataclass(frozen=True)
 class Task:
-    """One run: a scenario (name or TOML file, as given) and a seed, with its conditions."""
+    """One run: a scenario (name or TOML file, as given) and a seed, with its conditions.
+
+    Parameters
+    ----------
+    scenario : str
+        The scenario as given (name or TOML file).
+    name : str
+        The scenario's name.
+    seed : int
+        The run's seed.
+    load_kn : float
+        Wheel load [kN].
+    inflation_reduction_pct : float
+        Tyre inflation reduction [%].
+    target_speed_kmh : float
+        Target travel speed [km/h].
+    terrain : str
+        The terrain.
+    """
 
     scenario: str
     name: str
@@ -41,6 +76,13 @@ class Task:
         return f"{self.name}-seed{self.seed}"
 
     def conditions(self) -> dict:
+        """The run's test conditions, as stored with its result.
+
+        Returns
+        -------
+        dict
+            Scenario name, load [kN], inflation reduction [%], target speed [km/h] and terrain.
+        """
         return {
             "scenario": self.name,
             "load_kn": self.load_kn,
@@ -51,7 +93,27 @@ class Task:
 
 
 def seeds_of(n_seeds: int | None, seed_list: list[int] | None, first: int) -> list[int]:
-    """``seed_list`` as given, or ``n_seeds`` seeds from ``first`` (the scenario's own seed) on."""
+    """``seed_list`` as given, or ``n_seeds`` seeds from ``first`` (the scenario's own seed) on.
+
+    Parameters
+    ----------
+    n_seeds : int or None
+        How many seeds (None: 1).
+    seed_list : list of int or None
+        The seeds, if given (duplicates left out).
+    first : int
+        The first seed.
+
+    Returns
+    -------
+    list of int
+        The seeds.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        If ``n_seeds`` is below 1.
+    """
     if seed_list:
         return list(dict.fromkeys(seed_list))
     n = 1 if n_seeds is None else n_seeds
@@ -63,7 +125,29 @@ def seeds_of(n_seeds: int | None, seed_list: list[int] | None, first: int) -> li
 def plan(
     scenarios: list[str], n_seeds: int | None, seed_list: list[int] | None, settings: Settings
 ) -> list[Task]:
-    """The campaign's tasks, scenario by scenario; a bad scenario or seed is a ParameterError."""
+    """The campaign's tasks, scenario by scenario.
+
+    Parameters
+    ----------
+    scenarios : list of str
+        Scenario names or TOML files.
+    n_seeds : int or None
+        Seeds per scenario (None: 1), from the scenario's own seed on.
+    seed_list : list of int or None
+        The seeds, if given instead.
+    settings : Settings
+        What every run shares.
+
+    Returns
+    -------
+    list of Task
+        The runs.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a bad scenario or seed.
+    """
     if not scenarios:
         raise ParameterError("--scenarios: no scenario given")
     tasks: list[Task] = []

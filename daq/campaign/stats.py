@@ -22,7 +22,21 @@ MAX_RUNS = 100_000
 
 @dataclass(frozen=True)
 class Interval:
-    """Mean, standard deviation and two-sided Student-t interval of ``n`` values (NaN where undefined)."""
+    """Mean, standard deviation and two-sided Student-t interval of ``n`` values (NaN where undefined).
+
+    Parameters
+    ----------
+    n : int
+        Number of values.
+    mean : float
+        Their mean.
+    sd : float
+        Their sample standard deviation.
+    low : float
+        Lower end of the interval.
+    high : float
+        Upper end of the interval.
+    """
 
     n: int
     mean: float
@@ -32,7 +46,20 @@ class Interval:
 
 
 def t_interval(values: Sequence[float], confidence: float = 0.95) -> Interval:
-    """The Student-t interval of the mean of ``values`` (NaNs left out); needs 2 values for an interval."""
+    """The Student-t interval of the mean of ``values`` (NaNs left out); needs 2 values for an interval.
+
+    Parameters
+    ----------
+    values : sequence of float
+        The values.
+    confidence : float, optional
+        Confidence level of the interval [-].
+
+    Returns
+    -------
+    Interval
+        Count, mean, standard deviation and interval.
+    """
     x = np.asarray(values, dtype=float)
     x = x[np.isfinite(x)]
     n = int(x.size)
@@ -47,7 +74,20 @@ def t_interval(values: Sequence[float], confidence: float = 0.95) -> Interval:
 
 
 def pooled_sd(a: Sequence[float], b: Sequence[float]) -> float:
-    """Pooled standard deviation of two samples, ``√(((n_a-1)s_a² + (n_b-1)s_b²)/(n_a+n_b-2))``."""
+    """Pooled standard deviation of two samples, ``√(((n_a-1)s_a² + (n_b-1)s_b²)/(n_a+n_b-2))``.
+
+    Parameters
+    ----------
+    a : sequence of float
+        One sample (NaNs left out).
+    b : sequence of float
+        The other sample (NaNs left out).
+
+    Returns
+    -------
+    float
+        The pooled standard deviation, NaN if a sample has fewer than 2 values.
+    """
     x, y = (np.asarray(v, dtype=float) for v in (a, b))
     x, y = x[np.isfinite(x)], y[np.isfinite(y)]
     dof = x.size + y.size - 2
@@ -57,7 +97,24 @@ def pooled_sd(a: Sequence[float], b: Sequence[float]) -> float:
 
 
 def power(n: int | np.ndarray, difference: float, sd: float, alpha: float = 0.05) -> np.ndarray:
-    """Power of the two-sided two-sample t-test with ``n`` runs per condition (vectorised over n)."""
+    """Power of the two-sided two-sample t-test with ``n`` runs per condition (vectorised over n).
+
+    Parameters
+    ----------
+    n : int or numpy.ndarray
+        Runs per condition.
+    difference : float
+        The difference of the means to detect.
+    sd : float
+        The common standard deviation, in the unit of ``difference``.
+    alpha : float, optional
+        Significance level [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        The power [-] for each ``n``.
+    """
     n = np.asarray(n, dtype=float)
     df = 2 * n - 2
     delta = abs(difference) / (sd * np.sqrt(2 / n))
@@ -66,7 +123,24 @@ def power(n: int | np.ndarray, difference: float, sd: float, alpha: float = 0.05
 
 
 def runs_needed(difference: float, sd: float, alpha: float = 0.05, target: float = 0.8) -> int | None:
-    """Smallest n per condition (>= 2) whose power reaches ``target``; None past MAX_RUNS or undefined."""
+    """Smallest n per condition (>= 2) whose power reaches ``target``.
+
+    Parameters
+    ----------
+    difference : float
+        The difference of the means to detect.
+    sd : float
+        The common standard deviation, in the unit of ``difference``.
+    alpha : float, optional
+        Significance level [-].
+    target : float, optional
+        The power to reach [-].
+
+    Returns
+    -------
+    int or None
+        The runs per condition; None past MAX_RUNS or undefined.
+    """
     if not (math.isfinite(difference) and math.isfinite(sd)) or difference == 0:
         return None
     if sd == 0:

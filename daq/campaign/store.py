@@ -31,7 +31,15 @@ OUTPUTS = (
 
 
 def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same directory and ``os.replace``."""
+    """Write ``text`` to ``path`` through a temporary file in the same directory and ``os.replace``.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file.
+    text : str
+        Its content.
+    """
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
@@ -45,7 +53,22 @@ def write_atomic(path: Path, text: str) -> None:
 
 
 class CampaignStore:
-    """The runs stored in ``root`` under ``settings``; see the module docstring."""
+    """The runs stored in ``root`` under ``settings``; see the module docstring.
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The campaign directory.
+    settings : daq.campaign.plan.Settings
+        What every run shares.
+    force : bool, optional
+        Use ``root`` even if it holds something else, or a campaign with other settings.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        If ``root`` is not a directory, not a campaign's, or one with other settings (without ``force``).
+    """
 
     def __init__(self, root: Path, settings: Settings, *, force: bool = False) -> None:
         self.root = root
@@ -80,10 +103,33 @@ class CampaignStore:
             )
 
     def path(self, task: Task) -> Path:
+        """The file of ``task``'s result.
+
+        Parameters
+        ----------
+        task : daq.campaign.plan.Task
+            The run.
+
+        Returns
+        -------
+        pathlib.Path
+            ``root/runs/<key>.json``.
+        """
         return self.root / RUNS / f"{task.key}.json"
 
     def load(self, task: Task) -> dict | None:
-        """The stored result of ``task`` under this store's settings, or None (not run, or other settings)."""
+        """The stored result of ``task`` under this store's settings.
+
+        Parameters
+        ----------
+        task : daq.campaign.plan.Task
+            The run.
+
+        Returns
+        -------
+        dict or None
+            The result, or None (not run, or other settings).
+        """
         try:
             result = json.loads(self.path(task).read_text(encoding="utf-8"))
         except (FileNotFoundError, ValueError):
@@ -93,6 +139,12 @@ class CampaignStore:
         return result
 
     def save(self, result: dict) -> None:
-        """Store one finished run (atomically)."""
+        """Store one finished run (atomically).
+
+        Parameters
+        ----------
+        result : dict
+            The run's result, with its ``key``.
+        """
         path = self.root / RUNS / f"{result['key']}.json"
         write_atomic(path, json.dumps(result, indent=2, sort_keys=True) + "\n")

@@ -72,7 +72,20 @@ def _rounded(x: float, digits: int) -> float | None:
 
 
 def scenario_rows(results: Sequence[dict], failures: Counter[str]) -> list[dict]:
-    """One row per scenario, in the order the results' scenarios first appear."""
+    """One row per scenario, in the order the results' scenarios first appear.
+
+    Parameters
+    ----------
+    results : sequence of dict
+        The stored runs' results.
+    failures : collections.Counter of str
+        Failed runs per scenario name.
+
+    Returns
+    -------
+    list of dict
+        The rows (see the module docstring for the columns).
+    """
     by_scenario: dict[str, list[dict]] = {}
     for r in results:
         by_scenario.setdefault(r["conditions"]["scenario"], []).append(r)
@@ -124,8 +137,25 @@ def _comparison(what: str, a: list[dict], b: list[dict], paper_kn: float | None)
 
 
 def comparisons(results: Sequence[dict]) -> list[dict]:
-    """The papers' comparisons the campaign's scenarios allow, each with the runs per condition
-    needed to show its difference at 95 % confidence and 80 % power given the measured scatter."""
+    """The papers' comparisons the campaign's scenarios allow.
+
+    Each comes with the runs per condition needed to show its difference at 95 % confidence and 80 %
+    power given the measured scatter.
+
+    Parameters
+    ----------
+    results : sequence of dict
+        The stored runs' results.
+
+    Returns
+    -------
+    list of dict
+        One row per comparison.
+
+    References
+    ----------
+    P1 Sect 4 (speed series, Tests I and II); P2 Sect 3.2 (tyre deflation).
+    """
     groups: dict[tuple, list[dict]] = {}
     for r in results:
         c = r["conditions"]
@@ -151,7 +181,18 @@ def comparisons(results: Sequence[dict]) -> list[dict]:
 
 
 def to_csv(rows: Sequence[dict]) -> str:
-    """The rows as CSV (columns: the union of the rows' keys, in first-seen order; empty = none)."""
+    """The rows as CSV.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The rows (columns: the union of the rows' keys, in first-seen order; no rows, no columns).
+
+    Returns
+    -------
+    str
+        The CSV text, with its header line.
+    """
     columns = list(dict.fromkeys(k for r in rows for k in r))
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, columns, lineterminator="\n")
@@ -161,7 +202,15 @@ def to_csv(rows: Sequence[dict]) -> str:
 
 
 def write_parquet(rows: Sequence[dict], path: str) -> None:
-    """The rows as a Parquet file (pyarrow), written as a whole."""
+    """The rows as a Parquet file (pyarrow), written as a whole.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The rows (columns: the union of the rows' keys, in first-seen order).
+    path : str
+        The Parquet file.
+    """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
