@@ -28,7 +28,21 @@ VERDICT_CODE = {name: code for code, name in enumerate(VERDICTS)}
 
 @dataclass(frozen=True)
 class SiteSetup:
-    """What the logger is told about the test: load, tyre setting and the site survey."""
+    """What the logger is told about the test: load, tyre setting and the site survey.
+
+    Parameters
+    ----------
+    load_n : float
+        Vehicle load W [N].
+    inflation_reduction : float
+        Tyre inflation reduction [-].
+    condition : str
+        Terrain condition of the site.
+    survey_seed : int
+        Seed of the site survey (the 15-station terrain profile).
+    path_length_m : float
+        Length of the test path [m].
+    """
 
     load_n: float
     inflation_reduction: float
@@ -37,12 +51,34 @@ class SiteSetup:
     path_length_m: float
 
     def as_metadata(self) -> dict[str, str]:
-        """The set-up as MCAP metadata (string to string)."""
+        """The set-up as MCAP metadata (string to string).
+
+        Returns
+        -------
+        dict of str to str
+            Field name to its value (numbers as their ``repr``).
+        """
         return {k: repr(v) if not isinstance(v, str) else v for k, v in self.__dict__.items()}
 
     @classmethod
     def from_metadata(cls, meta: dict[str, str]) -> SiteSetup:
-        """Inverse of :meth:`as_metadata`; a missing or malformed key is a ParameterError."""
+        """Inverse of :meth:`as_metadata`.
+
+        Parameters
+        ----------
+        meta : dict of str to str
+            The set-up's MCAP metadata.
+
+        Returns
+        -------
+        SiteSetup
+            The set-up it records.
+
+        Raises
+        ------
+        model.errors.ParameterError
+            For a missing or malformed key.
+        """
         try:
             return cls(
                 load_n=float(meta["load_n"]),
@@ -58,8 +94,23 @@ class SiteSetup:
 
 
 def tyre_setting(site: SiteSetup, reading: Reading) -> TyreContact:
-    """The tyre of the live comparison: the tyre law (``model/tyre.py``, ``docs/plant.md``) at the
-    site's inflation reduction under the load of one patch, W / ``reading.n_share``."""
+    """The tyre of the live comparison.
+
+    The tyre law (``model/tyre.py``, ``docs/plant.md``) at the site's inflation reduction under the
+    load of one patch, W / ``reading.n_share``.
+
+    Parameters
+    ----------
+    site : SiteSetup
+        The test's set-up.
+    reading : model.reading.Reading
+        The reading of the papers' model.
+
+    Returns
+    -------
+    model.tyre.TyreContact
+        The tyre's contact (deflection, width).
+    """
     return tyre_contact(site.inflation_reduction, site.load_n / reading.n_share)
 
 
@@ -85,6 +136,13 @@ class ModelComparison:
     load per patch is W / ``n_share``, the critical sinkage the reading's, the contact patch
     :func:`~model.predict.contact_geometry` of the tyre law's deflection and width
     (:func:`tyre_setting`).
+
+    Parameters
+    ----------
+    site : SiteSetup
+        The test's set-up.
+    reading : model.reading.Reading, optional
+        The reading of the papers' model (default: ``Reading()``).
     """
 
     def __init__(self, site: SiteSetup, reading: Reading | None = None):
@@ -99,7 +157,20 @@ class ModelComparison:
         self._totals = _ModelTotals()
 
     def compare(self, rows: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """Model columns for measured ``rows`` (``slip``, ``tractive_force_n``, ``distance_m`` ...)."""
+        """Model columns for measured ``rows``.
+
+        Parameters
+        ----------
+        rows : dict of str to numpy.ndarray
+            Measured window columns (``slip``, ``slip_valid``, ``tractive_force_n``, ``force_valid``,
+            ``distance_m`` ...).
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            Model force [N], residual [N], running variability [%], predicted sinkage [m], contact and
+            terrain pressure [Pa], the checks and the verdict code, one value per window.
+        """
         slip = rows["slip"]
         n = slip.size
         usable = rows["slip_valid"] & (slip > 0) & (slip <= 1) & np.isfinite(rows["distance_m"])
@@ -155,8 +226,16 @@ class ModelComparison:
         t.worst_deficit_n = float(np.fmax(t.worst_deficit_n, deficit.max()))
 
     def run_mobility(self) -> RunMobility:
-        """The model's verdict of the run (its most frequent window verdict) and which checks failed,
-        by how much and in how many of the windows."""
+        """The model's verdict of the run and which checks failed.
+
+        The verdict is the run's most frequent window verdict; each failed check says by how much and in
+        how many of the windows.
+
+        Returns
+        -------
+        daq.mobility.RunMobility
+            Verdict and reasons.
+        """
         t = self._totals
         known = {k: v for k, v in t.verdicts.items() if v and k != "unknown"}
         if not known:
@@ -193,8 +272,14 @@ class ModelComparison:
         return RunMobility(max(known, key=lambda k: known[k]), reasons or ["every check passed"])
 
     def setup(self) -> dict[str, float | int]:
-        """The model set-up of the comparison, for the summary: load per patch, the tyre law's
-        deflection and width (:func:`tyre_setting`), the contact length (Eq 11), critical sinkage."""
+        """The model set-up of the comparison, for the summary.
+
+        Returns
+        -------
+        dict of str to float or int
+            Load per patch [N], number of patches, the tyre law's deflection [m] and width [m]
+            (:func:`tyre_setting`), the contact length (Eq 11) [m], critical sinkage [m].
+        """
         return {
             "load_per_patch_n": self.contact.load_per_patch_n,
             "n_patches": self.contact.n_patches,

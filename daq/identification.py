@@ -32,7 +32,13 @@ REFIT_GROWTH = 2.0
 
 
 def force_systematic() -> float:
-    """Relative standard uncertainty of the measured force's zero and scale [-]."""
+    """Relative standard uncertainty of the measured force's zero and scale [-].
+
+    Returns
+    -------
+    float
+        The uncertainty, from ``daq/identification.toml``.
+    """
     return float(read_packaged_toml("daq", "identification.toml")["force_systematic"])
 
 
@@ -40,18 +46,48 @@ def slip_sd(calibration: Calibration) -> float:
     """Random error of a window's slip [-]: radar_rms_per_window / sqrt(gate windows).
 
     The (1 - i) factor of the error at slip i is left out (conservative by at most 1 - i).
+
+    Parameters
+    ----------
+    calibration : daq.calibration.Calibration
+        The logger's calibration (its gate).
+
+    Returns
+    -------
+    float
+        Standard deviation of a window's slip [-].
     """
     radar = float(read_packaged_toml("daq", "identification.toml")["radar_rms_per_window"])
     return radar / math.sqrt(calibration.gate_windows)
 
 
 def adequate_variability_pct() -> float:
-    """Largest fitted variability [%] at which the model's shape counts as following the run."""
+    """Largest fitted variability [%] at which the model's shape counts as following the run.
+
+    Returns
+    -------
+    float
+        The variability [%].
+    """
     return float(model_constants()["identification"]["adequate_variability_pct"])
 
 
 class LiveIdentification:
-    """Windows in (:meth:`add`), refitted estimates out; :meth:`summary` for the run's JSON."""
+    """Windows in (:meth:`add`), refitted estimates out; :meth:`summary` for the run's JSON.
+
+    Parameters
+    ----------
+    profile : model.terrain.TerrainProfile
+        The site's surveyed terrain profile.
+    contact : model.predict.Contact
+        The contact geometry of the model.
+    reading : model.reading.Reading
+        The reading of the papers' model (its shear law).
+    slip_sd : float, optional
+        Random error of a window's slip [-] (:func:`slip_sd`).
+    force_systematic : float, optional
+        Relative standard uncertainty of the force's zero and scale [-] (:func:`force_systematic`).
+    """
 
     def __init__(
         self,
@@ -75,7 +111,18 @@ class LiveIdentification:
         self.fit: TractionFit | None = None
 
     def add(self, w: WindowBatch) -> list[tuple[int, TractionFit]]:
-        """Fold in windows; the refits they triggered, each with the end time [ns] of its last window."""
+        """Fold in windows.
+
+        Parameters
+        ----------
+        w : daq.records.WindowBatch
+            The windows.
+
+        Returns
+        -------
+        list of tuple of (int, model.identify.TractionFit)
+            The refits they triggered, each with the end time [ns] of its last window.
+        """
         with np.errstate(invalid="ignore"):
             use = (
                 w.force_valid
@@ -112,7 +159,13 @@ class LiveIdentification:
         return self.fit
 
     def final(self) -> TractionFit:
-        """The fit over all windows (warm-started from the last refit)."""
+        """The fit over all windows (warm-started from the last refit).
+
+        Returns
+        -------
+        model.identify.TractionFit
+            The fit.
+        """
         return self._fit(np.array(self._slip), np.array(self._force), self.fit)
 
     def _fit(self, slip: np.ndarray, force: np.ndarray, warm: TractionFit | None) -> TractionFit:
@@ -123,7 +176,18 @@ class LiveIdentification:
         return fit_traction(slip, force, self.law, start, self.slip_sd, self.force_systematic, warm.sigma_f_n)
 
     def by_station(self, warm: TractionFit) -> list[dict]:
-        """One fit per survey station over the windows nearest to it, beside the survey's values."""
+        """One fit per survey station over the windows nearest to it, beside the survey's values.
+
+        Parameters
+        ----------
+        warm : model.identify.TractionFit
+            The fit to warm-start from.
+
+        Returns
+        -------
+        list of dict
+            One entry per station: its index, position [m], fit, survey values and fitted variability [%].
+        """
         x = self.profile.x_m
         edges = (x[1:] + x[:-1]) / 2.0
         station = np.searchsorted(edges, np.array(self._distance))
@@ -144,7 +208,13 @@ class LiveIdentification:
         return out
 
     def summary(self) -> dict:
-        """``identified``, ``identified_by_station`` and ``adequacy`` of the run's JSON."""
+        """``identified``, ``identified_by_station`` and ``adequacy`` of the run's JSON.
+
+        Returns
+        -------
+        dict
+            The three entries.
+        """
         fit = self.final()
         force = np.array(self._force)
         survey = variability_pct(force, np.array(self._model)) if force.size else math.nan
@@ -164,7 +234,18 @@ class LiveIdentification:
 
 
 def statement(fitted_pct: float) -> str:
-    """The plain sentence on whether the model's traction-slip shape can follow the run."""
+    """The plain sentence on whether the model's traction-slip shape can follow the run.
+
+    Parameters
+    ----------
+    fitted_pct : float
+        The fitted variability [%] (NaN: too few windows).
+
+    Returns
+    -------
+    str
+        The sentence.
+    """
     if not math.isfinite(fitted_pct):
         return "too few windows to fit the model's traction-slip curve"
     if fitted_pct > adequate_variability_pct():
@@ -173,7 +254,22 @@ def statement(fitted_pct: float) -> str:
 
 
 def fitted_curve(slip: np.ndarray, identified: dict, law: str = "wong_peaked") -> np.ndarray:
-    """The best-fit tractive force [N] at ``slip`` from the summary's ``identified`` (NaN if none)."""
+    """The best-fit tractive force at ``slip`` from the summary's ``identified``.
+
+    Parameters
+    ----------
+    slip : numpy.ndarray
+        Slips [-].
+    identified : dict
+        The summary's ``identified`` entry.
+    law : str, optional
+        The shear law of the fit.
+
+    Returns
+    -------
+    numpy.ndarray
+        Tractive force [N] at each slip (NaN if nothing was identified).
+    """
     params = identified["parameters"]
     if not all(name in params for name in IDENTIFIED):
         return np.full(np.shape(slip), np.nan)

@@ -35,6 +35,25 @@ def checked_bus(bus: can.BusABC, interface: str, channel: str | None) -> can.Bus
 
     SocketCAN binds to an interface that is down and reports ENETDOWN only as the socket's pending
     error; that error (read and cleared with SO_ERROR) is raised here as a BusError, the bus closed.
+
+    Parameters
+    ----------
+    bus : can.BusABC
+        The bus just opened.
+    interface : str
+        Its python-can interface (for the error message).
+    channel : str or None
+        Its channel (for the error message).
+
+    Returns
+    -------
+    can.BusABC
+        ``bus`` itself.
+
+    Raises
+    ------
+    bridge.errors.BusError
+        If the socket has a pending error.
     """
     sock = getattr(bus, "socket", None)
     if not isinstance(sock, socket.socket):
@@ -52,7 +71,18 @@ def checked_bus(bus: can.BusABC, interface: str, channel: str | None) -> can.Bus
 
 @contextmanager
 def stop_on_signals(stop: threading.Event) -> Iterator[None]:
-    """Set ``stop`` on SIGINT/SIGTERM (main thread only) instead of raising."""
+    """Set ``stop`` on SIGINT/SIGTERM (main thread only) instead of raising.
+
+    Parameters
+    ----------
+    stop : threading.Event
+        The event the signals set.
+
+    Yields
+    ------
+    None
+        While the context is entered; the previous handlers are restored on leaving.
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -84,10 +114,33 @@ def log_bus(
 ) -> Receiver:
     """Receive from ``bus`` and feed ``pipeline`` until ``stop`` is set or ``duration_s`` has passed.
 
-    ``expected_frames`` (in-process runs) returns the number of frames the sender has sent once it is
-    done (None while it runs); the loop then ends as soon as that many frames were received.
-    ``reopen``, ``backoff`` and ``on_event`` go to the :class:`Receiver`: the loop then outlives bus
-    failures; without ``reopen`` it ends at the first one (``receiver.error``).
+    Parameters
+    ----------
+    bus : can.BusABC
+        The bus to receive from.
+    pipeline : daq.pipeline.Pipeline
+        The pipeline the frames go to.
+    stop : threading.Event
+        Ends the loop once set (the frames received so far are processed).
+    duration_s : float, optional
+        Longest time to log [s]; None for no limit.
+    expected_frames : callable, optional
+        In-process runs: returns the number of frames the sender has sent once it is done (None while
+        it runs); the loop then ends as soon as that many frames were received.
+    batch_frames : int, optional
+        Most frames handed to the pipeline at once.
+    reopen : callable, optional
+        Goes to the :class:`Receiver`: the loop then outlives bus failures; without it the loop ends
+        at the first one (``receiver.error``).
+    backoff : daq.receiver.Backoff, optional
+        Goes to the :class:`Receiver`: the delays between reopening attempts.
+    on_event : callable, optional
+        Goes to the :class:`Receiver`: called with the text of each bus event.
+
+    Returns
+    -------
+    daq.receiver.Receiver
+        The stopped receiver (counts, gaps, error).
     """
     receiver = Receiver(bus, reopen=reopen, backoff=backoff, on_event=on_event).start()
     deadline = None if duration_s is None else time.monotonic() + duration_s
@@ -132,5 +185,16 @@ def _record_gaps(receiver: Receiver, pipeline: Pipeline, recorded: int) -> int:
 
 
 def reconnect_summary(receiver: Receiver) -> dict:
-    """``bus_reconnects`` and ``bus_gaps`` of the summary JSON."""
+    """``bus_reconnects`` and ``bus_gaps`` of the summary JSON.
+
+    Parameters
+    ----------
+    receiver : daq.receiver.Receiver
+        The receiver of the run.
+
+    Returns
+    -------
+    dict
+        The two entries.
+    """
     return {"bus_reconnects": receiver.reconnects, "bus_gaps": [gap.as_dict() for gap in receiver.gaps]}

@@ -47,14 +47,30 @@ CODE = {name: code for code, name in enumerate(VERDICTS)}
 
 @dataclass(frozen=True)
 class RunMobility:
-    """A run's mobility verdict and the reasons for it (short strings with numbers)."""
+    """A run's mobility verdict and the reasons for it (short strings with numbers).
+
+    Parameters
+    ----------
+    verdict : str
+        One of ``VERDICTS``.
+    reasons : list of str
+        The reasons for it.
+    """
 
     verdict: str
     reasons: list[str]
 
 
 class MeasuredMobility:
-    """Per-window measured verdicts, streamed, and the run's verdict; see the module docstring."""
+    """Per-window measured verdicts, streamed, and the run's verdict; see the module docstring.
+
+    Parameters
+    ----------
+    period_s : float
+        Window period [s].
+    path_length_m : float
+        Length of the test path [m].
+    """
 
     def __init__(self, period_s: float, path_length_m: float) -> None:
         self.period_s = period_s
@@ -77,8 +93,18 @@ class MeasuredMobility:
         self.peak_slip = float("nan")
 
     def classify(self, rows: dict[str, np.ndarray]) -> np.ndarray:
-        """Measured verdict codes (uint8 into VERDICTS) of windows ``rows`` (``v_true_mps``,
-        ``v_theoretical_mps``, ``slip_valid``, ``distance_m``), in order across calls."""
+        """Measured verdict codes of windows ``rows``, in order across calls.
+
+        Parameters
+        ----------
+        rows : dict of str to numpy.ndarray
+            Window columns ``v_true_mps``, ``v_theoretical_mps``, ``slip_valid``, ``distance_m``.
+
+        Returns
+        -------
+        numpy.ndarray
+            Verdict codes (uint8 into VERDICTS), one per window.
+        """
         v_true, v_theo = rows["v_true_mps"], rows["v_theoretical_mps"]
         stuck, spinning = self._stands(v_true, v_theo)
         slip = self._trailing_slip(
@@ -140,7 +166,13 @@ class MeasuredMobility:
             self.peak_slip = float(np.fmax(self.peak_slip, np.nanmax(slip)))
 
     def run(self) -> RunMobility:
-        """The run's verdict and its reasons; see the module docstring."""
+        """The run's verdict and its reasons; see the module docstring.
+
+        Returns
+        -------
+        RunMobility
+            Verdict and reasons.
+        """
         if not self.judged_windows:
             return RunMobility("unknown", ["no window with valid speeds"])
         covered = self.distance_m >= PATH_COVERED_SHARE * self.path_length_m
