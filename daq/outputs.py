@@ -36,14 +36,40 @@ class OutputError(Lgp30Error):
 
 
 def safe_name(name: str) -> str:
-    """``name`` as one file name: runs of characters other than letters, digits, ``._+-`` become
-    ``_``, leading dots and separators go (``../../x`` gives ``x``); never empty."""
+    """``name`` as one file name.
+
+    Runs of characters other than letters, digits, ``._+-`` become ``_``, leading dots and separators
+    go (``../../x`` gives ``x``); never empty.
+
+    Parameters
+    ----------
+    name : str
+        User text (a scenario's name).
+
+    Returns
+    -------
+    str
+        The file name (``unnamed`` if nothing is left).
+    """
     cleaned = _UNSAFE.sub("_", name).lstrip("._")
     return cleaned or "unnamed"
 
 
 def io_error(path: str | os.PathLike[str], exc: OSError) -> OutputError:
-    """The one-line error of a failed write to ``path`` (``disk full`` for ENOSPC)."""
+    """The one-line error of a failed write to ``path`` (``disk full`` for ENOSPC).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file written.
+    exc : OSError
+        The error of the write.
+
+    Returns
+    -------
+    OutputError
+        The error to raise.
+    """
     reason = "disk full" if exc.errno == errno.ENOSPC else (exc.strerror or str(exc))
     return OutputError(f"cannot write {os.fspath(path)}: {reason}")
 
@@ -57,10 +83,29 @@ def claim(
 ) -> Path:
     """Check that ``path`` may be written; returns it as a :class:`Path`.
 
-    Raises :class:`OutputError` if it is one of ``inputs``, a symbolic link (without ``force``; with
-    it the link is removed, so that no writer follows it), a directory, an existing file (without
-    ``force``), or if its parent directory is missing (unless ``make_parent``: then the directory is
-    created and a line on stderr says so).
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    force : bool, optional
+        Replace an existing file (or a symbolic link itself).
+    inputs : iterable of str or os.PathLike, optional
+        The command's input files, which the output must not be.
+    make_parent : bool, optional
+        Create a missing parent directory (a line on stderr says so).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    OutputError
+        If it is one of ``inputs``, a symbolic link (without ``force``; with it the link is removed, so
+        that no writer follows it), a directory, an existing file (without ``force``), or if its parent
+        directory is missing (unless ``make_parent``: then the directory is created and a line on stderr
+        says so).
     """
     target = Path(path)
     for source in inputs:
@@ -102,6 +147,23 @@ def open_stream(path: str | os.PathLike[str], *, force: bool = False) -> BinaryI
     Without ``force`` the file is created exclusively (an existing one is never truncated, even if
     it appeared after :func:`claim`); with ``force`` a link is removed first and a regular file or a
     device (``/dev/full``) is truncated.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    force : bool, optional
+        Replace an existing file.
+
+    Returns
+    -------
+    typing.BinaryIO
+        The file, written in place.
+
+    Raises
+    ------
+    OutputError
+        If the file exists (without ``force``), is a symbolic link, or cannot be opened.
     """
     target = Path(path)
     if force and target.is_symlink():
@@ -119,7 +181,17 @@ def open_stream(path: str | os.PathLike[str], *, force: bool = False) -> BinaryI
 
 
 def write_atomic(path: str | os.PathLike[str], data: bytes, *, force: bool = False) -> None:
-    """Write ``data`` to a claimed ``path`` whole or not at all (see :func:`atomic`)."""
+    """Write ``data`` to a claimed ``path`` whole or not at all (see :func:`atomic`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    data : bytes
+        Its content.
+    force : bool, optional
+        Replace an existing file.
+    """
     with atomic(path, force=force) as out:
         out.write(data)
 
@@ -131,7 +203,23 @@ def atomic(path: str | os.PathLike[str], *, force: bool = False) -> Iterator[Bin
     It is a temporary file beside ``path``, renamed onto it at the end (without ``force``, linked:
     a file that appeared meanwhile is not replaced); on any error it is removed and ``path`` is left
     as it was. A ``path`` that is a device (``/dev/null``, ``/dev/full``) is written directly.
-    I/O errors become one :class:`OutputError` line.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    force : bool, optional
+        Replace an existing file.
+
+    Yields
+    ------
+    typing.BinaryIO
+        The file to write.
+
+    Raises
+    ------
+    OutputError
+        For I/O errors (one line), or a file that appeared meanwhile (without ``force``).
     """
     target = Path(path)
     if force and target.exists() and not target.is_symlink() and not target.is_file():

@@ -31,15 +31,73 @@ class Sink(Protocol):
 
     ``write_frames`` gets each batch with the pipeline's own decode of it (decoded once, shared by
     every sink); ``poll`` is called while no frames arrive, ``close`` once at the end.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        None: a protocol is not instantiated; any object with these methods is a sink.
     """
 
-    def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None: ...
-    def write_windows(self, windows: WindowBatch) -> None: ...
-    def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None: ...
-    def write_event(self, t_ns: int, level: str, text: str) -> None: ...
-    def write_identification(self, t_ns: int, fit: TractionFit) -> None: ...
-    def poll(self) -> None: ...
-    def close(self) -> None: ...
+    def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None:
+        """Take a batch of frames.
+
+        Parameters
+        ----------
+        frames : bridge.frames.FrameBatch
+            The frames.
+        decoded : bridge.batch_decode.DecodedBatch
+            The pipeline's decode of them.
+        """
+
+    def write_windows(self, windows: WindowBatch) -> None:
+        """Take windows of engineering values.
+
+        Parameters
+        ----------
+        windows : daq.records.WindowBatch
+            The windows, in time order.
+        """
+
+    def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None:
+        """Take a snapshot of the bus statistics.
+
+        Parameters
+        ----------
+        t_ns : int
+            Its instant [ns of frame time].
+        stats : bridge.frames.BusStatistics
+            The totals of the frames stamped before it.
+        """
+
+    def write_event(self, t_ns: int, level: str, text: str) -> None:
+        """Take a logger event.
+
+        Parameters
+        ----------
+        t_ns : int
+            Its time [ns].
+        level : str
+            Its level (``"WARN"`` ...).
+        text : str
+            What happened.
+        """
+
+    def write_identification(self, t_ns: int, fit: TractionFit) -> None:
+        """Take a refit of the live identification.
+
+        Parameters
+        ----------
+        t_ns : int
+            End time of its last window [ns].
+        fit : model.identify.TractionFit
+            The fit.
+        """
+
+    def poll(self) -> None:
+        """Flush what is due by time; called while no frames arrive."""
+
+    def close(self) -> None:
+        """Finish the output; called once at the end."""
 
 
 def _fault_bits(rows: dict[str, np.ndarray], events: dict[str, np.ndarray], period_ns: int) -> np.ndarray:
@@ -64,7 +122,19 @@ def _fault_bits(rows: dict[str, np.ndarray], events: dict[str, np.ndarray], peri
 
 
 class Pipeline:
-    """Frames in, windows and a summary out; see the module docstring."""
+    """Frames in, windows and a summary out; see the module docstring.
+
+    Parameters
+    ----------
+    calibration : daq.calibration.Calibration
+        The logger's calibration.
+    comparison : daq.comparison.ModelComparison
+        The live comparison with the papers' model.
+    sinks : sequence of Sink, optional
+        Where the output goes.
+    decoder : bridge.batch_decode.BatchDecoder, optional
+        The DBC decoder (default: ``BatchDecoder()``).
+    """
 
     def __init__(
         self,
@@ -96,7 +166,18 @@ class Pipeline:
         self._closed = False
 
     def process(self, frames: FrameBatch) -> WindowBatch | None:
-        """Take one batch of frames; returns the windows it closed (if any)."""
+        """Take one batch of frames.
+
+        Parameters
+        ----------
+        frames : bridge.frames.FrameBatch
+            The frames.
+
+        Returns
+        -------
+        daq.records.WindowBatch or None
+            The windows it closed, if any.
+        """
         if len(frames) == 0:
             return None
         decoded = self.jumps.apply(self.decoder.decode(frames))
@@ -154,7 +235,17 @@ class Pipeline:
             start = stop
 
     def event(self, t_ns: int, level: str, text: str) -> None:
-        """Hand a logger event (e.g. a bus gap) to the sinks."""
+        """Hand a logger event (e.g. a bus gap) to the sinks.
+
+        Parameters
+        ----------
+        t_ns : int
+            Its time [ns].
+        level : str
+            Its level (``"WARN"`` ...).
+        text : str
+            What happened.
+        """
         for sink in self.sinks:
             sink.write_event(t_ns, level, text)
 
@@ -164,7 +255,18 @@ class Pipeline:
             sink.poll()
 
     def finish(self, recording: str | None = None) -> dict:
-        """Close the remaining windows and the sinks; return the summary dict."""
+        """Close the remaining windows and the sinks.
+
+        Parameters
+        ----------
+        recording : str, optional
+            The recording's file, for the summary.
+
+        Returns
+        -------
+        dict
+            The summary.
+        """
         if not self._closed:
             self._closed = True
             try:
