@@ -32,7 +32,22 @@ BUS_FAILURES = (can.CanError, OSError, ValueError)
 
 @dataclass(frozen=True)
 class Backoff:
-    """Delays between reopen attempts: ``first_s``, times ``factor`` per attempt, at most ``max_s`` [s]."""
+    """Delays between reopen attempts: ``first_s``, times ``factor`` per attempt, at most ``max_s`` [s].
+
+    Parameters
+    ----------
+    first_s : float, optional
+        Delay before the first attempt [s].
+    factor : float, optional
+        Growth of the delay per attempt [-], at least 1.
+    max_s : float, optional
+        Longest delay [s].
+
+    Raises
+    ------
+    model.errors.ParameterError
+        Unless 0 < ``first_s`` <= ``max_s`` and ``factor`` >= 1.
+    """
 
     first_s: float = 0.1
     factor: float = 2.0
@@ -45,7 +60,18 @@ class Backoff:
             raise ParameterError(f"backoff: factor = {self.factor} (expected >= 1)")
 
     def delay_s(self, attempt: int) -> float:
-        """Wait before reopen attempt ``attempt`` (0, 1, ...) [s]."""
+        """Wait before reopen attempt ``attempt`` [s].
+
+        Parameters
+        ----------
+        attempt : int
+            The attempt (0, 1, ...).
+
+        Returns
+        -------
+        float
+            The delay [s].
+        """
         return min(self.max_s, self.first_s * self.factor**attempt)
 
 
@@ -54,6 +80,19 @@ class BusGap:
     """An outage: from the failed receive to the reopened bus, wall clock [ns since 1970].
 
     The same clock as SocketCAN's receive timestamps, so frames never fall inside a gap.
+
+    Parameters
+    ----------
+    start_ns : int
+        Time of the failed receive [ns since 1970].
+    end_ns : int
+        Time the bus was back, or the receiver stopped [ns since 1970].
+    reason : str
+        The failure, in one line.
+    attempts : int
+        Reopen attempts made.
+    recovered : bool
+        Whether the bus was reopened.
     """
 
     start_ns: int
@@ -64,10 +103,17 @@ class BusGap:
 
     @property
     def duration_s(self) -> float:
+        """Length of the outage [s]."""
         return (self.end_ns - self.start_ns) / 1e9
 
     def as_dict(self) -> dict[str, int | float | str]:
-        """The gap as a JSON object of the summary."""
+        """The gap as a JSON object of the summary.
+
+        Returns
+        -------
+        dict of str to int, float or str
+            The fields and ``duration_s`` [s] (rounded to 1 ms).
+        """
         return {
             "start_ns": self.start_ns,
             "end_ns": self.end_ns,
@@ -83,14 +129,21 @@ class Receiver:
 
     Parameters
     ----------
-    bus : the open bus
-    capacity : queue length [frames]
-    reopen : opens the bus again after a failure (raises :class:`Lgp30Error` while it cannot);
-        None: a failure ends the thread
-    backoff : delays between reopen attempts
-    on_event : called from the receive thread with one line per outage and per reconnect
-    clock_ns : wall clock of the gaps [ns since 1970]
-    salvage_s : longest time spent taking the frames still queued in the bus at a failure or stop [s]
+    bus : can.BusABC
+        The open bus.
+    capacity : int, optional
+        Queue length [frames].
+    reopen : callable, optional
+        Opens the bus again after a failure (raises :class:`Lgp30Error` while it cannot);
+        None: a failure ends the thread.
+    backoff : Backoff, optional
+        Delays between reopen attempts.
+    on_event : callable, optional
+        Called from the receive thread with one line per outage and per reconnect.
+    clock_ns : callable, optional
+        Wall clock of the gaps [ns since 1970].
+    salvage_s : float, optional
+        Longest time spent taking the frames still queued in the bus at a failure or stop [s].
     """
 
     def __init__(
@@ -122,6 +175,13 @@ class Receiver:
         self._thread = threading.Thread(target=self._run, name="lgp30-receiver", daemon=True)
 
     def start(self) -> Receiver:
+        """Start the receive thread.
+
+        Returns
+        -------
+        Receiver
+            This receiver.
+        """
         self._thread.start()
         return self
 
@@ -190,7 +250,20 @@ class Receiver:
             self.on_event(line)
 
     def drain(self, max_frames: int = 65536, wait_s: float = 0.05) -> list[can.Message]:
-        """Up to ``max_frames`` queued frames, waiting at most ``wait_s`` for the first."""
+        """Up to ``max_frames`` queued frames, waiting at most ``wait_s`` for the first.
+
+        Parameters
+        ----------
+        max_frames : int, optional
+            Most frames to take.
+        wait_s : float, optional
+            Longest wait for the first frame [s].
+
+        Returns
+        -------
+        list of can.Message
+            The frames, in the order received (empty if none came).
+        """
         out: list[can.Message] = []
         try:
             out.append(self.queue.get(timeout=wait_s))
@@ -206,10 +279,17 @@ class Receiver:
 
     @property
     def alive(self) -> bool:
+        """Whether the receive thread is running."""
         return self._thread.is_alive()
 
     def stop(self, timeout_s: float | None = None) -> None:
-        """Stop reading after the salvage, waiting at most ``timeout_s`` (default ``salvage_s`` + 1 s)."""
+        """Stop reading after the salvage, waiting at most ``timeout_s`` (default ``salvage_s`` + 1 s).
+
+        Parameters
+        ----------
+        timeout_s : float, optional
+            Longest wait for the thread to end [s].
+        """
         self._stop.set()
         deadline = time.monotonic() + (self.salvage_s + 1.0 if timeout_s is None else timeout_s)
         if self._thread.is_alive():

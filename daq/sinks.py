@@ -33,6 +33,13 @@ class DashboardSink:
     Times on the dashboard's ``sim_time`` timeline start at the run's first frame. The bridge signal
     is sent in pieces of at least ``signal_batch_ns`` of frame time (and whatever is left when the
     bus goes quiet or the sink closes): one Rerun call per piece, not one per small live batch.
+
+    Parameters
+    ----------
+    dashboard : daq.dashboard.Dashboard
+        The dashboard.
+    signal_batch_ns : int, optional
+        Least frame time per piece of the bridge signal [ns].
     """
 
     def __init__(self, dashboard: Dashboard, signal_batch_ns: int = 100_000_000) -> None:
@@ -48,6 +55,15 @@ class DashboardSink:
         return t_ns - (self._t0 or 0)
 
     def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None:
+        """Count the frames' bits for the bus load and collect the bridge signal.
+
+        Parameters
+        ----------
+        frames : bridge.frames.FrameBatch
+            The frames.
+        decoded : bridge.batch_decode.DecodedBatch
+            The pipeline's decode of them.
+        """
         if len(frames) and self._t0 is None:
             self._t0 = int(frames.t_ns.min())
         self._bits += int(_BITS_PER_DLC[np.minimum(frames.dlc, 8)].sum())
@@ -65,9 +81,25 @@ class DashboardSink:
             self.dashboard.log_signal(BRIDGE_SIGNAL, self._rel(t_ns), counts)
 
     def write_windows(self, windows: WindowBatch) -> None:
+        """Log windows on the dashboard.
+
+        Parameters
+        ----------
+        windows : daq.records.WindowBatch
+            The windows.
+        """
         self.dashboard.log_windows(dataclasses.replace(windows, t_ns=self._rel(windows.t_ns)))
 
     def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None:
+        """Log a snapshot of the bus statistics, with the bus load since the previous one.
+
+        Parameters
+        ----------
+        t_ns : int
+            Its instant [ns of frame time].
+        stats : bridge.frames.BusStatistics
+            The totals.
+        """
         load = None
         if self._last_stats_t is not None and t_ns > self._last_stats_t:
             load = self._bits / ((t_ns - self._last_stats_t) / 1e9) / self._bitrate
@@ -76,10 +108,29 @@ class DashboardSink:
         self.dashboard.log_bus_stats(int(self._rel(np.int64(t_ns))), stats, bus_load=load)
 
     def write_event(self, t_ns: int, level: str, text: str) -> None:
+        """Log a logger event.
+
+        Parameters
+        ----------
+        t_ns : int
+            Its time [ns].
+        level : str
+            Its level.
+        text : str
+            What happened.
+        """
         self.dashboard.log_event(int(self._rel(np.int64(t_ns))), text, level)
 
     def write_identification(self, t_ns: int, fit: TractionFit) -> None:
-        """Each refit redraws the best-fit curve beside the surveyed one on the traction-slip plane."""
+        """Each refit redraws the best-fit curve beside the surveyed one on the traction-slip plane.
+
+        Parameters
+        ----------
+        t_ns : int
+            End time of the refit's last window [ns].
+        fit : model.identify.TractionFit
+            The refit.
+        """
         if fit.identified:
             force = fitted_curve(CURVE_SLIPS, fit.as_dict())
             self.dashboard.log_model_curve(CURVE_SLIPS, force, which="identified")
@@ -89,6 +140,7 @@ class DashboardSink:
         self._send_signal()
 
     def close(self) -> None:
+        """Send the rest of the bridge signal and close the dashboard."""
         self._send_signal()
         self.dashboard.close()
 
@@ -104,6 +156,15 @@ class RecorderSink:
 
     A failed write (disk full) stops the recording, not the logger: the error is kept in
     :attr:`failure` (what was written stays readable) and the run goes on to its summary.
+
+    Parameters
+    ----------
+    recorder : daq.mcapio.Recorder
+        The MCAP recorder.
+    aligned : bool, optional
+        Hand the output over in groups of whole periods (offline and fast runs).
+    period_ns : int, optional
+        The period of the groups [ns of frame time].
     """
 
     def __init__(self, recorder: Recorder, *, aligned: bool = False, period_ns: int = 500_000_000) -> None:
@@ -128,7 +189,15 @@ class RecorderSink:
                 self._frames, self._windows, self._stats = [], [], []
 
     def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None:
-        """Frames and the pipeline's decoded messages (the recorder does not decode them again)."""
+        """Frames and the pipeline's decoded messages (the recorder does not decode them again).
+
+        Parameters
+        ----------
+        frames : bridge.frames.FrameBatch
+            The frames.
+        decoded : bridge.batch_decode.DecodedBatch
+            The pipeline's decode of them.
+        """
         if not self.aligned:
             self._record(self.recorder.write_frames, frames, decoded.messages)
         elif len(frames) and self.failure is None:
@@ -137,6 +206,13 @@ class RecorderSink:
                 self._boundary = (int(frames.t_ns[0]) // self.period_ns + 1) * self.period_ns
 
     def write_windows(self, windows: WindowBatch) -> None:
+        """Record windows (aligned: the groups they complete).
+
+        Parameters
+        ----------
+        windows : daq.records.WindowBatch
+            The windows.
+        """
         if not self.aligned:
             self._record(self.recorder.write_windows, windows)
             return
@@ -146,16 +222,44 @@ class RecorderSink:
             self._boundary += self.period_ns
 
     def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None:
+        """Record a snapshot of the bus statistics (aligned: with its group).
+
+        Parameters
+        ----------
+        t_ns : int
+            Its instant [ns of frame time].
+        stats : bridge.frames.BusStatistics
+            The totals.
+        """
         if self.aligned:
             self._stats.append((t_ns, stats))
         else:
             self._record(self.recorder.write_bus_statistics, t_ns, stats)
 
     def write_event(self, t_ns: int, level: str, text: str) -> None:
-        """Events (live only: bus gaps) go straight to the recorder."""
+        """Events (live only: bus gaps) go straight to the recorder.
+
+        Parameters
+        ----------
+        t_ns : int
+            Its time [ns].
+        level : str
+            Its level.
+        text : str
+            What happened.
+        """
         self._record(self.recorder.write_event, t_ns, level, text)
 
     def write_identification(self, t_ns: int, fit: TractionFit) -> None:
+        """Record a refit of the live identification (aligned: with its group).
+
+        Parameters
+        ----------
+        t_ns : int
+            End time of the refit's last window [ns].
+        fit : model.identify.TractionFit
+            The refit.
+        """
         if self.aligned:
             self._fits.append((t_ns, fit))
         else:
@@ -181,9 +285,11 @@ class RecorderSink:
         self._record(self.recorder.write_chunks)
 
     def poll(self) -> None:
+        """Let the recorder write its current chunk if it is due."""
         self._record(self.recorder.poll)
 
     def close(self) -> None:
+        """Write what is left (aligned) and close the recording (after a failure: only the file)."""
         if self.aligned:
             self._write_group(None)
         if self.failure is None:
