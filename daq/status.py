@@ -24,12 +24,33 @@ INTERVAL_S = 1.0
 
 
 def status_wanted(as_json: bool) -> bool:
-    """Whether to show a status line: stdout and stderr on a terminal, no ``--json``."""
+    """Whether to show a status line: stdout and stderr on a terminal, no ``--json``.
+
+    Parameters
+    ----------
+    as_json : bool
+        Whether ``--json`` was asked for.
+
+    Returns
+    -------
+    bool
+        True to show the line.
+    """
     return not as_json and sys.stdout.isatty() and sys.stderr.isatty()
 
 
 class StatusLine:
-    """A line on ``stream`` rewritten (``\\r``) at most every ``interval_s`` wall seconds."""
+    r"""A line on ``stream`` rewritten (``\r``) at most every ``interval_s`` wall seconds.
+
+    Parameters
+    ----------
+    stream : typing.TextIO, optional
+        Where the line goes (default: stderr).
+    interval_s : float, optional
+        Least wall time between two updates [s].
+    clock : callable, optional
+        Wall clock [s] (default: ``time.monotonic``).
+    """
 
     def __init__(
         self,
@@ -44,7 +65,13 @@ class StatusLine:
         self._width = 0
 
     def update(self, text: Callable[[], str]) -> None:
-        """Write ``text()`` if the line is due (``text`` is not called otherwise)."""
+        """Write ``text()`` if the line is due (``text`` is not called otherwise).
+
+        Parameters
+        ----------
+        text : callable
+            Returns the line.
+        """
         now = self._clock()
         if now < self._next:
             return
@@ -63,7 +90,13 @@ class StatusLine:
 
 
 class StatusSink:
-    """A pipeline sink that shows distance, speed, slip, force, frames and lost on a :class:`StatusLine`."""
+    """A pipeline sink that shows distance, speed, slip, force, frames and lost on a :class:`StatusLine`.
+
+    Parameters
+    ----------
+    line : StatusLine, optional
+        The line (default: ``StatusLine()`` on stderr).
+    """
 
     def __init__(self, line: StatusLine | None = None) -> None:
         self.line = line or StatusLine()
@@ -71,9 +104,25 @@ class StatusSink:
         self._frames = self._lost = 0
 
     def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None:
+        """Count the frames received.
+
+        Parameters
+        ----------
+        frames : bridge.frames.FrameBatch
+            The frames.
+        decoded : bridge.batch_decode.DecodedBatch
+            The pipeline's decode of them (not used).
+        """
         self._frames += len(frames)
 
     def write_windows(self, windows: WindowBatch) -> None:
+        """Take the latest distance, speed, slip and force, and update the line if it is due.
+
+        Parameters
+        ----------
+        windows : daq.records.WindowBatch
+            The windows.
+        """
         distance, speed = latest(windows.distance_m), latest(windows.v_true_mps)
         slip = latest(windows.slip, windows.slip_valid)
         force = latest(windows.tractive_force_n, windows.force_valid)
@@ -88,19 +137,47 @@ class StatusSink:
         self.line.update(self.text)
 
     def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None:
+        """Take the frames lost so far.
+
+        Parameters
+        ----------
+        t_ns : int
+            The snapshot's instant [ns of frame time] (not used).
+        stats : bridge.frames.BusStatistics
+            The totals.
+        """
         self._lost = int(stats.lost_total)
 
     def write_event(self, t_ns: int, level: str, text: str) -> None:
+        """Ignore a logger event (the line shows none).
+
+        Parameters
+        ----------
+        t_ns : int
+            Its time [ns].
+        level : str
+            Its level.
+        text : str
+            What happened.
+        """
         pass
 
     def poll(self) -> None:
+        """Update the line if it is due."""
         self.line.update(self.text)
 
     def close(self) -> None:
+        """Clear the line."""
         self.line.close()
 
     def text(self) -> str:
-        """The current line."""
+        """The current line.
+
+        Returns
+        -------
+        str
+            Distance, speed, slip, force, frames and lost, separated by ``|``.
+        """
         return f"{self._text} | {self._frames} frames | {self._lost} lost"
 
 

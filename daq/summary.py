@@ -21,6 +21,29 @@ class SummaryAccumulator:
     Means of tractive force and slip are over the windows that move (true speed >= 0.3 m/s), are
     not in a stand (measured verdict ``immobile``, :mod:`daq.mobility`) and have a valid value, as
     the papers exclude starting, stopping and stuck time. Both verdicts are counted per window.
+
+    Parameters
+    ----------
+    period_s : float
+        Window period [s].
+    first_t_ns : int, optional
+        End time of the first window [ns].
+    last_t_ns : int, optional
+        End time of the last window [ns].
+    distance_m : float, optional
+        Largest radar distance so far [m].
+    force_sum_n : float, optional
+        Sum of the tractive force over the windows counted [N].
+    slip_sum : float, optional
+        Sum of the slip over the windows counted [-].
+    force_windows : array.array, optional
+        End times [ns] of the windows counted in the force mean (compact: 8 bytes a window).
+    slip_windows : array.array, optional
+        End times [ns] of the windows counted in the slip mean.
+    verdicts : dict of str to int, optional
+        Windows per model verdict.
+    measured_verdicts : dict of str to int, optional
+        Windows per measured verdict.
     """
 
     period_s: float
@@ -36,7 +59,13 @@ class SummaryAccumulator:
     measured_verdicts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(VERDICTS, 0))
 
     def add(self, w: WindowBatch) -> None:
-        """Fold a batch of windows into the totals."""
+        """Fold a batch of windows into the totals.
+
+        Parameters
+        ----------
+        w : daq.records.WindowBatch
+            The windows.
+        """
         if len(w) == 0:
             return
         t = w.t_ns.astype(np.int64)
@@ -70,9 +99,25 @@ class SummaryAccumulator:
     ) -> dict:
         """The summary as the JSON object of ``lgp30 run --json`` (without ``truth``).
 
-        ``measured``: the run's measured mobility (its stands are the stuck events); ``model``: the
-        model's run verdict; ``frames_late``: frames decoded after the windows they fall in had closed
-        (not in those windows).
+        Parameters
+        ----------
+        stats : bridge.frames.BusStatistics
+            The bus statistics of the run.
+        variability_pct : float
+            The model's variability over the run [%].
+        recording : str or None
+            The recording's file.
+        measured : daq.mobility.MeasuredMobility
+            The run's measured mobility (its stands are the stuck events).
+        model : daq.mobility.RunMobility
+            The model's run verdict.
+        frames_late : int, optional
+            Frames decoded after the windows they fall in had closed (not in those windows).
+
+        Returns
+        -------
+        dict
+            The summary.
         """
         run = measured.run()
         duration = 0.0 if self.first_t_ns is None else (self.last_t_ns - self.first_t_ns) / 1e9
@@ -109,8 +154,22 @@ class SummaryAccumulator:
 
 
 def path_progress(distance_m: float | None, path_length_m: float) -> float | None:
-    """The logger's distance as a fraction of the path (the radar count has no sign: a driver who
-    reverses adds to it)."""
+    """The logger's distance as a fraction of the path.
+
+    The radar count has no sign: a driver who reverses adds to it.
+
+    Parameters
+    ----------
+    distance_m : float or None
+        The logger's distance [m].
+    path_length_m : float
+        Length of the path [m].
+
+    Returns
+    -------
+    float or None
+        The fraction [-], None without a distance.
+    """
     return None if distance_m is None else round(distance_m / path_length_m, 4)
 
 
@@ -171,8 +230,20 @@ def _identification_rows(summary: dict) -> list[tuple[str, str]]:
 
 
 def format_table(summary: dict) -> str:
-    """A human-readable table of the summary (unresolved counter gaps, error frames, overflow and
-    late frames when any)."""
+    """A human-readable table of the summary.
+
+    Unresolved counter gaps, error frames, overflow and late frames are shown when any.
+
+    Parameters
+    ----------
+    summary : dict
+        The summary (:meth:`SummaryAccumulator.as_dict`, with what the command adds).
+
+    Returns
+    -------
+    str
+        The table, one line per row.
+    """
 
     def fmt(v: object, unit: str = "") -> str:
         return "n/a" if v is None else f"{v}{unit}"
