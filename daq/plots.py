@@ -81,7 +81,18 @@ def _name_line(ax: Axes, y: float, text: str, color: str, *, above: bool) -> Non
 
 
 def fault_spans(w: WindowBatch) -> list[tuple[float, float]]:
-    """(start, end) distances [m] of the runs of consecutive windows with any fault flag set."""
+    """Runs of consecutive windows with any fault flag set.
+
+    Parameters
+    ----------
+    w : daq.records.WindowBatch
+        The windows.
+
+    Returns
+    -------
+    list of tuple of (float, float)
+        (start, end) distances [m] of each run.
+    """
     distance = np.asarray(w.distance_m, dtype=float)
     active = np.asarray(w.faults, dtype=np.uint32) != 0
     edges = np.diff(np.concatenate(([0], active.astype(np.int8), [0])))
@@ -99,8 +110,23 @@ def _shade_faults(ax: Axes, spans: list[tuple[float, float]], *, label: bool = F
 
 
 def robust_slip_limits(slip: np.ndarray, critical: float) -> tuple[float, float]:
-    """Slip panel limits [%]: the 1st-99th percentile of the valid slips [-], widened to hold 0 and
-    the critical slip, with a 5-point margin."""
+    """Slip panel limits [%].
+
+    The 1st-99th percentile of the valid slips, widened to hold 0 and the critical slip, with a
+    5-point margin.
+
+    Parameters
+    ----------
+    slip : numpy.ndarray
+        Slips [-] (NaN where invalid).
+    critical : float
+        The critical slip [-].
+
+    Returns
+    -------
+    tuple of (float, float)
+        Lower and upper limit [%].
+    """
     pct = np.asarray(slip, dtype=float) * PCT
     pct = pct[np.isfinite(pct)]
     low, high = np.percentile(pct, SLIP_PERCENTILES) if pct.size else (0.0, critical * PCT)
@@ -266,11 +292,32 @@ def run_figure(
 
     Fault periods (windows with any fault flag) are shaded in the panels along the path.
 
-    :model_curve: (slip [-], tractive force [N]) of the model's traction-slip curve, or None;
-    :fitted_curve: the same with the soil identified from the run (:mod:`model.identify`), or None;
-    :verdicts: mobility verdicts to show under the title, e.g. ``{"model": "at_risk"}``;
-    :limits: mobility limits, default the papers' (:func:`model.parameters.limits`);
-    :size_in: figure width and height [in].
+    Parameters
+    ----------
+    windows : daq.records.WindowBatch
+        The run's windows.
+    model_curve : tuple of (array_like, array_like), optional
+        (slip [-], tractive force [N]) of the model's traction-slip curve, or None.
+    fitted_curve : tuple of (array_like, array_like), optional
+        The same with the soil identified from the run (:mod:`model.identify`), or None.
+    limits : model.parameters.Limits, optional
+        Mobility limits, default the papers' (:func:`model.parameters.limits`).
+    title : str, optional
+        The figure's title.
+    size_in : tuple of (float, float), optional
+        Figure width and height [in].
+    verdicts : dict of str to str, optional
+        Mobility verdicts to show under the title, e.g. ``{"model": "at_risk"}``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (on an Agg canvas).
+
+    Raises
+    ------
+    model.errors.ParameterError
+        If ``windows`` is empty, or a curve is not two 1-D arrays of equal length.
     """
     if len(windows) == 0:
         raise ParameterError("plot_run: windows is empty (no window to plot)")
@@ -331,10 +378,38 @@ def plot_run(
     verdicts: dict[str, str] | None = None,
     force: bool = False,
 ) -> Path:
-    """Write the run's figure to ``out_png`` (``size_in * dpi`` pixels); returns its path.
+    """Write the run's figure to ``out_png`` (``size_in * dpi`` pixels).
 
     The file is written whole or not at all, and an existing one is replaced only with ``force``
     (:func:`daq.outputs.atomic`).
+
+    Parameters
+    ----------
+    windows : daq.records.WindowBatch
+        The run's windows.
+    out_png : str or os.PathLike
+        The PNG file.
+    model_curve : tuple of (array_like, array_like), optional
+        (slip [-], tractive force [N]) of the model's traction-slip curve, or None.
+    fitted_curve : tuple of (array_like, array_like), optional
+        The same with the soil identified from the run (:mod:`model.identify`), or None.
+    limits : model.parameters.Limits, optional
+        Mobility limits, default the papers' (:func:`model.parameters.limits`).
+    title : str, optional
+        The figure's title.
+    size_in : tuple of (float, float), optional
+        Figure width and height [in].
+    dpi : int, optional
+        Resolution [dots per inch].
+    verdicts : dict of str to str, optional
+        Mobility verdicts to show under the title, e.g. ``{"model": "at_risk"}``.
+    force : bool, optional
+        Replace an existing file.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG's path.
     """
     fig = run_figure(
         windows,

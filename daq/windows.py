@@ -134,6 +134,11 @@ class WindowAccumulator:
     ``add(message_name, columns)`` takes the decoded columns of one message (``t_ns`` plus the DBC
     signals in physical units, sorted by time); ``emit()`` returns the windows closed so far and
     ``finish()`` all the rest, each as a dict of equal-length arrays named :data:`MEASURED_FIELDS`.
+
+    Parameters
+    ----------
+    calibration : daq.calibration.Calibration
+        The logger's calibration (window period, gate, conversion constants).
     """
 
     def __init__(self, calibration: Calibration) -> None:
@@ -150,7 +155,15 @@ class WindowAccumulator:
         self.late = 0
 
     def add(self, message: str, columns: Columns) -> None:
-        """Queue decoded columns of ``message``; other messages are ignored."""
+        """Queue decoded columns of ``message``; other messages are ignored.
+
+        Parameters
+        ----------
+        message : str
+            The DBC message's name.
+        columns : dict of str to numpy.ndarray
+            ``t_ns`` [ns] plus the message's signals in physical units, sorted by time.
+        """
         pending = self._pending.get(message)
         t = np.asarray(columns["t_ns"], dtype=np.int64)
         if pending is None or t.size == 0:
@@ -188,13 +201,25 @@ class WindowAccumulator:
         return (mv_per_v - cal.zero_offset_mv_v) / cal.bridge_sensitivity_mv_v_per_nm
 
     def emit(self) -> Columns | None:
-        """Windows closed by the frames seen so far (``None`` if none)."""
+        """Windows closed by the frames seen so far.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray or None
+            Equal-length columns named :data:`MEASURED_FIELDS`, one row per window (``None`` if none).
+        """
         if self._latest_t is None or self._next_window is None:
             return None
         return self._close(self._latest_t // self.cal.period_ns)
 
     def finish(self) -> Columns | None:
-        """Every remaining window, the last one included."""
+        """Every remaining window, the last one included.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray or None
+            Equal-length columns named :data:`MEASURED_FIELDS`, one row per window (``None`` if none).
+        """
         if self._latest_t is None or self._next_window is None:
             return None
         return self._close(self._latest_t // self.cal.period_ns + 1)
