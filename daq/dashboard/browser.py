@@ -44,7 +44,13 @@ CHROMIUM_FLAGS = (
 
 
 def chromium_executable() -> str | None:
-    """Path of Chromium (``chromium``, ``chromium-browser`` or ``google-chrome``), None if absent."""
+    """Path of Chromium (``chromium``, ``chromium-browser`` or ``google-chrome``), None if absent.
+
+    Returns
+    -------
+    str or None
+        The executable's path.
+    """
     for name in ("chromium", "chromium-browser", "google-chrome"):
         found = shutil.which(name)
         if found:
@@ -166,6 +172,31 @@ def screenshot(
     The page has settled when pictures ``settle_s`` seconds apart are identical and, if given,
     ``is_ready(png_bytes) -> bool`` says so (e.g. "no longer the loading screen"). After
     ``timeout_s`` seconds the last picture is written anyway (the caller judges it).
+
+    Parameters
+    ----------
+    url : str
+        The page.
+    out_png : str or os.PathLike
+        The PNG file.
+    size : tuple of (int, int), optional
+        Width and height of the page [px].
+    timeout_s : float, optional
+        Longest wait for the page to settle [s].
+    settle_s : float, optional
+        Time between two pictures [s].
+    is_ready : callable, optional
+        Whether a picture (PNG bytes) shows the page ready.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG's path.
+
+    Raises
+    ------
+    DashboardError
+        Without Chromium, or when its DevTools cannot be reached.
     """
     executable = chromium_executable()
     if executable is None:

@@ -24,6 +24,13 @@ def add_rerun_arguments(parser: argparse.ArgumentParser, *, default: str = "off"
 
     The values are checked by :func:`dashboard_from_args` (a :class:`ParameterError` there ends as
     one line on stderr, exit status 2).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    default : str, optional
+        The ``--rerun`` mode without the option.
     """
     group = parser.add_argument_group("Rerun dashboard")
     group.add_argument(
@@ -49,9 +56,23 @@ def add_rerun_arguments(parser: argparse.ArgumentParser, *, default: str = "off"
 
 
 def split_rerun_words(values: list[str]) -> tuple[list[str], list[str]]:
-    """The words of ``--rerun`` that belong to it (MODE, and PATH after ``save``) and those after
-    them, which argparse hands to ``--rerun`` too when a positional follows it
-    (``lgp30 analyze --rerun save x.rrd FILE``)."""
+    """The words of ``--rerun`` that belong to it, and those after them.
+
+    The words after MODE (and PATH after ``save``) are those argparse hands to ``--rerun`` too when a
+    positional follows it (``lgp30 analyze --rerun save x.rrd FILE``).
+
+    Parameters
+    ----------
+    values : list of str
+        The words argparse gave ``--rerun``.
+
+    Returns
+    -------
+    own : list of str
+        MODE, and PATH after ``save``.
+    rest : list of str
+        The words after them.
+    """
     taken = 2 if values[:1] == ["save"] else 1
     return values[:taken], values[taken:]
 
@@ -59,7 +80,27 @@ def split_rerun_words(values: list[str]) -> tuple[list[str], list[str]]:
 def parse_rerun_option(
     values: list[str], default_save_path: str | os.PathLike[str] | None = None
 ) -> tuple[str, str | None]:
-    """``(mode, path)`` from the words of ``--rerun``; ``save`` without PATH uses ``default_save_path``."""
+    """``(mode, path)`` from the words of ``--rerun``; ``save`` without PATH uses ``default_save_path``.
+
+    Parameters
+    ----------
+    values : list of str
+        The words of ``--rerun``.
+    default_save_path : str or os.PathLike, optional
+        The .rrd file of ``save`` without PATH.
+
+    Returns
+    -------
+    mode : str
+        One of ``MODES``.
+    path : str or None
+        The .rrd file of ``save``, else None.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For an unknown mode, or a PATH missing from ``save`` or given to another mode.
+    """
     mode, *rest = values
     if mode not in MODES:
         raise ParameterError(f"--rerun: unknown mode {mode!r} (expected one of {', '.join(MODES)})")
@@ -85,6 +126,22 @@ def dashboard_from_args(
     """The :class:`Dashboard` the options of :func:`add_rerun_arguments` ask for.
 
     ``run --rerun save`` without a PATH writes ``default_save_path`` and says so on stderr.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (``rerun``, ``rerun_bind``, ``rerun_window``).
+    default_save_path : str or os.PathLike, optional
+        The .rrd file of ``save`` without PATH.
+    recording_name : str, optional
+        Name of the Rerun recording.
+    path_length_m : float, optional
+        Length of the test path [m], for the path progress.
+
+    Returns
+    -------
+    daq.dashboard.dashboard.Dashboard
+        The dashboard.
     """
     from daq.dashboard.dashboard import Dashboard  # rerun is imported only when a dashboard is built
 

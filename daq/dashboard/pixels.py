@@ -25,14 +25,43 @@ Box = tuple[float, float, float, float]
 
 
 def load_rgb(png: bytes | str | os.PathLike[str]) -> np.ndarray:
-    """The picture as an (height, width, 3) uint8 array."""
+    """The picture as an (height, width, 3) uint8 array.
+
+    Parameters
+    ----------
+    png : bytes or str or os.PathLike
+        The PNG's bytes, or its file.
+
+    Returns
+    -------
+    numpy.ndarray
+        The RGB pixels, shape (height, width, 3), dtype uint8.
+    """
     source = io.BytesIO(png) if isinstance(png, bytes) else png
     with Image.open(source) as image:
         return np.asarray(image.convert("RGB"))
 
 
 def coloured_fraction(rgb: np.ndarray, box: Box) -> float:
-    """Fraction of coloured pixels (chroma >= :data:`CHROMA_MIN`) in ``box`` of ``rgb``."""
+    """Fraction of coloured pixels (chroma >= :data:`CHROMA_MIN`) in ``box`` of ``rgb``.
+
+    Parameters
+    ----------
+    rgb : numpy.ndarray
+        RGB pixels, shape (height, width, 3).
+    box : tuple of (float, float, float, float)
+        The region as fractions of the width and height: (left, top, right, bottom).
+
+    Returns
+    -------
+    float
+        The fraction [-].
+
+    Raises
+    ------
+    ValueError
+        If the box holds no pixel.
+    """
     height, width = rgb.shape[:2]
     left, top, right, bottom = box
     region = rgb[round(top * height) : round(bottom * height), round(left * width) : round(right * width)]
@@ -43,5 +72,16 @@ def coloured_fraction(rgb: np.ndarray, box: Box) -> float:
 
 
 def shows_data(png: bytes) -> bool:
-    """Whether the picture below the viewer's top bar has data in it (not the loading screen)."""
+    """Whether the picture below the viewer's top bar has data in it (not the loading screen).
+
+    Parameters
+    ----------
+    png : bytes
+        The screenshot's PNG bytes.
+
+    Returns
+    -------
+    bool
+        True when at least :data:`DATA_FRACTION` of its pixels are coloured.
+    """
     return coloured_fraction(load_rgb(png), (0.0, TOP_BAR, 1.0, 1.0)) >= DATA_FRACTION

@@ -14,7 +14,20 @@ NO_VALUE = "—"
 
 
 def latest(values: np.ndarray, valid: np.ndarray | None = None) -> float | None:
-    """The last finite (and valid) value of ``values``, None if there is none."""
+    """The last finite (and valid) value of ``values``, None if there is none.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The values.
+    valid : numpy.ndarray, optional
+        Validity flags, one per value.
+
+    Returns
+    -------
+    float or None
+        The value.
+    """
     v = np.asarray(values, dtype=float)
     keep = np.isfinite(v)
     if valid is not None:
@@ -28,13 +41,37 @@ def _fmt(value: float | None, scale: float, spec: str, unit: str) -> str:
 
 
 def verdict_name(codes: np.ndarray) -> str:
-    """Name of the last verdict code of ``codes`` (``unknown`` for an out-of-range code)."""
+    """Name of the last verdict code of ``codes`` (``unknown`` for an out-of-range code).
+
+    Parameters
+    ----------
+    codes : numpy.ndarray
+        Verdict codes (into VERDICTS).
+
+    Returns
+    -------
+    str
+        The verdict's name.
+    """
     code = int(np.asarray(codes)[-1])
     return VERDICTS[code] if 0 <= code < len(VERDICTS) else "unknown"
 
 
 def readout_markdown(batch: WindowBatch, path_length_m: float | None) -> str:
-    """Distance and path progress, speed, slip, measured and model force, measured and model mobility."""
+    """Distance and path progress, speed, slip, measured and model force, measured and model mobility.
+
+    Parameters
+    ----------
+    batch : daq.records.WindowBatch
+        The batch of windows.
+    path_length_m : float or None
+        Length of the path [m]; None (or 0) shows no progress.
+
+    Returns
+    -------
+    str
+        The markdown document.
+    """
     distance = latest(batch.distance_m)
     progress = ""
     if distance is not None and path_length_m:

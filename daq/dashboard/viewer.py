@@ -35,7 +35,18 @@ class DashboardError(Lgp30Error):
 
 
 def rerun_executable() -> str:
-    """Path of the ``rerun`` executable bundled with rerun-sdk (package ``rerun_cli``), else on PATH."""
+    """Path of the ``rerun`` executable bundled with rerun-sdk (package ``rerun_cli``), else on PATH.
+
+    Returns
+    -------
+    str
+        The executable's path.
+
+    Raises
+    ------
+    DashboardError
+        If there is none.
+    """
     import rerun_cli
 
     name = "rerun.exe" if sys.platform.startswith("win") else "rerun"
@@ -49,14 +60,35 @@ def rerun_executable() -> str:
 
 
 def has_display() -> bool:
-    """Whether a native viewer window can open: always on macOS/Windows, else DISPLAY or Wayland."""
+    """Whether a native viewer window can open: always on macOS/Windows, else DISPLAY or Wayland.
+
+    Returns
+    -------
+    bool
+        True if a window can open.
+    """
     if sys.platform == "darwin" or sys.platform.startswith("win"):
         return True
     return any(os.environ.get(var) for var in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"))
 
 
 def spawn_viewer(recording: rr.RecordingStream, blueprint: rrb.Blueprint, *, port: int = 9876) -> None:
-    """Start a native viewer (or reuse one listening on ``port``) and stream ``recording`` to it."""
+    """Start a native viewer (or reuse one listening on ``port``) and stream ``recording`` to it.
+
+    Parameters
+    ----------
+    recording : rerun.RecordingStream
+        The recording to stream.
+    blueprint : rerun.blueprint.Blueprint
+        The viewer's default layout.
+    port : int, optional
+        The viewer's TCP port.
+
+    Raises
+    ------
+    DashboardError
+        Without a display to open the viewer on.
+    """
     if not has_display():
         raise DashboardError(
             "--rerun spawn: no display to open a viewer on (DISPLAY/WAYLAND_DISPLAY unset); "
@@ -88,9 +120,25 @@ def _free_port(address: str) -> int:
 class WebViewerServer:
     """A ``rerun --serve-web`` process: a gRPC proxy and a web viewer, both bound to ``bind``.
 
-    :bind: IP address to listen on; :grpc_port:, :web_port: TCP ports (0 = pick a free one);
-    :files: recordings (.rrd) the server loads and serves. ``grpc_url`` is where an SDK streams
-    to, ``web_url`` what a browser opens.
+    ``grpc_url`` is where an SDK streams to, ``web_url`` what a browser opens.
+
+    Parameters
+    ----------
+    bind : str, optional
+        IP address to listen on.
+    grpc_port : int, optional
+        TCP port of the gRPC proxy (0 = pick a free one).
+    web_port : int, optional
+        TCP port of the web viewer (0 = pick a free one).
+    files : tuple of str or os.PathLike, optional
+        Recordings (.rrd) the server loads and serves.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a ``bind`` that is not an IP address, or a port outside 0..65535.
+    DashboardError
+        If the server exits or does not listen within :data:`SERVER_START_TIMEOUT_S`.
     """
 
     def __init__(
