@@ -42,17 +42,31 @@ class Dashboard:
 
     Parameters
     ----------
-    mode : ``"spawn"`` (a native viewer), ``"save"`` (an .rrd file at ``path``, headless),
-        ``"serve"`` (a gRPC server + web viewer on ``bind``; the URL is printed on stderr and kept
-        in :attr:`url`) or ``"off"`` (nothing, zero cost).
-    path : the .rrd file of mode ``save``.
-    application_id, recording_name : Rerun's names of the application and of this recording.
-    bind : address the ``serve`` mode listens on [IP]; 127.0.0.1 keeps it local.
-    grpc_port, web_port : ports of ``serve`` (0 = a free one); ``grpc_port`` is the viewer port of
-        ``spawn``.
-    limits : mobility limits drawn as lines; default the papers' (:func:`model.parameters.limits`).
-    window_s : length of the plots' trailing time window [s].
-    path_length_m : length of the test path [m], for the progress read-out (None: not shown).
+    mode : {"spawn", "save", "serve", "off"}
+        ``"spawn"`` (a native viewer), ``"save"`` (an .rrd file at ``path``, headless), ``"serve"``
+        (a gRPC server + web viewer on ``bind``; the URL is printed on stderr and kept in :attr:`url`)
+        or ``"off"`` (nothing, zero cost).
+    path : str or os.PathLike, optional
+        The .rrd file of mode ``save``.
+    application_id, recording_name : str, optional
+        Rerun's names of the application and of this recording.
+    bind : str, optional
+        Address the ``serve`` mode listens on [IP]; 127.0.0.1 keeps it local.
+    grpc_port, web_port : int, optional
+        Ports of ``serve`` (0 = a free one); ``grpc_port`` is the viewer port of ``spawn``.
+    limits : model.parameters.Limits, optional
+        Mobility limits drawn as lines; default the papers' (:func:`model.parameters.limits`).
+    window_s : float, optional
+        Length of the plots' trailing time window [s].
+    path_length_m : float, optional
+        Length of the test path [m], for the progress read-out (None: not shown).
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a bad ``window_s`` or ``mode``, or mode ``save`` without ``path``.
+    DashboardError
+        If the .rrd file cannot be written or the viewer or server cannot be started.
     """
 
     def __init__(
@@ -140,11 +154,22 @@ class Dashboard:
         rec.log(f"{layout.PLANE}/ticks", ticks, static=True)
 
     def log_model_curve(self, slip: np.ndarray, force_n: np.ndarray, *, which: str = "surveyed") -> None:
-        """Draw a model traction-slip curve on the plane: ``slip`` [-], ``force_n`` [N], 1-D.
+        """Draw a model traction-slip curve on the plane.
 
-        :which: ``"surveyed"`` (the model on the site's surveyed terrain, red; it also sets the
-            plane's force scale) or ``"identified"`` (the model with parameters identified from the
-            run, purple).
+        Parameters
+        ----------
+        slip : numpy.ndarray
+            Slips [-], 1-D.
+        force_n : numpy.ndarray
+            Tractive force [N], same length.
+        which : {"surveyed", "identified"}, optional
+            ``"surveyed"`` (the model on the site's surveyed terrain, red; it also sets the plane's force
+            scale) or ``"identified"`` (the model with parameters identified from the run, purple).
+
+        Raises
+        ------
+        model.errors.ParameterError
+            For arrays not 1-D of equal length, or an unknown ``which``.
         """
         slip, force = np.asarray(slip, dtype=float), np.asarray(force_n, dtype=float)
         if slip.ndim != 1 or slip.shape != force.shape:
@@ -173,6 +198,11 @@ class Dashboard:
 
         Invalid rows (``*_valid`` False or a non-finite value) are gaps in their series; verdict,
         checks and fault flags are logged where they change, with an event per change.
+
+        Parameters
+        ----------
+        batch : daq.records.WindowBatch
+            The windows.
         """
         rec = self._rec
         if rec is None or len(batch) == 0:
@@ -282,8 +312,19 @@ class Dashboard:
     def log_signal(self, entity: str, t_ns: np.ndarray, values: np.ndarray) -> None:
         """Log a high-rate raw signal (e.g. 1 kHz hub torque) in one call, on ``sim_time`` only.
 
-        :entity: entity path, e.g. ``/signals/hub_torque``; :t_ns: times [ns];
-        :values: samples (SI units), same length; non-finite samples are gaps.
+        Parameters
+        ----------
+        entity : str
+            Entity path, e.g. ``/signals/hub_torque``.
+        t_ns : numpy.ndarray
+            Times [ns], 1-D.
+        values : numpy.ndarray
+            Samples (SI units), same length; non-finite samples are gaps.
+
+        Raises
+        ------
+        model.errors.ParameterError
+            For arrays not 1-D of equal length.
         """
         t = np.asarray(t_ns)
         v = np.asarray(values, dtype=float)
@@ -302,6 +343,15 @@ class Dashboard:
 
         The first call only sets the baseline of the rates. Rates: received, decoded, lost (rolling
         counter gaps), rejected, error frames, queue overflows.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time of the statistics [ns].
+        stats : bridge.frames.BusStatistics
+            The running totals.
+        bus_load : float, optional
+            Bus load [fraction].
         """
         if self._rec is None:
             return
@@ -329,7 +379,19 @@ class Dashboard:
     def log_event(self, t_ns: int, text: str, level: str = "INFO") -> None:
         """Log a text event (a fault, a stuck vehicle, an operator note) at ``t_ns`` [ns].
 
-        :level: one of :data:`LEVELS` (case-insensitive).
+        Parameters
+        ----------
+        t_ns : int
+            Time of the event [ns].
+        text : str
+            What happened.
+        level : str, optional
+            One of :data:`LEVELS` (case-insensitive).
+
+        Raises
+        ------
+        model.errors.ParameterError
+            For an unknown level.
         """
         upper = level.upper()
         if upper not in LEVELS:

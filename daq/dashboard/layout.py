@@ -64,9 +64,22 @@ AMBER: Rgb = (230, 159, 0)
 class Series:
     """One time series of the dashboard: the :class:`~daq.records.WindowBatch` column it shows.
 
-    :entity: entity path; :column: column of the batch; :valid: its validity column or None;
-    :label: legend name with unit; :color: RGB; :width: line width [ui points];
-    :scale: factor from the column's SI unit to the unit of ``label``.
+    Parameters
+    ----------
+    entity : str
+        Entity path.
+    column : str
+        Column of the batch.
+    valid : str or None
+        Its validity column, or None.
+    label : str
+        Legend name with unit.
+    color : tuple of (int, int, int)
+        RGB.
+    width : float, optional
+        Line width [ui points].
+    scale : float, optional
+        Factor from the column's SI unit to the unit of ``label``.
     """
 
     entity: str
@@ -131,7 +144,19 @@ BUS_RATES: dict[str, tuple[str, Rgb]] = {
 
 @dataclass(frozen=True)
 class LimitLine:
-    """A constant limit drawn as a series: entity path, value (in the series' unit), legend name, colour."""
+    """A constant limit drawn as a series: entity path, value (in the series' unit), legend name, colour.
+
+    Parameters
+    ----------
+    entity : str
+        Entity path.
+    value : float
+        The limit, in the series' unit.
+    label : str
+        Legend name.
+    color : tuple of (int, int, int)
+        RGB.
+    """
 
     entity: str
     value: float
@@ -140,7 +165,18 @@ class LimitLine:
 
 
 def limit_lines(limits: Limits) -> tuple[LimitLine, ...]:
-    """The limit lines: critical slip, the critical sinkages and the ground clearance [P2 Sect 3]."""
+    """The limit lines: critical slip, the critical sinkages and the ground clearance [P2 Sect 3].
+
+    Parameters
+    ----------
+    limits : model.parameters.Limits
+        The mobility limits.
+
+    Returns
+    -------
+    tuple of LimitLine
+        Critical slip [%], each critical sinkage [m], ground clearance [m].
+    """
     critical = limits.critical_slip * PCT
     lines = [LimitLine(f"{SLIP}/limit", critical, f"critical slip {critical:g} %", RED)]
     for z in limits.critical_sinkage_m:
@@ -166,6 +202,18 @@ def trailing_window(window_s: float) -> tuple[rr.TimeRange, rrb.VisibleTimeRange
     """The x range and the data range of a time plot: the last ``window_s`` seconds up to the cursor.
 
     Live, the viewer's cursor follows the newest data, so that sits at the right edge.
+
+    Parameters
+    ----------
+    window_s : float
+        Length of the window [s].
+
+    Returns
+    -------
+    view_range : rerun.TimeRange
+        The x range of the plot.
+    data_range : rerun.blueprint.VisibleTimeRange
+        The data shown, on the ``sim_time`` timeline.
     """
     start = rrb.TimeRangeBoundary.cursor_relative(seconds=-window_s)
     end = rrb.TimeRangeBoundary.cursor_relative()
@@ -178,6 +226,16 @@ def blueprint(window_s: float = DEFAULT_WINDOW_S) -> rrb.Blueprint:
     Live: verdict, check and fault lanes on top; the current values, the traction-slip plane and
     the measured vs model force in the middle; speed, slip, sinkage and pressure below. Legends are
     off (the view titles name the series and their colours), so nothing sits on the data.
+
+    Parameters
+    ----------
+    window_s : float, optional
+        Length of the time plots' trailing window [s].
+
+    Returns
+    -------
+    rerun.blueprint.Blueprint
+        The layout.
     """
     view_range, data_range = trailing_window(window_s)
     time_axis = rrb.TimeAxis(link="Independent", view_range=view_range)
