@@ -13,17 +13,60 @@ from numpy.typing import ArrayLike
 
 
 def compaction(sinkage_m: ArrayLike, width_m: ArrayLike, k_p, m_m, d_h_m, n_ruts: int = 2) -> np.ndarray:
-    """Eq 33: R_c = n_ruts B (k_p z0^2 / 2 + 4 m_m z0^3 / (3 D_h)) [N], the integral of Eq 32."""
+    """Compaction resistance, the integral of Eq 32 (P2 Eq 33).
+
+    R_c = n_ruts B (k_p z0^2 / 2 + 4 m_m z0^3 / (3 D_h)).
+
+    Parameters
+    ----------
+    sinkage_m : array_like
+        Sinkage z0 [m].
+    width_m : array_like
+        Contact width B [m].
+    k_p : array_like
+        Underlying peat stiffness k_p [N/m^3].
+    m_m : array_like
+        Surface mat stiffness m_m [N/m^3].
+    d_h_m : array_like
+        Hydraulic diameter D_h [m].
+    n_ruts : int, default 2
+        Number of ruts, P2's printed factor 2 in "2B".
+
+    Returns
+    -------
+    numpy.ndarray
+        Compaction resistance R_c [N].
+    """
     z0 = np.asarray(sinkage_m, dtype=float)
     per_rut = np.asarray(k_p) * z0**2 / 2.0 + 4.0 / (3.0 * np.asarray(d_h_m)) * np.asarray(m_m) * z0**3
     return n_ruts * np.asarray(width_m) * per_rut
 
 
 def bulldozing(sinkage_m: ArrayLike, width_m: ArrayLike, gamma, cohesion_pa, phi_rad, n_ruts: int = 2):
-    """Eq 34: R_b = n_ruts B [gamma z0^2 tan^2(45 deg + phi/2) + c z0 tan(45 deg + phi/2)] [N].
+    """Bulldozing resistance (P2 Eq 34).
 
-    SI throughout (P2 writes "z0 in cm", which would give 912 "kN" for 0.39 kN, A25); gamma is
-    Table 1's bulk density as a unit weight.
+    R_b = n_ruts B [gamma z0^2 tan^2(45 deg + phi/2) + c z0 tan(45 deg + phi/2)]. SI throughout (P2
+    writes "z0 in cm", which would give 912 "kN" for 0.39 kN, A25).
+
+    Parameters
+    ----------
+    sinkage_m : array_like
+        Sinkage z0 [m].
+    width_m : array_like
+        Contact width B [m].
+    gamma : array_like
+        Bulk unit weight gamma [N/m^3], Table 1's bulk density as a unit weight.
+    cohesion_pa : array_like
+        Cohesion c [Pa].
+    phi_rad : array_like
+        Friction angle phi [rad].
+    n_ruts : int, default 2
+        Number of ruts, P2's printed factor 2 in "2B".
+
+    Returns
+    -------
+    numpy.ndarray
+        Bulldozing resistance R_b [N].
     """
     z0 = np.asarray(sinkage_m, dtype=float)
     t = np.tan(np.pi / 4.0 + np.asarray(phi_rad) / 2.0)
@@ -33,13 +76,45 @@ def bulldozing(sinkage_m: ArrayLike, width_m: ArrayLike, gamma, cohesion_pa, phi
 
 
 def contact_angle_deg(deflection_m: ArrayLike, diameter_m: ArrayLike) -> np.ndarray:
-    """Eq 35: alpha = acos((D - 2 delta) / D) [degrees]."""
+    """Contact angle of the deflected tyre (P2 Eq 35).
+
+    alpha = acos((D - 2 delta) / D).
+
+    Parameters
+    ----------
+    deflection_m : array_like
+        Tyre deflection delta [m].
+    diameter_m : array_like
+        Tyre diameter D [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        Contact angle alpha [degrees].
+    """
     d = np.asarray(diameter_m, dtype=float)
     return np.degrees(np.arccos((d - 2.0 * np.asarray(deflection_m)) / d))
 
 
 def carcass_strain(deflection_m: ArrayLike, section_height_m: ArrayLike, k_e: float) -> np.ndarray:
-    """Eq 35: epsilon = 1 - exp(-k_e delta / h); k_e = 7 radial, 15 bias ply (Wong 2001)."""
+    """Carcass strain of the tyre (P2 Eq 35).
+
+    epsilon = 1 - exp(-k_e delta / h).
+
+    Parameters
+    ----------
+    deflection_m : array_like
+        Tyre deflection delta [m].
+    section_height_m : array_like
+        Tyre section height h [m].
+    k_e : float
+        Carcass constant k_e: 7 radial, 15 bias ply (Wong 2001).
+
+    Returns
+    -------
+    numpy.ndarray
+        Strain epsilon (dimensionless).
+    """
     return -np.expm1(-k_e * np.asarray(deflection_m, dtype=float) / np.asarray(section_height_m))
 
 
@@ -53,10 +128,34 @@ def tyre_deformation(
     coefficient: float = 3.58,
     alpha_factor: float = 0.035,
 ) -> np.ndarray:
-    """Eq 35: R_h = coefficient B D^2 p_g eps (alpha_factor alpha - sin 2 alpha) / (alpha (D - 2 delta)) [N].
+    """Motion resistance from the deformation of one tyre (P2 Eq 35).
 
-    One tyre; alpha in degrees (so alpha_factor alpha ~ 2 alpha in radians). P2 prints 3.58 and
-    0.035; Bekker-Semonin/Wong have 3.581 and 0.0349 ~ pi/90 (A26).
+    R_h = coefficient B D^2 p_g eps (alpha_factor alpha - sin 2 alpha) / (alpha (D - 2 delta)), alpha in
+    degrees (so alpha_factor alpha ~ 2 alpha in radians).
+
+    Parameters
+    ----------
+    pressure_pa : array_like
+        Ground pressure p_g [Pa].
+    width_m : array_like
+        Contact width B [m].
+    diameter_m : array_like
+        Tyre diameter D [m].
+    deflection_m : array_like
+        Tyre deflection delta [m].
+    section_height_m : array_like
+        Tyre section height h [m].
+    k_e : float
+        Carcass constant k_e of `carcass_strain`.
+    coefficient : float, default 3.58
+        Leading coefficient as P2 prints it; Bekker-Semonin/Wong have 3.581 (A26).
+    alpha_factor : float, default 0.035
+        Factor of alpha as P2 prints it; Bekker-Semonin/Wong have 0.0349 ~ pi/90 (A26).
+
+    Returns
+    -------
+    numpy.ndarray
+        Tyre deformation resistance R_h [N].
     """
     d = np.asarray(diameter_m, dtype=float)
     delta = np.asarray(deflection_m, dtype=float)
