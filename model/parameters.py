@@ -20,7 +20,18 @@ TERRAIN_CONDITIONS = ("undrained", "drained")
 
 
 def json_value(value: np.ndarray | float) -> float | list[float]:
-    """A scalar or an array as a JSON value: a float, or a (nested) list of floats."""
+    """A scalar or an array as a JSON value.
+
+    Parameters
+    ----------
+    value : numpy.ndarray or float
+        The value to convert.
+
+    Returns
+    -------
+    float or list
+        A float, or a (nested) list of floats.
+    """
     arr = np.asarray(value, dtype=float)
     return float(arr) if arr.ndim == 0 else arr.tolist()
 
@@ -29,9 +40,20 @@ def json_value(value: np.ndarray | float) -> float | list[float]:
 class TerrainProperties:
     """Peat properties at one or more points (scalars or equal-shape arrays), SI units.
 
-    :k_p: underlying peat stiffness [N/m^3]; :m_m: surface mat stiffness [N/m^3];
-    :c: cohesion [Pa]; :phi: internal friction angle [rad]; :K_w: shear deformation modulus [m];
-    :gamma: bulk unit weight [N/m^3].
+    Parameters
+    ----------
+    k_p : numpy.ndarray or float
+        Underlying peat stiffness k_p [N/m^3].
+    m_m : numpy.ndarray or float
+        Surface mat stiffness m_m [N/m^3].
+    c : numpy.ndarray or float
+        Cohesion c [Pa].
+    phi : numpy.ndarray or float
+        Internal friction angle phi [rad].
+    K_w : numpy.ndarray or float
+        Shear deformation modulus K_w [m].
+    gamma : numpy.ndarray or float
+        Bulk unit weight gamma [N/m^3].
     """
 
     k_p: np.ndarray | float
@@ -42,7 +64,14 @@ class TerrainProperties:
     gamma: np.ndarray | float
 
     def as_dict(self) -> dict[str, float | list[float]]:
-        """The properties with unit-suffixed names (for JSON output)."""
+        """The properties with unit-suffixed names (for JSON output).
+
+        Returns
+        -------
+        dict
+            ``k_p_n_m3``, ``m_m_n_m3``, ``c_pa``, ``phi_rad``, ``K_w_m`` and ``gamma_n_m3``, each a float
+            or a list of floats.
+        """
 
         return {
             "k_p_n_m3": json_value(self.k_p),
@@ -56,7 +85,19 @@ class TerrainProperties:
 
 @dataclass(frozen=True)
 class TerrainStatistics:
-    """Table 1 for one terrain condition: means and standard deviations in SI units."""
+    """Table 1 for one terrain condition: means and standard deviations in SI units.
+
+    Parameters
+    ----------
+    condition : str
+        Terrain condition, 'undrained' or 'drained'.
+    moisture : float
+        Moisture content (fraction).
+    mean : TerrainProperties
+        Means of the properties.
+    sd : TerrainProperties
+        Standard deviations of the properties.
+    """
 
     condition: str
     moisture: float
@@ -66,7 +107,31 @@ class TerrainStatistics:
 
 @dataclass(frozen=True)
 class Vehicle:
-    """Table 2: the Seladang LGP-30 (SI units)."""
+    """Table 2: the Seladang LGP-30 (SI units).
+
+    Parameters
+    ----------
+    mass_kg : float
+        Vehicle mass [kg].
+    payload_kg : float
+        Payload [kg].
+    ground_clearance_m : float
+        Ground clearance [m].
+    wheel_base_m : float
+        Wheel base [m].
+    wheel_diameter_m : float
+        Wheel diameter D [m].
+    max_net_torque_nm : float
+        Maximum net engine torque [N m].
+    engine_power_w : float
+        Engine power [W].
+    engine_rpm : float
+        Engine speed [rpm].
+    main_drive_ratio : float
+        Main drive ratio [-].
+    loads_n : tuple of float
+        Vehicle loads the papers use [N].
+    """
 
     mass_kg: float
     payload_kg: float
@@ -82,7 +147,21 @@ class Vehicle:
 
 @dataclass(frozen=True)
 class Tyre:
-    """The 16.9-24 8PR bias-ply tyre: width B, diameter D, section height h [m], k_e of Eq 35."""
+    """The 16.9-24 8PR bias-ply tyre.
+
+    Parameters
+    ----------
+    designation : str
+        Tyre designation, e.g. "16.9-24 8PR".
+    width_m : float
+        Section width B [m].
+    diameter_m : float
+        Diameter D [m].
+    section_height_m : float
+        Section height h [m].
+    k_e : float
+        Carcass constant k_e of Eq 35 [-].
+    """
 
     designation: str
     width_m: float
@@ -93,7 +172,19 @@ class Tyre:
 
 @dataclass(frozen=True)
 class Limits:
-    """Mobility limits of the papers: critical sinkages [m], pressure [Pa], clearance [m], slip."""
+    """Mobility limits of the papers.
+
+    Parameters
+    ----------
+    critical_sinkage_m : tuple of float
+        Critical sinkages [m].
+    critical_pressure_pa : float
+        Critical ground pressure [Pa].
+    ground_clearance_m : float
+        Ground clearance [m].
+    critical_slip : float
+        Critical slip (fraction).
+    """
 
     critical_sinkage_m: tuple[float, ...]
     critical_pressure_pa: float
@@ -103,7 +194,17 @@ class Limits:
 
 @dataclass(frozen=True)
 class PathSpec:
-    """The test path: its length [m] and the number of survey stations along it."""
+    """The test path: its length and the number of survey stations along it.
+
+    Parameters
+    ----------
+    length_m : float
+        Path length [m].
+    stations : int
+        Number of survey stations.
+    mat_thickness_m : float
+        Thickness of the surface mat [m].
+    """
 
     length_m: float
     stations: int
@@ -130,7 +231,23 @@ def _terrain_props(table: dict, key: str) -> TerrainProperties:
 
 
 def terrain_statistics(condition: str) -> TerrainStatistics:
-    """Table 1 for ``condition`` ('undrained' or 'drained')."""
+    """Table 1 for one terrain condition.
+
+    Parameters
+    ----------
+    condition : {'undrained', 'drained'}
+        Terrain condition.
+
+    Returns
+    -------
+    TerrainStatistics
+        Moisture, means and standard deviations in SI units.
+
+    Raises
+    ------
+    ParameterError
+        If ``condition`` is not one of the above.
+    """
     if condition not in TERRAIN_CONDITIONS:
         raise ParameterError(
             f"terrain: unknown condition {condition!r} (expected one of {', '.join(TERRAIN_CONDITIONS)})"
@@ -145,7 +262,13 @@ def terrain_statistics(condition: str) -> TerrainStatistics:
 
 
 def vehicle() -> Vehicle:
-    """Table 2 of the papers."""
+    """Table 2 of the papers.
+
+    Returns
+    -------
+    Vehicle
+        The LGP-30 in SI units.
+    """
     v = _raw()["vehicle"]
     return Vehicle(
         mass_kg=v["mass_kg"],
@@ -162,7 +285,13 @@ def vehicle() -> Vehicle:
 
 
 def tyre() -> Tyre:
-    """The 16.9-24 tyre."""
+    """The 16.9-24 tyre.
+
+    Returns
+    -------
+    Tyre
+        Its dimensions [m] and k_e.
+    """
     t = _raw()["tyre"]
     return Tyre(
         designation=t["designation"],
@@ -174,7 +303,13 @@ def tyre() -> Tyre:
 
 
 def limits() -> Limits:
-    """The papers' mobility limits."""
+    """The papers' mobility limits.
+
+    Returns
+    -------
+    Limits
+        Critical sinkages, pressure, ground clearance and slip in SI units.
+    """
     lim = _raw()["limits"]
     return Limits(
         critical_sinkage_m=tuple(lim["critical_sinkage_m"]),
@@ -185,6 +320,12 @@ def limits() -> Limits:
 
 
 def path() -> PathSpec:
-    """The 200 m test path with its 15 survey stations."""
+    """The 200 m test path with its 15 survey stations.
+
+    Returns
+    -------
+    PathSpec
+        Length, stations and mat thickness.
+    """
     p = _raw()["path"]
     return PathSpec(length_m=p["length_m"], stations=int(p["stations"]), mat_thickness_m=p["mat_thickness_m"])

@@ -30,34 +30,55 @@ OPTIONS: dict[str, tuple[str, ...]] = {
 class Reading:
     """One reading of P2's model; every field is an option with a documented default.
 
-    :dh_mode: Eq 1's D_h. ``"paper"`` BH/(B+H) as printed (the model under test, A1);
+    Parameters
+    ----------
+    dh_mode : {'paper', 'wong'}, default 'paper'
+        Eq 1's D_h. ``"paper"`` BH/(B+H) as printed (the model under test, A1);
         ``"wong"`` 2BH/(B+H), the hydraulic diameter 4A/perimeter of Wong et al. (1982).
-    :exit_mode: Eq 13's exit angle. ``"geometric"`` asin(H/D), as Eq 21 substitutes it and as the
+    exit_mode : {'geometric', 'printed'}, default 'geometric'
+        Eq 13's exit angle. ``"geometric"`` asin(H/D), as Eq 21 substitutes it and as the
         geometry of the flat gives it (A11); ``"printed"`` asin(H/(2D)).
-    :x_mode: which x of Eqs 15-17 sets L_t = H/2 + x and phi_1 in Eq 31 (A23). ``"half"`` Eq 16
+    x_mode : {'half', 'full', 'entry'}, default 'half'
+        Which x of Eqs 15-17 sets L_t = H/2 + x and phi_1 in Eq 31 (A23). ``"half"`` Eq 16
         (z = z0/2, the branch of Eq 20, which the paper uses); ``"full"`` Eq 17 (z = z0, x = H/2);
         ``"entry"`` Eq 15 at z = 0 (the entry point at the surface).
-    :kinematic: the kinematic slip reported. ``"eq20"`` (z = z0/2, the only one that depends on
+    kinematic : {'eq20', 'eq21'}, default 'eq20'
+        The kinematic slip reported. ``"eq20"`` (z = z0/2, the only one that depends on
         sinkage, Sect 3.1); ``"eq21"`` (z = z0).
-    :sinkage: ``"eq2"`` z0 from Eq 2 with P_vc = W_s/(BH) (A3, A19: the paper's sinkage equation);
+    sinkage : {'eq2', 'eq28'}, default 'eq2'
+        ``"eq2"`` z0 from Eq 2 with P_vc = W_s/(BH) (A3, A19: the paper's sinkage equation);
         ``"eq28"`` z0 from the vertical equilibrium W_s = B H p_g(z0) + W_BC(z0) (beyond the paper).
-    :w_bc: Eq 22's load on the arc BC. ``"corrected"`` Eq 27 with the sign and exponent fixed,
+    w_bc : {'corrected', 'corrected_mm', 'exact', 'printed'}, default 'corrected'
+        Eq 22's load on the arc BC. ``"corrected"`` Eq 27 with the sign and exponent fixed,
         k_p only as Eq 26 keeps it (A17, A18); ``"corrected_mm"`` Eq 25 closed form with the m_m
         term (B restored, A16); ``"exact"`` Eq 22 over the exact Eq 15 arc (no term dropped);
         ``"printed"`` Eq 27 as printed (negative for every physical input, kept to show it).
-    :shear: ``"wong_peaked"`` Eq 29's tau = tau_max (j/K) exp(1 - j/K) as printed (A20);
+    shear : {'wong_peaked', 'janosi'}, default 'wong_peaked'
+        ``"wong_peaked"`` Eq 29's tau = tau_max (j/K) exp(1 - j/K) as printed (A20);
         ``"janosi"`` Janosi-Hanamoto tau = tau_max (1 - exp(-j/K)) (beyond the paper).
-    :traction: ``"eq31"`` as printed, divided by sin(phi_1) (A21); ``"eq29"`` the shear integral
+    traction : {'eq31', 'eq29'}, default 'eq31'
+        ``"eq31"`` as printed, divided by sin(phi_1) (A21); ``"eq29"`` the shear integral
         of one patch without 1/sin(phi_1) (a horizontal force).
-    :sigma_load: Eq 31's sigma = W/A_t. ``"patch"`` the load of that patch (A22; A_t is one
+    sigma_load : {'patch', 'vehicle'}, default 'patch'
+        Eq 31's sigma = W/A_t. ``"patch"`` the load of that patch (A22; A_t is one
         patch's area); ``"vehicle"`` the whole vehicle weight, as the text literally says.
-    :rh_constants: Eq 35's constants. ``"printed"`` 3.58 and 0.035 (A26); ``"wong"`` 3.581, 0.0349.
-    :n_share: number of equal contact patches sharing the load (A6): 4 tyres, CG at mid wheel base
+    rh_constants : {'printed', 'wong'}, default 'printed'
+        Eq 35's constants. ``"printed"`` 3.58 and 0.035 (A26); ``"wong"`` 3.581, 0.0349.
+    n_share : int, default 4
+        Number of equal contact patches sharing the load (A6): 4 tyres, CG at mid wheel base
         (P1: "C.G was placed at the mid point of the wheel base"); every patch is driven, so the
         vehicle's tractive force is n_share times a patch's.
-    :n_ruts: ruts counted in Eqs 32-34 (the printed "2B"): the rear wheels run in the front ruts.
-    :critical_sinkage_m: z at which Eq 1 gives the terrain's normal ground pressure (A4, A5:
+    n_ruts : int, default 2
+        Ruts counted in Eqs 32-34 (the printed "2B"): the rear wheels run in the front ruts.
+    critical_sinkage_m : float, default 0.10
+        z [m] at which Eq 1 gives the terrain's normal ground pressure (A4, A5:
         100 mm in the assumptions, 0.12 m in Sect 3.1; 0.10 m by default).
+
+    Raises
+    ------
+    ParameterError
+        If an option has an unknown value, n_share or n_ruts is not an integer >= 1, or
+        critical_sinkage_m is not > 0.
     """
 
     dh_mode: str = "paper"
@@ -89,7 +110,13 @@ class Reading:
             raise ParameterError(f"critical_sinkage_m: must be > 0 m, got {self.critical_sinkage_m!r}")
 
     def as_dict(self) -> dict[str, str | int | float]:
-        """The options by name (for JSON output)."""
+        """The options by name (for JSON output).
+
+        Returns
+        -------
+        dict
+            Each field's name and value.
+        """
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 

@@ -31,8 +31,19 @@ MAX_INFLATION_REDUCTION = 0.5
 
 @dataclass(frozen=True)
 class TyreLaw:
-    """Constants of the deflection law: nominal inflation p_i0 and carcass pressure p_c [Pa],
-    bulge coefficient k_b [-], rolling-radius divisor [-]."""
+    """Constants of the deflection law (``model/data/tyre_model.toml``), SI units.
+
+    Parameters
+    ----------
+    nominal_inflation_pa : float
+        Nominal inflation pressure p_i0 [Pa].
+    carcass_pressure_pa : float
+        Carcass pressure p_c [Pa].
+    bulge_coefficient : float
+        Bulge coefficient k_b [-].
+    rolling_radius_divisor : float
+        Rolling-radius divisor [-]: r = D/2 - delta / divisor.
+    """
 
     nominal_inflation_pa: float
     carcass_pressure_pa: float
@@ -42,7 +53,19 @@ class TyreLaw:
 
 @dataclass(frozen=True)
 class TyreContact:
-    """Contact geometry of one loaded tyre [m] (scalars, or arrays of the broadcast input shape)."""
+    """Contact geometry of one loaded tyre (scalars, or arrays of the broadcast input shape).
+
+    Parameters
+    ----------
+    deflection_m : numpy.ndarray or float
+        Tyre deflection delta [m].
+    width_m : numpy.ndarray or float
+        Contact width b [m].
+    contact_length_m : numpy.ndarray or float
+        Contact length H [m].
+    rolling_radius_m : numpy.ndarray or float
+        Rolling radius r [m].
+    """
 
     deflection_m: np.ndarray | float
     width_m: np.ndarray | float
@@ -52,7 +75,13 @@ class TyreContact:
 
 @cache
 def tyre_law() -> TyreLaw:
-    """The constants of ``model/data/tyre_model.toml`` in SI units."""
+    """The constants of ``model/data/tyre_model.toml`` in SI units.
+
+    Returns
+    -------
+    TyreLaw
+        The deflection-law constants (read once, cached).
+    """
     raw = read_packaged_toml("model", "data/tyre_model.toml")["tyre_model"]
     return TyreLaw(
         nominal_inflation_pa=raw["nominal_inflation_kpa"] * 1e3,
@@ -67,13 +96,40 @@ def _out(value: np.ndarray) -> np.ndarray | float:
 
 
 def contact_length(deflection_m: np.ndarray | float, diameter_m: float) -> np.ndarray | float:
-    """P2 Eq 11 (:func:`model.kinematics.contact_length`), a float for a scalar deflection [m]."""
+    """Contact length of the flat, P2 Eq 11 (:func:`model.kinematics.contact_length`).
+
+    Parameters
+    ----------
+    deflection_m : numpy.ndarray or float
+        Tyre deflection delta [m].
+    diameter_m : float
+        Tyre diameter D [m].
+
+    Returns
+    -------
+    numpy.ndarray or float
+        Contact length H [m], a float for a scalar deflection.
+    """
     return _out(kinematics.contact_length(deflection_m, diameter_m))
 
 
 def tyre_pressure(inflation_reduction: np.ndarray | float, law: TyreLaw | None = None) -> np.ndarray | float:
-    """Inflation plus carcass pressure p_i0 (1 - reduction) + p_c [Pa] (Bekker's p_i + p_c): the
-    pressure the tyre exerts on a hard surface."""
+    """Pressure the tyre exerts on a hard surface, inflation plus carcass pressure (Bekker's p_i + p_c).
+
+    p = p_i0 (1 - reduction) + p_c.
+
+    Parameters
+    ----------
+    inflation_reduction : numpy.ndarray or float
+        Fractional reduction of the inflation pressure from nominal [-].
+    law : TyreLaw, optional
+        Deflection-law constants; default ``tyre_law()``.
+
+    Returns
+    -------
+    numpy.ndarray or float
+        Pressure p_i + p_c [Pa], a float for a scalar reduction.
+    """
     law = tyre_law() if law is None else law
     reduction = np.asarray(inflation_reduction, dtype=float)
     return _out(law.nominal_inflation_pa * (1.0 - reduction) + law.carcass_pressure_pa)
