@@ -27,7 +27,13 @@ VERDICTS = ("mobile", "at_risk", "immobile")
 
 @cache
 def model_constants() -> dict:
-    """``model/data/model.toml``: the model's constants that are not in the papers' tables."""
+    """``model/data/model.toml``: the model's constants that are not in the papers' tables.
+
+    Returns
+    -------
+    dict
+        The parsed TOML (read once, cached).
+    """
     return read_packaged_toml("model", "data/model.toml")
 
 
@@ -35,10 +41,28 @@ def model_constants() -> dict:
 class Contact:
     """One loaded contact patch of the 16.9-24 tyre, SI units.
 
-    :B: contact width [m]; :D: tyre diameter [m]; :delta: deflection [m]; :H: contact length
-    (Eq 11) [m]; :D_h: hydraulic diameter (Eq 1, ``Reading.dh_mode``) [m]; :n_patches: patches
-    sharing the vehicle load; :load_n: vehicle load W [N]; :load_per_patch_n: W_s = W / n_patches
-    [N]; :section_height_m: h of Eq 35 [m]; :k_e: Eq 35's construction factor.
+    Parameters
+    ----------
+    B : float
+        Contact width B [m].
+    D : float
+        Tyre diameter D [m].
+    delta : float
+        Tyre deflection delta [m].
+    H : float
+        Contact length H (Eq 11) [m].
+    D_h : float
+        Hydraulic diameter D_h (Eq 1, ``Reading.dh_mode``) [m].
+    n_patches : int
+        Patches sharing the vehicle load.
+    load_n : float
+        Vehicle load W [N].
+    load_per_patch_n : float
+        Patch load W_s = W / n_patches [N].
+    section_height_m : float
+        Section height h of Eq 35 [m].
+    k_e : float
+        Eq 35's construction factor k_e [-].
     """
 
     B: float
@@ -58,7 +82,14 @@ class Contact:
         return self.load_per_patch_n / (self.B * self.H)
 
     def as_dict(self) -> dict[str, float | int]:
-        """The geometry with unit-suffixed names (for JSON output)."""
+        """The geometry with unit-suffixed names (for JSON output).
+
+        Returns
+        -------
+        dict
+            The fields keyed ``B_m``, ``D_m``, ``delta_m``, ``H_m``, ``D_h_m``, ``n_patches``, ``load_n``,
+            ``load_per_patch_n``, ``section_height_m`` and ``k_e``.
+        """
         return {
             "B_m": self.B,
             "D_m": self.D,
@@ -78,8 +109,26 @@ def contact_geometry(
 ) -> Contact:
     """Contact patch of one tyre deflected by ``deflection_m`` under ``load_n`` / ``reading.n_share``.
 
-    ``width_m`` defaults to the tyre's nominal section width (0.429 m, A7). Raises ParameterError
-    for load <= 0, deflection outside (0, D/2) or width <= 0.
+    Parameters
+    ----------
+    load_n : float
+        Vehicle load W [N], > 0.
+    deflection_m : float
+        Tyre deflection delta [m], in (0, D/2).
+    width_m : float, optional
+        Contact width B [m], > 0; default the tyre's nominal section width (0.429 m, A7).
+    reading : Reading, default PRIMARY
+        Reading of the papers' model (``dh_mode``, ``n_share``).
+
+    Returns
+    -------
+    Contact
+        The patch's geometry, H from Eq 11 and D_h from Eq 1.
+
+    Raises
+    ------
+    ParameterError
+        For load <= 0, deflection outside (0, D/2) or width <= 0.
     """
     t = tyre()
     width = t.width_m if width_m is None else float(width_m)
@@ -109,11 +158,32 @@ def contact_geometry(
 class Prediction:
     """The model at each (slip, terrain point), arrays of one broadcast shape, SI units.
 
-    :contact_pressure_pa: P_vc = W_s/(BH); :terrain_pressure_pa: Eq 1 at the critical sinkage;
-    :sinkage_m: z0 (Eq 2 or Eq 28); :kinematic_slip: Eq 20 (or 21); :tractive_force_n: vehicle total,
-    the sum over the loaded patches (Eq 31 or 29); :compaction_n: Eq 33; :bulldozing_n: Eq 34;
-    :tyre_deformation_n: Eq 35 summed over the tyres; :total_resistance_n: their sum; :w_bc_n: load on
-    one arc BC (Eqs 22-27); :entry_angle_rad: phi_1 (Eq 12) of Eq 31; :traction_length_m: L_t.
+    Parameters
+    ----------
+    contact_pressure_pa : numpy.ndarray
+        Contact pressure P_vc = W_s/(BH) [Pa].
+    terrain_pressure_pa : numpy.ndarray
+        Eq 1 at the critical sinkage [Pa].
+    sinkage_m : numpy.ndarray
+        Sinkage z0 (Eq 2 or Eq 28) [m].
+    kinematic_slip : numpy.ndarray
+        Kinematic slip of Eq 20 (or 21) (fraction).
+    tractive_force_n : numpy.ndarray
+        Vehicle total, the sum over the loaded patches (Eq 31 or 29) [N].
+    compaction_n : numpy.ndarray
+        Compaction resistance, Eq 33 [N].
+    bulldozing_n : numpy.ndarray
+        Bulldozing resistance, Eq 34 [N].
+    tyre_deformation_n : numpy.ndarray
+        Tyre deformation resistance, Eq 35 summed over the tyres [N].
+    total_resistance_n : numpy.ndarray
+        Sum of the three resistances [N].
+    w_bc_n : numpy.ndarray
+        Load on one arc BC (Eqs 22-27) [N].
+    entry_angle_rad : numpy.ndarray
+        Entry angle phi_1 (Eq 12) of Eq 31 [rad].
+    traction_length_m : numpy.ndarray
+        Traction length L_t [m].
     """
 
     contact_pressure_pa: np.ndarray
@@ -131,7 +201,23 @@ class Prediction:
 
 
 def check_slip(slip: ArrayLike) -> np.ndarray:
-    """``slip`` as a float array; ParameterError naming the first value outside (0, 1] (NaN passes)."""
+    """Slip as a float array, refused outside (0, 1] (NaN passes).
+
+    Parameters
+    ----------
+    slip : array_like
+        Slip i (fraction).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``slip`` as floats.
+
+    Raises
+    ------
+    ParameterError
+        Naming the first value outside (0, 1].
+    """
     s = np.asarray(slip, dtype=float)
     bad = (s <= 0.0) | (s > 1.0)
     if bad.any():
@@ -161,9 +247,28 @@ def _traction_x(reading: Reading, sinkage_m, contact: Contact) -> np.ndarray:
 def predict(
     slip: ArrayLike, terrain: TerrainProperties, contact: Contact, reading: Reading = PRIMARY
 ) -> Prediction:
-    """The papers' model at ``slip`` on ``terrain`` for one ``contact`` patch geometry.
+    """The papers' model at ``slip`` on ``terrain`` for one ``contact`` patch geometry (P2 Eqs 1-35).
 
-    ``slip`` in (0, 1] (NaN gives NaN), broadcast against the terrain's arrays.
+    Parameters
+    ----------
+    slip : array_like
+        Slip i in (0, 1] (fraction; NaN gives NaN), broadcast against the terrain's arrays.
+    terrain : TerrainProperties
+        Peat properties at one or more points.
+    contact : Contact
+        Geometry of one contact patch.
+    reading : Reading, default PRIMARY
+        Reading of the papers' model.
+
+    Returns
+    -------
+    Prediction
+        Every quantity of the model, arrays of the broadcast shape.
+
+    Raises
+    ------
+    ParameterError
+        For a slip outside (0, 1] or an impossible terrain property.
     """
     s = check_slip(slip)
     _check_terrain(terrain)
@@ -230,7 +335,24 @@ def predict(
 def traction_curve(
     slip: ArrayLike, terrain: TerrainProperties, contact: Contact, reading: Reading = PRIMARY
 ) -> np.ndarray:
-    """Vehicle tractive force F(i) [N] (``predict(...).tractive_force_n``)."""
+    """Vehicle tractive force F(i) (``predict(...).tractive_force_n``).
+
+    Parameters
+    ----------
+    slip : array_like
+        Slip i in (0, 1] (fraction).
+    terrain : TerrainProperties
+        Peat properties at one or more points.
+    contact : Contact
+        Geometry of one contact patch.
+    reading : Reading, default PRIMARY
+        Reading of the papers' model.
+
+    Returns
+    -------
+    numpy.ndarray
+        Tractive force F [N].
+    """
     return predict(slip, terrain, contact, reading).tractive_force_n
 
 
@@ -243,6 +365,21 @@ class Mobility:
     sinkage (``Reading.critical_sinkage_m``), the contact pressure exceeds the critical pressure
     (17 kPa) or the slip exceeds the critical slip (40 %); else ``"mobile"``. NaN inputs fail
     their check.
+
+    Parameters
+    ----------
+    sinkage_ok : numpy.ndarray
+        Sinkage below the critical sinkage.
+    clearance_ok : numpy.ndarray
+        Sinkage below the ground clearance.
+    pressure_ok : numpy.ndarray
+        Contact pressure at most the critical pressure.
+    slip_ok : numpy.ndarray
+        Slip at most the critical slip.
+    traction_ok : numpy.ndarray
+        Tractive force above the total motion resistance.
+    verdict : numpy.ndarray
+        ``"mobile"``, ``"at_risk"`` or ``"immobile"``.
     """
 
     sinkage_ok: np.ndarray
@@ -256,8 +393,24 @@ class Mobility:
 def mobility(
     prediction: Prediction, slip: ArrayLike, limits: Limits | None = None, reading: Reading = PRIMARY
 ) -> Mobility:
-    """Mobility verdict of ``prediction`` at the operating ``slip`` against ``limits`` (the papers')
-    and the critical sinkage of ``reading`` (the one the prediction was made with)."""
+    """Mobility verdict of a prediction at the operating slip.
+
+    Parameters
+    ----------
+    prediction : Prediction
+        The model's prediction.
+    slip : array_like
+        Operating slip i (fraction), broadcast to the prediction's shape.
+    limits : Limits, optional
+        Mobility limits; default the papers' (``model.parameters.limits()``).
+    reading : Reading, default PRIMARY
+        Gives the critical sinkage; the one the prediction was made with.
+
+    Returns
+    -------
+    Mobility
+        The checks and the verdict per point.
+    """
     limits = default_limits() if limits is None else limits
     z0 = prediction.sinkage_m
     s = np.broadcast_to(np.asarray(slip, dtype=float), z0.shape)
@@ -272,10 +425,27 @@ def mobility(
 
 
 def variability_pct(measured: ArrayLike, predicted: ArrayLike) -> float:
-    """Variability of the predicted over the measured data [%], P2 Sect 4's 19.2 % / 23 %.
+    """Variability of the predicted over the measured data, P2 Sect 4's 19.2 % / 23 %.
 
     Defined as 100 mean|F_pred - F_meas| / mean F_meas over the pairs where both are finite (the
-    papers do not define it); NaN when no pair is finite or the measured mean is 0.
+    papers do not define it).
+
+    Parameters
+    ----------
+    measured : array_like
+        Measured values F_meas.
+    predicted : array_like
+        Predicted values F_pred, of the shape of ``measured``.
+
+    Returns
+    -------
+    float
+        Variability [%]; NaN when no pair is finite or the measured mean is 0.
+
+    Raises
+    ------
+    ParameterError
+        If the shapes differ.
     """
     m = np.asarray(measured, dtype=float)
     p = np.asarray(predicted, dtype=float)
