@@ -64,10 +64,25 @@ _SIGMA_ITERATIONS = 2  # fixed-point iterations of the force noise in the effect
 
 
 def traction_model(slip: ArrayLike, capacity_n: ArrayLike, slip_scale: ArrayLike, law: str = "wong_peaked"):
-    """Eq I1 (Eq 31 regrouped): vehicle tractive force F = T b(i / i_K) [N].
+    """Vehicle tractive force F = T b(i / i_K), Eq I1 (P2 Eq 31 regrouped).
 
-    slip i [-] (a fraction; F is odd in i), capacity T [N], shear slip scale i_K = K_w / L_t [-],
-    ``law`` the shear law of ``b`` (``model.traction.SHEAR_LAWS``). Vectorised by broadcasting.
+    Vectorised by broadcasting.
+
+    Parameters
+    ----------
+    slip : array_like
+        Slip i [-] (a fraction; F is odd in i).
+    capacity_n : array_like
+        Traction capacity T [N].
+    slip_scale : array_like
+        Shear slip scale i_K = K_w / L_t [-].
+    law : {'wong_peaked', 'janosi'}, default 'wong_peaked'
+        The shear law of ``b`` (``model.traction.SHEAR_LAWS``).
+
+    Returns
+    -------
+    numpy.ndarray
+        Tractive force F [N].
     """
     i = np.asarray(slip, dtype=float)
     return np.sign(i) * np.asarray(capacity_n) * shear_bracket(np.abs(i) / np.asarray(slip_scale), law)
@@ -103,7 +118,24 @@ def _bracket_curvature(u: np.ndarray, slope: np.ndarray, law: str) -> np.ndarray
 
 
 def traction_slope(slip: ArrayLike, capacity_n: ArrayLike, slip_scale: ArrayLike, law: str = "wong_peaked"):
-    """dF/di of Eq I1 [N]: T b'(|i| / i_K) / i_K."""
+    """Slope dF/di of Eq I1: T b'(|i| / i_K) / i_K.
+
+    Parameters
+    ----------
+    slip : array_like
+        Slip i [-] (a fraction; F is odd in i).
+    capacity_n : array_like
+        Traction capacity T [N].
+    slip_scale : array_like
+        Shear slip scale i_K = K_w / L_t [-].
+    law : {'wong_peaked', 'janosi'}, default 'wong_peaked'
+        The shear law of ``b`` (``model.traction.SHEAR_LAWS``).
+
+    Returns
+    -------
+    numpy.ndarray
+        Slope dF/di [N].
+    """
     u = np.abs(np.asarray(slip, dtype=float)) / np.asarray(slip_scale)
     return np.asarray(capacity_n) * _bracket_slope(u, law) / np.asarray(slip_scale)
 
@@ -111,10 +143,26 @@ def traction_slope(slip: ArrayLike, capacity_n: ArrayLike, slip_scale: ArrayLike
 def lumped_soil(
     terrain: TerrainProperties, contact: Contact, reading: Reading = PRIMARY
 ) -> tuple[np.ndarray, np.ndarray]:
-    """T [N] and i_K [-] of Eq I1 for ``terrain`` (arrays broadcast) under ``contact`` and ``reading``.
+    """T and i_K of Eq I1 for ``terrain`` (arrays broadcast) under ``contact`` and ``reading``.
 
     i_K = K_w / L_t with the model's traction length; T = F(i) / b(i / i_K) at i = 0.5 (any i gives
     the same T, since L_t and phi_1 do not depend on slip).
+
+    Parameters
+    ----------
+    terrain : TerrainProperties
+        Peat properties at one or more points.
+    contact : Contact
+        Geometry of one contact patch.
+    reading : Reading, default PRIMARY
+        Reading of the papers' model.
+
+    Returns
+    -------
+    capacity : numpy.ndarray
+        Traction capacity T [N].
+    slip_scale : numpy.ndarray
+        Shear slip scale i_K [-].
     """
     pred = predict(0.5, terrain, contact, reading)
     slip_scale = np.asarray(terrain.K_w, dtype=float) / pred.traction_length_m
@@ -125,8 +173,26 @@ def lumped_soil(
 def lumped_soil_for_tyre(
     terrain: TerrainProperties, load_n: float, deflection_m: float, width_m: float
 ) -> tuple[float, float]:
-    """T [N] and i_K [-] of a scalar ``terrain`` for a tyre deflected by ``deflection_m`` [m] of
-    width ``width_m`` [m] under the vehicle load ``load_n`` [N] (primary reading)."""
+    """T and i_K of Eq I1 for a scalar ``terrain`` and a tyre deflection (primary reading).
+
+    Parameters
+    ----------
+    terrain : TerrainProperties
+        Peat properties at one point (scalars).
+    load_n : float
+        Vehicle load W [N].
+    deflection_m : float
+        Tyre deflection delta [m].
+    width_m : float
+        Contact width B [m].
+
+    Returns
+    -------
+    capacity : float
+        Traction capacity T [N].
+    slip_scale : float
+        Shear slip scale i_K [-].
+    """
     capacity, scale = lumped_soil(terrain, contact_geometry(load_n, deflection_m, width_m))
     return float(capacity), float(scale)
 
@@ -134,10 +200,28 @@ def lumped_soil_for_tyre(
 def soil_jacobian(
     slip: ArrayLike, terrain: TerrainProperties, contact: Contact, reading: Reading = PRIMARY
 ) -> tuple[np.ndarray, np.ndarray]:
-    """d ln F / d ln theta at ``slip`` (1-D) for theta = (k_p, m_m, c, phi, K_w) of a scalar ``terrain``.
+    """Jacobian d ln F / d ln theta for theta = (k_p, m_m, c, phi, K_w) of a scalar ``terrain``.
 
-    Central differences with a relative step of 1e-4. Returns the (n_slip, 5) Jacobian and its
-    singular values (descending): their number above ~1e-6 of the largest is the identifiable rank.
+    Central differences with a relative step of 1e-4.
+
+    Parameters
+    ----------
+    slip : array_like
+        Slips i (1-D) [-].
+    terrain : TerrainProperties
+        Peat properties at one point (scalars).
+    contact : Contact
+        Geometry of one contact patch.
+    reading : Reading, default PRIMARY
+        Reading of the papers' model.
+
+    Returns
+    -------
+    jacobian : numpy.ndarray
+        The (n_slip, 5) Jacobian [-].
+    singular_values : numpy.ndarray
+        Its singular values (descending): their number above ~1e-6 of the largest is the
+        identifiable rank.
     """
     i = np.atleast_1d(np.asarray(slip, dtype=float))
     base = {f.name: float(getattr(terrain, f.name)) for f in fields(TerrainProperties)}
@@ -156,11 +240,25 @@ def soil_jacobian(
 class TractionFit:
     """Result of :func:`fit_traction`.
 
-    :identified: False when there were too few windows or the fit was singular (then the values are
-    NaN, never reported as numbers); :values: T [N], i_K [-]; :ci95: (lo, hi) per quantity;
-    :windows_used: windows in the fit; :n_eff: effective sample size; :rms_n: residual RMS [N];
-    :variability_pct: the papers' variability of the fitted curve over the windows used [%];
-    :sigma_f_n: the force noise sigma_F of the effective variance [N].
+    Parameters
+    ----------
+    identified : bool
+        False when there were too few windows or the fit was singular (then the values are NaN,
+        never reported as numbers).
+    values : dict of str to float
+        T [N] and i_K [-], keyed as in ``IDENTIFIED``.
+    ci95 : dict of str to tuple of float
+        (lo, hi) of the 95 % interval per quantity.
+    windows_used : int
+        Windows in the fit.
+    n_eff : float
+        Effective sample size.
+    rms_n : float
+        Residual RMS [N].
+    variability_pct : float
+        The papers' variability of the fitted curve over the windows used [%].
+    sigma_f_n : float
+        The force noise sigma_F of the effective variance [N].
     """
 
     identified: bool
@@ -173,7 +271,14 @@ class TractionFit:
     sigma_f_n: float
 
     def as_dict(self) -> dict:
-        """The ``identified`` JSON: parameters (value, unit, ci95), not_identifiable, windows_used, method."""
+        """The ``identified`` JSON.
+
+        Returns
+        -------
+        dict
+            ``parameters`` (value, unit, ci95 of each identified quantity), ``not_identifiable``,
+            ``windows_used`` and ``method``.
+        """
         params = {}
         if self.identified:
             params = {
@@ -197,7 +302,20 @@ def _not_identified(n: int) -> TractionFit:
 
 
 def lag1_autocorrelation(x: ArrayLike) -> float:
-    """Lag-1 sample autocorrelation rho1 = sum(e_k e_k+1) / sum(e_k^2) of the centred series [-]."""
+    """Lag-1 sample autocorrelation of the centred series.
+
+    rho1 = sum(e_k e_k+1) / sum(e_k^2).
+
+    Parameters
+    ----------
+    x : array_like
+        The series (1-D).
+
+    Returns
+    -------
+    float
+        rho1 [-]; 0 for a constant series or one of fewer than two values.
+    """
     e = np.asarray(x, dtype=float)
     e = e - e.mean()
     denom = float(np.dot(e, e))
@@ -270,15 +388,58 @@ class _WeightedResiduals:
 def weighted_residual(
     slip: np.ndarray, force_n: np.ndarray, p: np.ndarray, law: str, sigma_f: float, slip_sd: float
 ) -> np.ndarray:
-    """The fit's residuals (F(i) - f) / sqrt(sigma_F^2 + (dF/di sigma_i)^2) at p = (log T, log i_K)."""
+    """The fit's residuals (F(i) - f) / sqrt(sigma_F^2 + (dF/di sigma_i)^2) at p = (log T, log i_K).
+
+    Parameters
+    ----------
+    slip : numpy.ndarray
+        Slips i of the windows [-], positive (the fit's range).
+    force_n : numpy.ndarray
+        Measured forces f [N].
+    p : numpy.ndarray
+        Parameters (log T, log i_K).
+    law : {'wong_peaked', 'janosi'}
+        The shear law of ``b``.
+    sigma_f : float
+        Force noise sigma_F [N].
+    slip_sd : float
+        Standard deviation sigma_i of the measured slip [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        Weighted residuals r [-].
+    """
     return _WeightedResiduals(slip, force_n, law, sigma_f, slip_sd)(np.asarray(p, dtype=float))
 
 
 def weighted_residual_jacobian(
     slip: np.ndarray, force_n: np.ndarray, p: np.ndarray, law: str, sigma_f: float, slip_sd: float
 ) -> np.ndarray:
-    """d r / d(log T, log i_K) of :func:`weighted_residual` (n, 2), the weights' dependence included
-    (formulas: :class:`_WeightedResiduals`)."""
+    """Jacobian d r / d(log T, log i_K) of :func:`weighted_residual`, the weights' dependence included.
+
+    Formulas: :class:`_WeightedResiduals`.
+
+    Parameters
+    ----------
+    slip : numpy.ndarray
+        Slips i of the windows [-], positive (the fit's range).
+    force_n : numpy.ndarray
+        Measured forces f [N].
+    p : numpy.ndarray
+        Parameters (log T, log i_K).
+    law : {'wong_peaked', 'janosi'}
+        The shear law of ``b``.
+    sigma_f : float
+        Force noise sigma_F [N].
+    slip_sd : float
+        Standard deviation sigma_i of the measured slip [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        The (n, 2) Jacobian.
+    """
     return _WeightedResiduals(slip, force_n, law, sigma_f, slip_sd).jacobian(np.asarray(p, dtype=float))
 
 
@@ -291,18 +452,42 @@ def fit_traction(
     force_systematic: float = 0.0,
     sigma_f: float | None = None,
 ) -> TractionFit:
-    """Fit Eq I1 to windows in time order: ``slip`` (0, 1) and measured ``force_n`` [N].
+    """Fit Eq I1 to windows in time order.
 
-    ``slip_sd``: the standard deviation of the measured slip [-] (the instruments' random error).
     The residuals are weighted by the effective variance ``sigma_F^2 + (dF/di sigma_i)^2``
     (Deming's errors-in-variables weighting; without it a noisy slip flattens the fitted curve),
     with ``sigma_F`` estimated from the residuals by fixed-point iteration (at least
     ``FORCE_SD_FLOOR`` of the mean force, so that windows at the curve's peak do not take all the
-    weight). ``force_systematic``: the relative standard uncertainty of the force's calibration
-    (zero and scale), which scales T one for one; it is combined with the statistical one in
-    quadrature (GUM type B) in T's interval. ``start``: (T, i_K) to warm-start from (default:
-    T = 2 max|F|, i_K = 0.1); ``sigma_f``: sigma_F [N] to use as it is (a warm start: no fixed-point
-    iterations). Non-finite pairs are dropped. Deterministic for the same input.
+    weight). Non-finite pairs are dropped. Deterministic for the same input.
+
+    Parameters
+    ----------
+    slip : array_like
+        Slips i of the windows, in (0, 1) [-].
+    force_n : array_like
+        Measured tractive forces f [N], of the shape of ``slip``.
+    law : {'wong_peaked', 'janosi'}, default 'wong_peaked'
+        The shear law of ``b``.
+    start : tuple of float, optional
+        (T [N], i_K [-]) to warm-start from (default: T = 2 max|F|, i_K = 0.1).
+    slip_sd : float, default 0.0
+        The standard deviation of the measured slip [-] (the instruments' random error).
+    force_systematic : float, default 0.0
+        The relative standard uncertainty of the force's calibration (zero and scale), which scales
+        T one for one; it is combined with the statistical one in quadrature (GUM type B) in T's
+        interval.
+    sigma_f : float, optional
+        sigma_F [N] to use as it is (a warm start: no fixed-point iterations).
+
+    Returns
+    -------
+    TractionFit
+        The fit; ``identified`` False when it is not identifiable.
+
+    Raises
+    ------
+    ParameterError
+        If the shapes of ``slip`` and ``force_n`` differ.
     """
     from scipy.optimize import OptimizeResult, least_squares  # imported when a fit is made: slow to import
 
