@@ -37,7 +37,23 @@ class FileModel(BaseModel):
 
 @dataclass(frozen=True)
 class Bound:
-    """A physical range in ``unit`` (``gt < x``, ``ge <= x``, ``x < lt``, ``x <= le``) and why it holds."""
+    """A physical range in ``unit`` (``gt < x``, ``ge <= x``, ``x < lt``, ``x <= le``) and why it holds.
+
+    Parameters
+    ----------
+    unit : str
+        Unit of the bounds and the value.
+    ge : float, optional
+        Inclusive lower bound.
+    gt : float, optional
+        Exclusive lower bound.
+    le : float, optional
+        Inclusive upper bound.
+    lt : float, optional
+        Exclusive upper bound.
+    reason : str, default ''
+        Why the range holds (quoted in the errors).
+    """
 
     unit: str
     ge: float | None = None
@@ -47,7 +63,22 @@ class Bound:
     reason: str = ""
 
     def field(self, description: str, default: Any = ..., *, allow_inf: bool = False) -> Any:
-        """A pydantic ``Field`` with these bounds; ``description`` names the quantity."""
+        """A pydantic ``Field`` with these bounds.
+
+        Parameters
+        ----------
+        description : str
+            Names the quantity.
+        default : Any, optional
+            Default value; none (required) when left out.
+        allow_inf : bool, default False
+            Whether infinite values are accepted.
+
+        Returns
+        -------
+        Any
+            The pydantic ``FieldInfo``, carrying the unit and the reason in its JSON schema.
+        """
         return Field(
             default,
             ge=self.ge,
@@ -60,7 +91,18 @@ class Bound:
         )
 
     def refusal(self, value: float | int) -> str | None:
-        """Why ``value`` is refused (not finite, out of range, a bool), or None when it is valid."""
+        """Why ``value`` is refused (not finite, out of range, a bool).
+
+        Parameters
+        ----------
+        value : float or int
+            The value to check.
+
+        Returns
+        -------
+        str or None
+            The reason, or None when it is valid.
+        """
         kind = int if isinstance(value, int) and not isinstance(value, bool) else float
         try:
             _checker(self, kind).validate_python(value)
@@ -70,7 +112,25 @@ class Bound:
         return None
 
     def check(self, value: float | int, name: str) -> float | int:
-        """``value`` if it is finite and inside the range, else ParameterError naming ``name``."""
+        """``value`` if it is finite and inside the range.
+
+        Parameters
+        ----------
+        value : float or int
+            The value to check.
+        name : str
+            Names the value in the error.
+
+        Returns
+        -------
+        float or int
+            ``value`` unchanged.
+
+        Raises
+        ------
+        ParameterError
+            Naming ``name``, when the value is refused.
+        """
         reason = self.refusal(value)
         if reason is not None:
             raise ParameterError(f"{name} = {_SHORT.repr(value)}: {reason}")
@@ -85,7 +145,24 @@ def _checker(bound: Bound, kind: type) -> TypeAdapter[Any]:
 
 
 def quantity(bound: Bound, description: str, default: Any = ..., *, allow_inf: bool = False) -> Any:
-    """Shorthand for ``bound.field(description, default)`` in a model's class body."""
+    """Shorthand for ``bound.field(description, default)`` in a model's class body.
+
+    Parameters
+    ----------
+    bound : Bound
+        The quantity's unit and range.
+    description : str
+        Names the quantity.
+    default : Any, optional
+        Default value; none (required) when left out.
+    allow_inf : bool, default False
+        Whether infinite values are accepted.
+
+    Returns
+    -------
+    Any
+        The pydantic ``FieldInfo``.
+    """
     return bound.field(description, default, allow_inf=allow_inf)
 
 
@@ -141,8 +218,19 @@ def _notes(*parts: str) -> str:
 
 @cache
 def model_of(cls: type) -> type[FileModel]:
-    """The :class:`FileModel` of a parameter dataclass: its fields' types and defaults, and the
-    :class:`Bound` of a field declared with ``field(metadata={"bound": ...})``."""
+    """The :class:`FileModel` of a parameter dataclass.
+
+    Parameters
+    ----------
+    cls : type
+        The dataclass.
+
+    Returns
+    -------
+    type of FileModel
+        A model with the dataclass's fields' types and defaults, and the :class:`Bound` of a field
+        declared with ``field(metadata={"bound": ...})``.
+    """
     hints = get_type_hints(cls)
     table: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
@@ -153,7 +241,27 @@ def model_of(cls: type) -> type[FileModel]:
 
 
 def validate(model: type[M], data: Any, where: str) -> M:
-    """``data`` as ``model``, or one ParameterError ``"<where>: <key> = <value>: <reason>"``."""
+    """``data`` as ``model``, or one ParameterError.
+
+    Parameters
+    ----------
+    model : type of BaseModel
+        The schema.
+    data : Any
+        The parsed file.
+    where : str
+        Names the file in the error.
+
+    Returns
+    -------
+    BaseModel
+        An instance of ``model``.
+
+    Raises
+    ------
+    ParameterError
+        ``"<where>: <key> = <value>: <reason>"``, or ``"<where>: nested too deeply"``.
+    """
     try:
         return model.model_validate(data)
     except ValidationError as exc:
@@ -163,7 +271,22 @@ def validate(model: type[M], data: Any, where: str) -> M:
 
 
 def describe(exc: ValidationError, model: type[BaseModel], where: str) -> str:
-    """The first error of ``exc`` on one line, naming ``where``, the key, the value and its unit."""
+    """The first error of ``exc`` on one line, naming ``where``, the key, the value and its unit.
+
+    Parameters
+    ----------
+    exc : pydantic.ValidationError
+        The validation error.
+    model : type of BaseModel
+        The schema that refused the data.
+    where : str
+        Names the file.
+
+    Returns
+    -------
+    str
+        The one-line message.
+    """
     error = exc.errors()[0]
     loc = tuple(error["loc"])
     key, info = _key(loc), _field_of(model, loc)

@@ -29,7 +29,25 @@ SCALAR_RESULTS = (
 
 
 def evaluate(slips: np.ndarray, terrain: TerrainProperties, contact: Contact, reading: Reading) -> dict:
-    """Results at each slip (first axis) and terrain point (remaining axes), JSON-ready."""
+    """Results at each slip (first axis) and terrain point (remaining axes), JSON-ready.
+
+    Parameters
+    ----------
+    slips : numpy.ndarray
+        Slips i (fractions).
+    terrain : TerrainProperties
+        Peat properties at one or more points.
+    contact : Contact
+        Geometry of one contact patch.
+    reading : Reading
+        Reading of the papers' model.
+
+    Returns
+    -------
+    dict
+        The scalar results of ``SCALAR_RESULTS`` (SI, unit-suffixed names), the tractive force [N]
+        and [% of the load], the verdict per slip and the mobility checks.
+    """
     slips = np.asarray(slips, dtype=float)
     grid = slips.reshape(slips.shape + (1,) * np.ndim(terrain.k_p))
     pred: Prediction = predict(grid, terrain, contact, reading)
@@ -70,7 +88,28 @@ def mean_case(
     slips,
     reading: Reading = PRIMARY,
 ) -> dict:
-    """One case on the Table 1 mean terrain of ``condition``."""
+    """One case on the Table 1 mean terrain of ``condition``.
+
+    Parameters
+    ----------
+    load_n : float
+        Vehicle load W [N].
+    condition : {'undrained', 'drained'}
+        Terrain condition of Table 1.
+    deflection_m : float
+        Tyre deflection delta [m].
+    width_m : float or None
+        Contact width B [m]; None for the tyre's nominal section width.
+    slips : array_like
+        Slips i at which the tractive force is given (fractions).
+    reading : Reading, default PRIMARY
+        Reading of the papers' model.
+
+    Returns
+    -------
+    dict
+        ``kind`` ("mean"), the ``inputs`` it used and the ``results`` of `evaluate`.
+    """
     terrain = terrain_statistics(condition).mean
     contact = contact_geometry(load_n, deflection_m, width_m, reading)
     return {
@@ -90,7 +129,33 @@ def path_case(
     seed: int = 2009,
     distribution: str = "lognormal",
 ) -> dict:
-    """One case at the 15 survey stations of a profile drawn with ``seed``; results per station."""
+    """One case at the 15 survey stations of a profile drawn with ``seed``; results per station.
+
+    Parameters
+    ----------
+    load_n : float
+        Vehicle load W [N].
+    condition : {'undrained', 'drained'}
+        Terrain condition of Table 1.
+    deflection_m : float
+        Tyre deflection delta [m].
+    width_m : float or None
+        Contact width B [m]; None for the tyre's nominal section width.
+    slips : array_like
+        Slips i at which the tractive force is given (fractions).
+    reading : Reading, default PRIMARY
+        Reading of the papers' model.
+    seed : int, default 2009
+        Seed of the terrain profile.
+    distribution : {'lognormal', 'truncnormal'}, default 'lognormal'
+        Distribution of the station values (see `model.terrain.TerrainProfile.draw`).
+
+    Returns
+    -------
+    dict
+        ``kind`` ("path"), the ``inputs`` it used (with the seed, the distribution and the stations'
+        positions [m]) and the ``results`` of `evaluate`.
+    """
     profile = TerrainProfile.draw(condition, seed, distribution=distribution)
     contact = contact_geometry(load_n, deflection_m, width_m, reading)
     inputs = _inputs(condition, profile.stations, contact, reading, slips)
@@ -99,6 +164,17 @@ def path_case(
 
 
 def spread(values) -> dict[str, float]:
-    """min / median / max of a list of station values."""
+    """Minimum, median and maximum of a list of station values (NaN ignored).
+
+    Parameters
+    ----------
+    values : array_like
+        The station values.
+
+    Returns
+    -------
+    dict of str to float
+        ``min``, ``median`` and ``max``.
+    """
     a = np.asarray(values, dtype=float)
     return {"min": float(np.nanmin(a)), "median": float(np.nanmedian(a)), "max": float(np.nanmax(a))}

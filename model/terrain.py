@@ -37,7 +37,17 @@ def _draw(mean: float, sd: float, n: int, rng: np.random.Generator, distribution
 
 @dataclass(frozen=True)
 class TerrainProfile:
-    """Terrain properties at survey stations ``x_m`` along the path (arrays of equal length)."""
+    """Terrain properties at survey stations ``x_m`` along the path (arrays of equal length).
+
+    Parameters
+    ----------
+    condition : str
+        Terrain condition, 'undrained' or 'drained'.
+    x_m : numpy.ndarray
+        Positions of the stations along the path [m].
+    stations : TerrainProperties
+        Properties at the stations (arrays, SI units).
+    """
 
     condition: str
     x_m: np.ndarray
@@ -53,7 +63,31 @@ class TerrainProfile:
         n_stations: int | None = None,
         distribution: str = "lognormal",
     ) -> TerrainProfile:
-        """Draw a profile for ``condition`` from Table 1, reproducibly from ``seed``."""
+        """Draw a profile for ``condition`` from Table 1, reproducibly from ``seed``.
+
+        Parameters
+        ----------
+        condition : {'undrained', 'drained'}
+            Terrain condition.
+        seed : int
+            Seed of the draw.
+        length_m : float, optional
+            Path length [m], > 0; default the test path's (200 m).
+        n_stations : int, optional
+            Number of stations, at least 2; default the test path's (15).
+        distribution : {'lognormal', 'truncnormal'}, default 'lognormal'
+            Distribution of the positive properties (see the module's notes).
+
+        Returns
+        -------
+        TerrainProfile
+            Stations spread evenly from 0 to ``length_m``.
+
+        Raises
+        ------
+        ParameterError
+            For a length <= 0, fewer than 2 stations or an unknown distribution or condition.
+        """
         spec = path()
         length_m = spec.length_m if length_m is None else float(length_m)
         n_stations = spec.stations if n_stations is None else int(n_stations)
@@ -79,13 +113,39 @@ class TerrainProfile:
 
     @classmethod
     def uniform(cls, stats: TerrainStatistics, length_m: float = 200.0) -> TerrainProfile:
-        """A profile equal to the Table 1 means everywhere."""
+        """A profile equal to the Table 1 means everywhere.
+
+        Parameters
+        ----------
+        stats : TerrainStatistics
+            Table 1 for one condition.
+        length_m : float, default 200.0
+            Path length [m].
+
+        Returns
+        -------
+        TerrainProfile
+            Two stations, at 0 and ``length_m``.
+        """
         x = np.array([0.0, length_m])
         props = {f.name: np.full(2, float(getattr(stats.mean, f.name))) for f in fields(TerrainProperties)}
         return cls(condition=stats.condition, x_m=x, stations=TerrainProperties(**props))
 
     def at(self, x_m: np.ndarray | float) -> TerrainProperties:
-        """Properties at positions ``x_m`` [m], linearly interpolated between stations."""
+        """Properties at positions ``x_m``, linearly interpolated between stations.
+
+        Beyond the ends they are held constant.
+
+        Parameters
+        ----------
+        x_m : numpy.ndarray or float
+            Positions along the path [m].
+
+        Returns
+        -------
+        TerrainProperties
+            The properties, arrays of the shape of ``x_m``.
+        """
         x = np.asarray(x_m, dtype=float)
         return TerrainProperties(
             **{

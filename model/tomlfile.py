@@ -22,16 +22,46 @@ MAX_USER_TOML_BYTES = 1 << 20
 
 
 def read_packaged_toml(package: str, name: str) -> dict[str, Any]:
-    """The TOML file ``name`` shipped inside ``package`` (e.g. ``"model"``, ``"data/model.toml"``)."""
+    """The TOML file ``name`` shipped inside ``package``.
+
+    Parameters
+    ----------
+    package : str
+        Package holding the file, e.g. ``"model"``.
+    name : str
+        Path of the file inside the package, e.g. ``"data/model.toml"``.
+
+    Returns
+    -------
+    dict
+        The parsed TOML.
+    """
     return tomllib.loads(resources.files(package).joinpath(name).read_text(encoding="utf-8"))
 
 
 def read_user_toml(path: str | Path, what: str) -> dict[str, Any]:
-    """The TOML file at ``path``; ``what`` names its role in the errors (e.g. ``"scenario file"``).
+    """The TOML file at ``path``, read with one-line errors.
 
     Only a regular file of at most :data:`MAX_USER_TOML_BYTES` is read (a FIFO, a device such as a
     symlink to ``/dev/zero``, or a directory is refused before reading), and TOML nested so deep that
     the parser recurses without end is refused too.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+    what : str
+        Names its role in the errors (e.g. ``"scenario file"``).
+
+    Returns
+    -------
+    dict
+        The parsed TOML.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``what`` and ``path`` when the file cannot be read or is not TOML.
     """
     where = f"{what} {str(path)!r}"
     try:
