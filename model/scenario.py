@@ -121,10 +121,23 @@ class _FileHead(FileModel):
 
 @dataclass(frozen=True)
 class FaultSpec:
-    """A fault switched on at ``start_s`` and off at ``end_s`` [s of simulated time].
+    """A fault switched on at ``start_s`` and off at ``end_s`` (simulated time).
 
-    ``target`` is the instrument or link that receives it (one of ``FAULT_TARGETS``); ``fault`` is the
-    fault's name, checked by that instrument's ``inject``.
+    Parameters
+    ----------
+    target : str
+        The instrument or link that receives it (one of ``FAULT_TARGETS``).
+    fault : str
+        The fault's name, checked by that instrument's ``inject``.
+    start_s : float
+        Switch-on time [s of simulated time].
+    end_s : float
+        Switch-off time [s of simulated time] (inf: never).
+
+    Raises
+    ------
+    ParameterError
+        Naming the fault, for a value a scenario file may not hold.
     """
 
     target: str
@@ -136,7 +149,13 @@ class FaultSpec:
         validate(FaultTable, self.as_dict(), f"fault {self.fault!r}")
 
     def as_dict(self) -> dict[str, Any]:
-        """The fault with the keys of a scenario file."""
+        """The fault with the keys of a scenario file.
+
+        Returns
+        -------
+        dict
+            ``target``, ``fault``, ``start_s`` and ``end_s``.
+        """
         return {"target": self.target, "fault": self.fault, "start_s": self.start_s, "end_s": self.end_s}
 
     @property
@@ -154,12 +173,39 @@ class FaultSpec:
 class Scenario:
     """One field run, SI units inside.
 
-    :load_n: vehicle weight W [N] (26 or 34.5 kN in the papers); :inflation_reduction: fractional
-    reduction of the tyre inflation pressure [-]; :target_speed_mps: speed the driver holds [m/s];
-    :terrain: 'undrained' or 'drained'; :distance_m: path length [m]; :seed: seed of every random
-    stream of the run; :max_duration_s: safety limit on simulated time [s]; :physics_rate_hz: plant
-    step rate [Hz]; :faults: injected faults; :plant: ``"field"`` or the check mode ``"papers-model"``;
-    :papers_model_soil: (key, SI value) pairs overriding Table 1 means in the check mode.
+    Parameters
+    ----------
+    name : str
+        Scenario name.
+    load_n : float
+        Vehicle weight W [N] (26 or 34.5 kN in the papers).
+    inflation_reduction : float
+        Fractional reduction of the tyre inflation pressure [-].
+    target_speed_mps : float
+        Speed the driver holds [m/s].
+    terrain : {'undrained', 'drained'}, default 'undrained'
+        Terrain condition.
+    distance_m : float, default 200.0
+        Path length [m].
+    seed : int, default 2009
+        Seed of every random stream of the run.
+    max_duration_s : float, default 300.0
+        Safety limit on simulated time [s].
+    physics_rate_hz : int, default 1000
+        Plant step rate [Hz].
+    faults : tuple of FaultSpec, default ()
+        Injected faults.
+    description : str, default ''
+        Free text.
+    plant : {'field', 'papers-model'}, default 'field'
+        ``"field"`` or the check mode ``"papers-model"``.
+    papers_model_soil : tuple of (str, float), default ()
+        (key, SI value) pairs overriding Table 1 means in the check mode.
+
+    Raises
+    ------
+    ParameterError
+        Naming the scenario, the key and the value, for a value a scenario file may not hold.
     """
 
     name: str
@@ -207,7 +253,14 @@ class Scenario:
         return round(self.max_duration_s * NS_PER_S)
 
     def as_dict(self) -> dict[str, Any]:
-        """The scenario with the keys of a scenario file (for recordings and ``--json`` output)."""
+        """The scenario with the keys of a scenario file (for recordings and ``--json`` output).
+
+        Returns
+        -------
+        dict
+            The keys of a scenario file, in its units; ``plant`` and ``papers_model_soil`` only for the
+            check mode.
+        """
         return {
             "name": self.name,
             "load_kn": self.load_kn,
@@ -236,7 +289,13 @@ def _catalogue() -> dict[str, Any]:
 
 
 def list_scenarios() -> list[str]:
-    """Names of the built-in scenarios: those of ``scenarios.toml``, then their ``-drained`` twins."""
+    """Names of the built-in scenarios.
+
+    Returns
+    -------
+    list of str
+        Those of ``scenarios.toml``, then their ``-drained`` twins.
+    """
     names = list(_catalogue()["scenario"])
     return names + [n + DRAINED_SUFFIX for n in names if not n.endswith(DRAINED_SUFFIX)]
 
@@ -288,8 +347,27 @@ def load_scenario(
 ) -> Scenario:
     """A built-in scenario by name, or a scenario file (``.toml``), optionally with a new seed/length.
 
-    Raises ``ParameterError`` for an unknown name (listing the known ones), an unreadable or malformed
-    file (with the line), an unknown key or an impossible value (naming the file, the key and the value).
+    Parameters
+    ----------
+    name_or_path : str
+        A built-in scenario's name, or the path of a scenario file.
+    seed : int, optional
+        Seed replacing the scenario's.
+    distance_m : float, optional
+        Path length [m] replacing the scenario's.
+    plant : {'field', 'papers-model'}, optional
+        Plant replacing the scenario's.
+
+    Returns
+    -------
+    Scenario
+        The scenario, SI units inside.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name (listing the known ones), an unreadable or malformed file (with the
+        line), an unknown key or an impossible value (naming the file, the key and the value).
     """
     path = Path(name_or_path)
     if name_or_path in list_scenarios() or path.suffix != ".toml":

@@ -53,7 +53,21 @@ QUOTES = {
 
 @dataclass(frozen=True)
 class Row:
-    """One figure or claim: what the paper says, what we get, under which reading, and the verdict."""
+    """One figure or claim: what the paper says, what we get, under which reading, and the verdict.
+
+    Parameters
+    ----------
+    figure : str
+        The paper's figure or claim.
+    paper : str
+        What the paper says (its figures, or its own words in quotation marks).
+    ours : str
+        What this model gives.
+    reading : str
+        The reading used.
+    verdict : str
+        The verdict.
+    """
 
     figure: str
     paper: str
@@ -64,7 +78,23 @@ class Row:
 
 @dataclass(frozen=True)
 class Basis:
-    """What every figure is computed on: path seed, deflection, reading, loads, limits, Table 1 means."""
+    """What every figure is computed on: path seed, deflection, reading, loads, limits, Table 1 means.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the path's terrain profile.
+    delta : float
+        Tyre deflection delta [m].
+    reading : Reading
+        Reading of the papers' model.
+    loads : tuple of float
+        Vehicle loads [N].
+    lim : Limits
+        Mobility limits.
+    mean_t : dict of str to TerrainProperties
+        Table 1 means by terrain condition.
+    """
 
     seed: int
     delta: float
@@ -74,20 +104,85 @@ class Basis:
     mean_t: dict[str, TerrainProperties]
 
     def contact(self, load_n: float, deflection_m: float | None = None, reading: Reading | None = None):
+        """Contact patch under ``load_n`` on this basis.
+
+        Parameters
+        ----------
+        load_n : float
+            Vehicle load W [N].
+        deflection_m : float, optional
+            Tyre deflection delta [m]; default the basis's.
+        reading : Reading, optional
+            Reading of the model; default the basis's.
+
+        Returns
+        -------
+        Contact
+            The patch's geometry at the tyre's nominal width.
+        """
         reading = self.reading if reading is None else reading
         return contact_geometry(load_n, self.delta if deflection_m is None else deflection_m, None, reading)
 
     def mean(self, slip, condition: str, load_n: float, reading: Reading | None = None) -> Prediction:
+        """Prediction on the Table 1 mean terrain of ``condition``.
+
+        Parameters
+        ----------
+        slip : array_like
+            Slip i (fraction).
+        condition : {'undrained', 'drained'}
+            Terrain condition.
+        load_n : float
+            Vehicle load W [N].
+        reading : Reading, optional
+            Reading of the model; default the basis's.
+
+        Returns
+        -------
+        Prediction
+            The model at ``slip``.
+        """
         reading = self.reading if reading is None else reading
         return predict(slip, self.mean_t[condition], self.contact(load_n, reading=reading), reading)
 
     def path(self, slip, condition: str, load_n: float) -> Prediction:
+        """Prediction at the survey stations of the path drawn with the basis's seed.
+
+        Parameters
+        ----------
+        slip : array_like
+            Slip i (fraction), broadcast against the stations.
+        condition : {'undrained', 'drained'}
+            Terrain condition.
+        load_n : float
+            Vehicle load W [N].
+
+        Returns
+        -------
+        Prediction
+            The model at ``slip`` and each station.
+        """
         stations = TerrainProfile.draw(condition, self.seed).stations
         return predict(slip, stations, self.contact(load_n), self.reading)
 
 
 def basis(seed: int = 2009, deflection_m: float | None = None, reading: Reading = PRIMARY) -> Basis:
-    """The basis of :func:`figures`: ``deflection_m`` defaults to ``model.toml``'s 0.03 m."""
+    """The basis of :func:`figures`.
+
+    Parameters
+    ----------
+    seed : int, default 2009
+        Seed of the path's terrain profile.
+    deflection_m : float, optional
+        Tyre deflection delta [m]; default ``model.toml``'s 0.03 m.
+    reading : Reading, default PRIMARY
+        Reading of the papers' model.
+
+    Returns
+    -------
+    Basis
+        With the papers' loads and limits and the Table 1 means.
+    """
     delta = model_constants()["contact"]["deflection_m"] if deflection_m is None else deflection_m
     return Basis(
         seed,
@@ -282,7 +377,18 @@ def _fig_findings(b: Basis) -> dict:
 
 
 def figures(b: Basis) -> dict[str, dict]:
-    """Every number of the validation, by row, computed on ``b``."""
+    """Every number of the validation, by row, computed on ``b``.
+
+    Parameters
+    ----------
+    b : Basis
+        What the figures are computed on.
+
+    Returns
+    -------
+    dict of str to dict
+        The numbers (no text) of each row.
+    """
     deflation = _fig_deflation(b)
     return {
         "sinkage": _fig_sinkage(b),
@@ -310,14 +416,38 @@ def _holds(ok: bool) -> str:
 
 
 def reading_label(b: Basis) -> str:
-    """The reading in a few words: primary, or the options that differ from it."""
+    """The reading in a few words: primary, or the options that differ from it.
+
+    Parameters
+    ----------
+    b : Basis
+        What the figures are computed on.
+
+    Returns
+    -------
+    str
+        The label, with n_share and delta.
+    """
     changed = {k: v for k, v in b.reading.as_dict().items() if v != PRIMARY.as_dict()[k]}
     name = "primary" if not changed else "reading " + ", ".join(f"{k} = {v}" for k, v in changed.items())
     return f"{name} (n_share = {b.reading.n_share}, delta = {b.delta} m)"
 
 
 def rows(b: Basis, f: dict[str, dict]) -> list[Row]:
-    """The table's rows from :func:`figures` ``f`` on basis ``b``."""
+    """The table's rows from :func:`figures` ``f`` on basis ``b``.
+
+    Parameters
+    ----------
+    b : Basis
+        What the figures are computed on.
+    f : dict
+        The numbers of :func:`figures` on ``b``.
+
+    Returns
+    -------
+    list of Row
+        The rows of ``docs/validation.md``.
+    """
     return _figure_rows(b, f) + _claim_rows(b, f)
 
 
@@ -519,7 +649,20 @@ def _claim_rows(b: Basis, f: dict[str, dict]) -> list[Row]:
 
 
 def findings(b: Basis, f: dict) -> list[str]:
-    """The structural findings from :func:`figures` ``f``."""
+    """The structural findings from :func:`figures` ``f``.
+
+    Parameters
+    ----------
+    b : Basis
+        What the figures are computed on.
+    f : dict
+        The numbers of :func:`figures` on ``b``.
+
+    Returns
+    -------
+    list of str
+        One sentence or a few per finding.
+    """
     g = f["findings"]
     return [
         "Traction shape: F30/F20 = 2/3 and F40/F20 = 1/2 structurally (Eq 31 with Wong's peaked law and a "
@@ -544,7 +687,22 @@ def findings(b: Basis, f: dict) -> list[str]:
 def validation_markdown(
     seed: int = 2009, deflection_m: float | None = None, reading: Reading = PRIMARY
 ) -> str:
-    """``docs/validation.md``: the papers' figures and claims against ours, and the findings."""
+    """``docs/validation.md``: the papers' figures and claims against ours, and the findings.
+
+    Parameters
+    ----------
+    seed : int, default 2009
+        Seed of the path's terrain profile.
+    deflection_m : float, optional
+        Tyre deflection delta [m]; default ``model.toml``'s 0.03 m.
+    reading : Reading, default PRIMARY
+        Reading of the papers' model.
+
+    Returns
+    -------
+    str
+        The Markdown text.
+    """
     b = basis(seed, deflection_m, reading)
     f = figures(b)
     cmd = "lgp30 model --validate --force -o docs/validation.md"
