@@ -24,8 +24,23 @@ MOBILE_FRACTION = 0.5
 
 @dataclass(frozen=True)
 class RunSummary:
-    """What one run did: mean tractive force [N] and slip [-] while mobile, stuck events, time stuck
-    [s], distance reached [m], simulated duration [s]."""
+    """What one run did.
+
+    Parameters
+    ----------
+    tractive_force_n : float
+        Mean gross tractive force while mobile [N].
+    slip : float
+        Mean slip while mobile [-].
+    stuck_events : int
+        Number of stuck events.
+    stuck_s : float
+        Time stuck [s].
+    distance_m : float
+        Distance reached [m].
+    duration_s : float
+        Simulated duration [s].
+    """
 
     tractive_force_n: float
     slip: float
@@ -36,8 +51,20 @@ class RunSummary:
 
 
 def simulate(scenario: Scenario, spec: PlantSpec | None = None) -> RunSummary:
-    """Drive one run to its end with an ideal 100 ms display and summarise it (``spec``: the plant's
-    constants, default ``plant.toml``)."""
+    """Drive one run to its end with an ideal 100 ms display and summarise it.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+    spec : PlantSpec, optional
+        The plant's constants; default ``plant.toml``.
+
+    Returns
+    -------
+    RunSummary
+        Means while mobile (NaN if never mobile), stuck events and times.
+    """
     run = FieldRun(scenario, spec)
     display: float | None = None
     force_sum = slip_sum = 0.0
@@ -65,7 +92,20 @@ def simulate(scenario: Scenario, spec: PlantSpec | None = None) -> RunSummary:
 
 
 def matrix_row(scenario: Scenario, n_seeds: int) -> list[RunSummary]:
-    """Summaries of ``scenario`` for seeds ``scenario.seed + k``, k < n_seeds."""
+    """Summaries of ``scenario`` for seeds ``scenario.seed + k``, k < n_seeds.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run to repeat.
+    n_seeds : int
+        Number of seeds.
+
+    Returns
+    -------
+    list of RunSummary
+        One summary per seed.
+    """
     return [simulate(replace(scenario, seed=scenario.seed + k)) for k in range(n_seeds)]
 
 
@@ -75,6 +115,18 @@ def _mean(values: list[float]) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Print the calibration table of the scenarios given on the command line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command-line arguments; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        Exit status, 0.
+    """
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenarios", nargs="*", help="scenario names (default: the undrained matrix)")
     parser.add_argument("--seeds", type=int, default=3, help="seeds per scenario (default 3)")

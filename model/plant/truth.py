@@ -9,13 +9,32 @@ from dataclasses import dataclass
 class Truth:
     """The plant's state at simulated time ``t_ns`` (SI units).
 
-    :position_m: distance travelled along the path; :speed_true_mps: true ground speed v_a;
-    :wheel_omega_radps: angular speed of the instrumented driven wheel; :wheel_angle_rad: its
-    cumulative rotation angle; :hub_torque_nm: torque through the instrumented hub;
-    :tractive_force_n: gross tractive force of the vehicle (all driven wheels);
-    :motion_resistance_n: total motion resistance; :slip: 1 - v_a / (omega r), NaN when not rolling;
-    :sinkage_m: sinkage of the wheel; :stuck: the vehicle is immobilised;
-    :obstacle: a stump or log is under the wheel.
+    Parameters
+    ----------
+    t_ns : int
+        Simulated time [ns].
+    position_m : float
+        Distance travelled along the path [m].
+    speed_true_mps : float
+        True ground speed v_a [m/s].
+    wheel_omega_radps : float
+        Angular speed omega of the instrumented driven wheel [rad/s].
+    wheel_angle_rad : float
+        Its cumulative rotation angle [rad].
+    hub_torque_nm : float
+        Torque through the instrumented hub [N m].
+    tractive_force_n : float
+        Gross tractive force of the vehicle (all driven wheels) [N].
+    motion_resistance_n : float
+        Total motion resistance [N].
+    slip : float
+        Slip 1 - v_a / (omega r) [-], NaN when not rolling.
+    sinkage_m : float
+        Sinkage of the wheel [m].
+    stuck : bool
+        The vehicle is immobilised.
+    obstacle : bool
+        A stump or log is under the wheel.
     """
 
     t_ns: int
