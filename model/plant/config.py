@@ -98,9 +98,9 @@ class SoilSpec:
     rupture_traction_factor : float
         Traction multiplier on a ruptured mat (remoulded peat) [-].
     friction_exponent : float
-        Exponent of the traction coefficient mu = mu_ref (tan(phi) / tan(phi_mean))^exponent [-].
+        Exponent of the traction coefficient mu = mu_ref (tan(phi) / mu_ref)^exponent [-].
     friction_reference : float
-        mu_ref, the traction coefficient of the intact mat at the mean tan(phi) [-].
+        mu_ref, the traction coefficient of the intact mat at tan(phi) = mu_ref [-].
     slip_modulus_factor : float
         Factor of the slip constant s_j = factor K_w / L_contact [-].
     tyre_hysteresis : float
