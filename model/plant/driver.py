@@ -22,8 +22,18 @@ DRIVE, BACK_OFF, REVERSING = "drive", "back_off", "reversing"
 class Driver:
     """Throttle [0, 1] and gear (``driver.gear``, -1 reverse) from what the display shows [km/h].
 
-    ``upshift_kmh[g - 1]``: speed to shift from gear g to g + 1; ``downshift_kmh[g - 1]``: speed below
-    which gear g is left for g - 1; ``cruise_gear``: the highest gear he uses.
+    Parameters
+    ----------
+    spec : DriverSpec
+        The driver's lag, PI gains and stuck routine.
+    target_kmh : float
+        Target speed [km/h].
+    cruise_gear : int
+        The highest gear he uses.
+    upshift_kmh : tuple of float
+        ``upshift_kmh[g - 1]``: speed to shift from gear g to g + 1 [km/h].
+    downshift_kmh : tuple of float
+        ``downshift_kmh[g - 1]``: speed below which gear g is left for g - 1 [km/h].
     """
 
     def __init__(
@@ -78,7 +88,20 @@ class Driver:
             self.gear = g - 1
 
     def command(self, t_ns: int, display_kmh: float | None) -> float:
-        """Throttle at ``t_ns`` given the display now (the driver reacts to it after his delay)."""
+        """Throttle at ``t_ns`` given the display now (the driver reacts to it after his delay).
+
+        Parameters
+        ----------
+        t_ns : int
+            Simulated time [ns].
+        display_kmh : float or None
+            What the display shows [km/h]; None for a missing reading.
+
+        Returns
+        -------
+        float
+            Throttle in [0, 1].
+        """
         s = self.spec
         dt_ns = 0 if self._last_ns is None else t_ns - self._last_ns
         self._last_ns = t_ns

@@ -24,7 +24,15 @@ REVERSE = -1
 
 
 class Drivetrain:
-    """Torque at the driven wheels for a throttle, a gear and a wheel speed."""
+    """Torque at the driven wheels for a throttle, a gear and a wheel speed.
+
+    Parameters
+    ----------
+    spec : DrivetrainSpec
+        Engine, gearbox and wheel constants (``plant.toml`` [drivetrain]).
+    vehicle : Vehicle
+        Table 2's vehicle: rated power and speed.
+    """
 
     def __init__(self, spec: DrivetrainSpec, vehicle: Vehicle) -> None:
         self.spec = spec
@@ -37,8 +45,21 @@ class Drivetrain:
         self.wheel_inertia_kgm2 = spec.n_driven_wheels * spec.wheel_inertia_kgm2
 
     def full_load_torque(self, engine_radps: float) -> float:
-        """Engine full-load torque [N m] at engine speed [rad/s]; below the peak-torque speed the
-        driver slips the clutch with the engine held there, passing the peak torque (launch)."""
+        """Engine full-load torque at an engine speed.
+
+        Below the peak-torque speed the driver slips the clutch with the engine held there, passing the
+        peak torque (launch).
+
+        Parameters
+        ----------
+        engine_radps : float
+            Engine speed [rad/s].
+
+        Returns
+        -------
+        float
+            Full-load torque [N m].
+        """
         w = max(abs(engine_radps), self.peak_radps)
         if w >= self.high_idle_radps:
             return 0.0
@@ -50,7 +71,23 @@ class Drivetrain:
         return self.peak_torque_nm - (self.peak_torque_nm - self.rated_torque_nm) * u * u
 
     def ratio(self, gear: int) -> float:
-        """Overall ratio engine/wheel [-], signed: negative in reverse."""
+        """Overall ratio engine/wheel, signed: negative in reverse.
+
+        Parameters
+        ----------
+        gear : int
+            Gear: 1 to the number of gears, or -1 (``REVERSE``).
+
+        Returns
+        -------
+        float
+            Ratio [-].
+
+        Raises
+        ------
+        ParameterError
+            For any other gear.
+        """
         if gear == REVERSE:
             return -self.spec.reverse_ratio * self.spec.final_drive
         if not 1 <= gear <= len(self.spec.gear_ratios):
@@ -60,15 +97,45 @@ class Drivetrain:
         return self.spec.gear_ratios[gear - 1] * self.spec.final_drive
 
     def inertia(self, gear: int, wheel_radps: float) -> float:
-        """Rotating inertia reduced to the wheels [kg m^2]: all driven wheels, plus the engine once the
-        clutch is engaged (engine at or above its peak-torque speed; a slipping clutch decouples it)."""
+        """Rotating inertia reduced to the wheels.
+
+        All driven wheels, plus the engine once the clutch is engaged (engine at or above its
+        peak-torque speed; a slipping clutch decouples it).
+
+        Parameters
+        ----------
+        gear : int
+            Gear (see `ratio`).
+        wheel_radps : float
+            Wheel speed [rad/s].
+
+        Returns
+        -------
+        float
+            Inertia [kg m^2].
+        """
         ratio = self.ratio(gear)
         if abs(wheel_radps * ratio) < self.peak_radps:
             return self.wheel_inertia_kgm2
         return self.wheel_inertia_kgm2 + self.spec.engine_inertia_kgm2 * ratio**2
 
     def wheel_torque(self, throttle: float, gear: int, wheel_radps: float) -> float:
-        """Total torque at the driven wheels [N m] for throttle in [0, 1] (drag when it is off)."""
+        """Total torque at the driven wheels (drag when the throttle is off).
+
+        Parameters
+        ----------
+        throttle : float
+            Throttle in [0, 1].
+        gear : int
+            Gear (see `ratio`).
+        wheel_radps : float
+            Wheel speed [rad/s].
+
+        Returns
+        -------
+        float
+            Torque [N m].
+        """
         ratio = self.ratio(gear)
         engine = wheel_radps * ratio
         drive = throttle * self.full_load_torque(engine)
@@ -76,14 +143,44 @@ class Drivetrain:
         return (drive - drag) * ratio * self.spec.efficiency
 
     def speed_at(self, gear: int, engine_fraction: float, rolling_radius_m: float) -> float:
-        """Ground speed [m/s] at which ``gear`` turns the engine at ``engine_fraction`` of rated speed
-        with the planning slip."""
+        """Ground speed at which ``gear`` turns the engine at ``engine_fraction`` of rated speed.
+
+        With the planning slip.
+
+        Parameters
+        ----------
+        gear : int
+            Gear (see `ratio`).
+        engine_fraction : float
+            Fraction of rated engine speed [-].
+        rolling_radius_m : float
+            Rolling radius r [m].
+
+        Returns
+        -------
+        float
+            Ground speed [m/s].
+        """
         wheel = engine_fraction * self.rated_radps / self.ratio(gear)
         return wheel * rolling_radius_m * (1.0 - self.spec.planning_slip)
 
     def gear_for(self, speed_mps: float, rolling_radius_m: float) -> int:
-        """The driver's gear for a target speed: the highest that turns the engine at least
-        ``cruise_engine_fraction`` of rated speed there."""
+        """The driver's gear for a target speed.
+
+        The highest that turns the engine at least ``cruise_engine_fraction`` of rated speed there.
+
+        Parameters
+        ----------
+        speed_mps : float
+            Target speed [m/s].
+        rolling_radius_m : float
+            Rolling radius r [m].
+
+        Returns
+        -------
+        int
+            Gear, at least 1.
+        """
         fraction = self.spec.cruise_engine_fraction
         for gear in range(len(self.spec.gear_ratios), 0, -1):
             if self.speed_at(gear, fraction, rolling_radius_m) <= speed_mps:
@@ -91,9 +188,22 @@ class Drivetrain:
         return 1
 
     def shift_speeds_mps(self, rolling_radius_m: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """Up-shift speeds (gear g to g+1 once g+1 turns the engine at ``upshift_engine_fraction``) and
-        down-shift speeds (gear g to g-1 once g turns it below ``downshift_engine_fraction``) [m/s],
-        indexed by g - 1."""
+        """Up-shift and down-shift speeds.
+
+        Parameters
+        ----------
+        rolling_radius_m : float
+            Rolling radius r [m].
+
+        Returns
+        -------
+        up : tuple of float
+            Speeds [m/s] to shift from gear g to g+1 once g+1 turns the engine at
+            ``upshift_engine_fraction``, indexed by g - 1.
+        down : tuple of float
+            Speeds [m/s] to shift from gear g to g-1 once g turns it below ``downshift_engine_fraction``,
+            indexed by g - 1.
+        """
         n = len(self.spec.gear_ratios)
         up = tuple(
             self.speed_at(g + 1, self.spec.upshift_engine_fraction, rolling_radius_m) for g in range(1, n)

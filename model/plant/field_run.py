@@ -38,7 +38,17 @@ DIGGING_SLIP = 0.5  # a wheel at rest with more slip than this digs its rut (see
 
 
 class FieldRun:
-    """One field run of ``scenario``: ``step(throttle)`` advances one physics step and returns Truth."""
+    """One field run of ``scenario``: ``step(throttle)`` advances one physics step and returns Truth.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+    spec : PlantSpec, optional
+        The plant's constants; default ``plant.toml``.
+    vehicle_params : Vehicle, optional
+        The vehicle; default Table 2's.
+    """
 
     def __init__(
         self, scenario: Scenario, spec: PlantSpec | None = None, vehicle_params: Vehicle | None = None
@@ -130,7 +140,18 @@ class FieldRun:
         return rho, front
 
     def step(self, throttle: float) -> Truth:
-        """Advance one physics step with the driver's throttle [0, 1] (gear from ``self.driver``)."""
+        """Advance one physics step with the driver's throttle (gear from ``self.driver``).
+
+        Parameters
+        ----------
+        throttle : float
+            Throttle in [0, 1] (clipped).
+
+        Returns
+        -------
+        Truth
+            The plant's state after the step.
+        """
         spec, terrain = self.spec, self.terrain
         dt = self.dt_ns / NS_PER_S
         throttle = min(1.0, max(0.0, float(throttle)))

@@ -25,7 +25,21 @@ STREAM_OBSTACLES = 0x0B57
 
 @dataclass(frozen=True)
 class Obstacle:
-    """A stump or log: start and end along the path [m], height [m], resistance per axle load [-]."""
+    """A stump or log.
+
+    Parameters
+    ----------
+    kind : str
+        ``"stump"`` or ``"log"``.
+    start_m : float
+        Start along the path [m].
+    end_m : float
+        End along the path [m].
+    height_m : float
+        Height above the surface [m].
+    resistance : float
+        Resistance per axle load [-].
+    """
 
     kind: str
     start_m: float
@@ -35,7 +49,24 @@ class Obstacle:
 
 
 def draw_obstacles(length_m: float, diameter_m: float, spec: PlantSpec, seed: int) -> tuple[Obstacle, ...]:
-    """Obstacles of a Poisson process of rate ``rate_per_m`` on [0, length_m], reproducibly from seed."""
+    """Obstacles of a Poisson process of rate ``rate_per_m`` on [0, length_m], reproducibly from seed.
+
+    Parameters
+    ----------
+    length_m : float
+        Path length [m].
+    diameter_m : float
+        Wheel diameter D [m] (sets each obstacle's resistance).
+    spec : PlantSpec
+        The plant's constants.
+    seed : int
+        Seed of the run.
+
+    Returns
+    -------
+    tuple of Obstacle
+        The obstacles in order along the path.
+    """
     o = spec.obstacles
     rng = np.random.default_rng([int(seed), STREAM_OBSTACLES])
     n = int(rng.poisson(o.rate_per_m * length_m))
@@ -51,7 +82,22 @@ def draw_obstacles(length_m: float, diameter_m: float, spec: PlantSpec, seed: in
 
 
 def fine_strength(n: int, spec: PlantSpec, seed: int) -> np.ndarray:
-    """Log-normal AR(1) factor with mean 1, CV ``fine_cv`` and correlation length along the grid."""
+    """Log-normal AR(1) factor with mean 1, CV ``fine_cv`` and correlation length along the grid.
+
+    Parameters
+    ----------
+    n : int
+        Number of grid cells.
+    spec : PlantSpec
+        The plant's constants.
+    seed : int
+        Seed of the run.
+
+    Returns
+    -------
+    numpy.ndarray
+        Strength factor per cell [-].
+    """
     f = spec.terrain_field
     rng = np.random.default_rng([int(seed), STREAM_FINE])
     a = math.exp(-f.cell_m / f.correlation_length_m)
@@ -65,8 +111,25 @@ def fine_strength(n: int, spec: PlantSpec, seed: int) -> np.ndarray:
 
 
 class TerrainField:
-    """The prepared ground of one run for a tyre of flat-contact (mean) pressure ``pressure_pa`` and
-    peak pressure ``peak_pressure_pa`` (which ruptures the mat) [Pa]."""
+    """The prepared ground of one run for a tyre's mean and peak contact pressure.
+
+    Parameters
+    ----------
+    profile : TerrainProfile
+        The survey's Table 1 properties along the path.
+    length_m : float
+        Path length [m].
+    pressure_pa : float
+        Flat-contact (mean) pressure of the tyre [Pa].
+    peak_pressure_pa : float
+        Peak pressure of the tyre (which ruptures the mat) [Pa].
+    diameter_m : float
+        Wheel diameter D [m].
+    spec : PlantSpec
+        The plant's constants.
+    seed : int
+        Seed of the run.
+    """
 
     def __init__(
         self,
@@ -103,6 +166,17 @@ class TerrainField:
         self.obstacle_id: list[int] = obstacle_id.tolist()
 
     def index(self, x_m: float) -> int:
-        """Grid cell of position ``x_m`` (clipped to the prepared ground)."""
+        """Grid cell of position ``x_m`` (clipped to the prepared ground).
+
+        Parameters
+        ----------
+        x_m : float
+            Position along the path [m].
+
+        Returns
+        -------
+        int
+            Index of the cell.
+        """
         i = int((x_m - self.x0_m) / self.cell_m)
         return min(max(i, 0), len(self.rut) - 1)
