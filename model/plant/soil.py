@@ -53,7 +53,7 @@ def mat_rupture_weight(
 ) -> np.ndarray:
     """Share w in [0, 1] of the contact on a ruptured surface mat.
 
-    ``w = 1 / (1 + exp(-(p/q - 1)/width))``, mat strength ``q = q_ref (c/c_ref)^a``.
+    ``w = 1 / (1 + exp(-(p/q - 1)/width))``, mat strength ``q = q_ref (c/c_ref)^a`` [Pa].
 
     Parameters
     ----------
