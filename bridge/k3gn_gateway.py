@@ -41,11 +41,6 @@ Parameters
 ----------
 value : int
     The DBC value, such as 1 (TIMEOUT).
-
-Other Parameters
-----------------
-names, module, qualname, type, start, boundary
-    The functional API of :class:`enum.Enum` (a new enum from names); not used here.
 """
 
 

@@ -30,12 +30,8 @@ class Sink(Protocol):
     """Where the pipeline's output goes (an MCAP recorder, a dashboard ...).
 
     ``write_frames`` gets each batch with the pipeline's own decode of it (decoded once, shared by
-    every sink); ``poll`` is called while no frames arrive, ``close`` once at the end.
-
-    Parameters
-    ----------
-    *args, **kwargs
-        None: a protocol is not instantiated; any object with these methods is a sink.
+    every sink); ``poll`` is called while no frames arrive, ``close`` once at the end. Any object
+    with these methods is a sink.
     """
 
     def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None:

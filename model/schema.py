@@ -218,12 +218,7 @@ def _notes(*parts: str) -> str:
 
 @cache
 def model_of(cls: type) -> type[FileModel]:
-    """The :class:`FileModel` of a parameter dataclass.
-
-    Parameters
-    ----------
-    cls : type
-        The dataclass.
+    """The :class:`FileModel` of the parameter dataclass ``cls``.
 
     Returns
     -------

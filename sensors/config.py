@@ -58,7 +58,18 @@ def bounded(
 
 @cache
 def schema_of(cls: type, section: str) -> type[FileModel]:
-    """The pydantic model of a file holding ``cls`` as table ``[section]`` (types, bounds, defaults)."""
+    """The pydantic model of a file holding the parameter dataclass ``cls`` as a table.
+
+    Parameters
+    ----------
+    section : str
+        The table's name, ``[section]`` in the file.
+
+    Returns
+    -------
+    type of FileModel
+        The file's model: the table's field types, bounds and defaults (:func:`model.schema.model_of`).
+    """
     return create_model(f"{cls.__name__}File", __base__=FileModel, **{section: (model_of(cls), ...)})
 
 

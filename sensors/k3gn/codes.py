@@ -18,11 +18,6 @@ class EndCode(StrEnum):
     ----------
     value : str
         The code's 2 characters, such as "13" (BCC error).
-
-    Other Parameters
-    ----------------
-    names, module, qualname, type, start, boundary
-        The functional API of :class:`enum.Enum` (a new enum from names); not used here.
     """
 
     NORMAL = "00"
@@ -47,11 +42,6 @@ class ResponseCode(StrEnum):
     ----------
     value : str
         The code's 4 characters, such as "1101" (area type error).
-
-    Other Parameters
-    ----------------
-    names, module, qualname, type, start, boundary
-        The functional API of :class:`enum.Enum` (a new enum from names); not used here.
     """
 
     NORMAL = "0000"

@@ -24,11 +24,6 @@ class ProtocolServer(Protocol):
         Frames processed normally.
     rejected : dict of str to int
         The other frames, counted by reason.
-
-    Other Parameters
-    ----------------
-    *args, **kwargs
-        Not used: a protocol class describes a type and is not instantiated.
     """
 
     served: int

@@ -33,11 +33,6 @@ class SerialLike(Protocol):
     ----------
     timeout : float or None
         Read timeout [s] (None: wait for ever); the server sets it.
-
-    Other Parameters
-    ----------------
-    *args, **kwargs
-        Not used: a protocol class describes a type and is not instantiated.
     """
 
     timeout: float | None

@@ -5,7 +5,8 @@ numpydoc's own validator (``numpydoc.validate``) checks each public object of ``
 description, a Returns (or Yields) section where the code returns a value. Names with a leading
 underscore, and modules whose name has one, are private and left out. The fields of pydantic schema
 models are documented by their ``Field(description=...)``, so their classes are checked for a summary
-only.
+only, and so are enumerations and protocol classes (no constructor a user calls). Functions wrapped
+by a decorator (``functools.cache``) are checked as the function they wrap.
 
 Run ``python tests/style/test_docstrings.py [PACKAGE ...]`` to list what is missing, one line each.
 """
@@ -13,10 +14,12 @@ Run ``python tests/style/test_docstrings.py [PACKAGE ...]`` to list what is miss
 from __future__ import annotations
 
 import dataclasses
+import enum
 import importlib
 import inspect
 import pkgutil
 import sys
+import typing
 from collections.abc import Iterator
 
 import pytest
@@ -41,8 +44,9 @@ def _modules(package: str) -> Iterator[str]:
             yield info.name
 
 
-def _documented_by_fields(cls: type) -> bool:
-    return issubclass(cls, BaseModel)
+def _summary_only(cls: type) -> bool:
+    """Pydantic models (fields documented by ``Field``), enumerations and protocol classes."""
+    return issubclass(cls, (BaseModel, enum.Enum)) or typing.Protocol in cls.__bases__
 
 
 def _field_names(cls: type) -> set[str]:
@@ -56,12 +60,12 @@ def public_objects(package: str) -> Iterator[tuple[str, frozenset[str]]]:
         for name, obj in vars(module).items():
             if name.startswith("_") or getattr(obj, "__module__", None) != module_name:
                 continue
-            if inspect.isfunction(obj):
+            if inspect.isfunction(inspect.unwrap(obj)):
                 yield f"{module_name}.{name}", RULES
             elif inspect.isclass(obj):
-                fields_only = _documented_by_fields(obj)
-                yield f"{module_name}.{name}", SUMMARY_RULES if fields_only else RULES
-                if fields_only:
+                summary_only = _summary_only(obj)
+                yield f"{module_name}.{name}", SUMMARY_RULES if summary_only else RULES
+                if summary_only and issubclass(obj, BaseModel):
                     continue
                 generated = _field_names(obj)
                 for attr, member in vars(obj).items():
