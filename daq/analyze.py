@@ -33,7 +33,19 @@ class NothingReadableError(Lgp30Error):
 
 @dataclass
 class Analysis:
-    """The outcome of :func:`analyze`: the summary, the windows if kept, and the losses."""
+    """The outcome of :func:`analyze`: the summary, the windows if kept, and the losses.
+
+    Parameters
+    ----------
+    summary : dict
+        The run summary, with the keys of ``lgp30 run --json``.
+    windows : list of WindowBatch
+        Every window, if kept (``keep_windows``); empty otherwise.
+    report : ReadReport or None
+        What reading the recording lost (None for CAN logs).
+    frames : int
+        Frames analysed.
+    """
 
     summary: dict
     windows: list[WindowBatch] = field(default_factory=list)
@@ -42,7 +54,20 @@ class Analysis:
 
 
 def recorded_setup(reader: RecordingReader) -> tuple[Calibration | None, SiteSetup | None]:
-    """The calibration and site set-up stored in one of our recordings (None where absent)."""
+    """The calibration and site set-up stored in one of our recordings.
+
+    Parameters
+    ----------
+    reader : RecordingReader
+        The recording.
+
+    Returns
+    -------
+    calibration : Calibration or None
+        The recorded calibration (None if absent).
+    site : SiteSetup or None
+        The recorded site set-up (None if absent).
+    """
     meta = reader.metadata
     calibration = Calibration.from_metadata(meta["calibration"]) if "calibration" in meta else None
     site = SiteSetup.from_metadata(meta["site"]) if "site" in meta else None
@@ -50,14 +75,28 @@ def recorded_setup(reader: RecordingReader) -> tuple[Calibration | None, SiteSet
 
 
 def setup_checks(reader: RecordingReader, calibration: Calibration | None, site: SiteSetup | None) -> dict:
-    """How far the recorded set-up can be trusted: each Metadata record's checksum status
-    (``verified``, ``unverified``, ``mismatch``: :attr:`RecordingReader.metadata_status`) and the
-    physical sanity problems of the recorded calibration and site (``problems``: one line each).
+    """How far the recorded set-up can be trusted.
 
     The sanity check: the rolling radius lies within :data:`ROLLING_RADIUS_TOLERANCE` of the tyre
     model's (P2 Eqs 9-11 via :func:`daq.comparison.tyre_setting`, primary reading) at the recorded
     load and inflation;
     the calibration's own bounds are checked when it is built (:class:`daq.calibration.Calibration`).
+
+    Parameters
+    ----------
+    reader : RecordingReader
+        The recording.
+    calibration : Calibration or None
+        Its recorded calibration (:func:`recorded_setup`).
+    site : SiteSetup or None
+        Its recorded site set-up.
+
+    Returns
+    -------
+    dict
+        Each Metadata record's checksum status under ``calibration`` and ``site`` (``verified``,
+        ``unverified``, ``mismatch``: :attr:`RecordingReader.metadata_status`; ``absent``), and the
+        physical sanity problems of the recorded calibration and site (``problems``: one line each).
     """
     checks: dict = {name: reader.metadata_status.get(name, "absent") for name in ("calibration", "site")}
     problems = []
@@ -79,19 +118,60 @@ class WindowCollector:
         self.windows: list[WindowBatch] = []
 
     def write_frames(self, frames: FrameBatch, decoded: object) -> None:
-        """Frames are not kept."""
+        """Frames are not kept.
+
+        Parameters
+        ----------
+        frames : bridge.frames.FrameBatch
+            Raw frames (ignored).
+        decoded : object
+            Their decoded columns (ignored).
+        """
 
     def write_windows(self, windows: WindowBatch) -> None:
+        """Keep a batch of windows.
+
+        Parameters
+        ----------
+        windows : WindowBatch
+            The windows, appended to :attr:`windows`.
+        """
         self.windows.append(windows)
 
     def write_bus_stats(self, t_ns: int, stats: object) -> None:
-        """Statistics are in the summary."""
+        """Statistics are in the summary.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time of the snapshot [ns] (ignored).
+        stats : object
+            Bus statistics (ignored).
+        """
 
     def write_event(self, t_ns: int, level: str, text: str) -> None:
-        """Events are not kept."""
+        """Events are not kept.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time of the event [ns] (ignored).
+        level : str
+            Its level (ignored).
+        text : str
+            Its text (ignored).
+        """
 
     def write_identification(self, t_ns: int, fit: object) -> None:
-        """The final fit is in the summary."""
+        """The final fit is in the summary.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time of the fit [ns] (ignored).
+        fit : object
+            The fit (ignored).
+        """
 
     def poll(self) -> None:
         """Nothing to flush."""
@@ -109,9 +189,27 @@ def analyze(
     recording: str | None = None,
     keep_windows: bool = False,
 ) -> Analysis:
-    """Run ``frames`` through the logger pipeline; the summary has the keys of ``lgp30 run --json``.
+    """Run frames through the logger pipeline; the summary has the keys of ``lgp30 run --json``.
 
-    ``keep_windows`` keeps every window in :attr:`Analysis.windows` (for plots: 10 rows a second).
+    Parameters
+    ----------
+    frames : iterator of bridge.frames.FrameBatch
+        The frame batches, in time order.
+    calibration : Calibration
+        Calibration of the instruments.
+    site : SiteSetup
+        Site set-up the model is compared under.
+    sinks : sequence of Sink, optional
+        Further sinks of the pipeline (e.g. a recorder).
+    recording : str, optional
+        The recording the summary names (its ``recording`` key).
+    keep_windows : bool, default False
+        Keep every window in :attr:`Analysis.windows` (for plots: 10 rows a second).
+
+    Returns
+    -------
+    Analysis
+        The summary, the frame count, and the windows if kept.
     """
     collector = WindowCollector()
     pipeline = Pipeline(calibration, ModelComparison(site), [*sinks, collector] if keep_windows else sinks)
@@ -127,9 +225,23 @@ def analyze(
 
 
 def frames_of(path: str | os.PathLike[str], batch_frames: int = 65536, topics: Sequence[str] | None = None):
-    """Frame batches of a recording or a CAN log, and the MCAP reader (None for logs).
+    """Frame batches of a recording or a CAN log, and the MCAP reader.
 
-    ``topics``: an MCAP's ``/can/*`` topics, or an MDF file's bus channels, to read (default: all).
+    Parameters
+    ----------
+    path : path-like
+        An MCAP recording or a CAN log (:func:`daq.logfiles.is_can_log`).
+    batch_frames : int, default 65536
+        Frames per batch.
+    topics : sequence of str, optional
+        An MCAP's ``/can/*`` topics, or an MDF file's bus channels, to read (default: all).
+
+    Returns
+    -------
+    batches : iterator of bridge.frames.FrameBatch
+        The frame batches.
+    reader : RecordingReader or None
+        The MCAP reader (None for logs).
     """
     if is_can_log(path):
         return log_batches(path, batch_frames, topics), None

@@ -47,13 +47,20 @@ class MCAPWriter(MessageWriter):
 
     Parameters
     ----------
-    file : path, or a binary file object open for writing
-    channel : bus name recorded in the topic and ``frame_id`` (default: the first frame's channel,
-        as the bus the logger opened sets it; ``can0`` if it has none)
-    dbc : a DBC whose messages are also recorded decoded (default with a site: the package DBC)
-    site : site set-up, a scenario name or TOML file (default: ``$LGP30_SITE``); its site and
-        calibration are recorded as metadata
-    append : python-can's logger option; an MCAP file cannot be appended to, so True is refused
+    file : path-like or binary file object
+        The MCAP file to write, a path or a binary file object open for writing.
+    channel : str, optional
+        Bus name recorded in the topic and ``frame_id`` (default: the first frame's channel,
+        as the bus the logger opened sets it; ``can0`` if it has none).
+    dbc : path-like, optional
+        A DBC whose messages are also recorded decoded (default with a site: the package DBC).
+    site : str, optional
+        Site set-up, a scenario name or TOML file (default: ``$LGP30_SITE``); its site and
+        calibration are recorded as metadata.
+    append : bool, default False
+        python-can's logger option; an MCAP file cannot be appended to, so True is refused.
+    **kwargs
+        Any other option python-can passes; each is refused with a :class:`~model.errors.ParameterError`.
     """
 
     def __init__(
@@ -83,6 +90,14 @@ class MCAPWriter(MessageWriter):
         self.frames_too_long = 0
 
     def on_message_received(self, msg: can.Message) -> None:
+        """Gather one frame, handing the batch to the recorder when it is full or old enough.
+
+        Parameters
+        ----------
+        msg : can.Message
+            The received frame; one with more than 8 data bytes is counted in
+            :attr:`frames_too_long`, not recorded.
+        """
         if len(msg.data) > MAX_DATA_BYTES or msg.dlc > MAX_DATA_BYTES:
             self.frames_too_long += 1
             return
@@ -145,8 +160,10 @@ class MCAPReader(MessageReader):
 
     Parameters
     ----------
-    file : path, or a seekable binary file object
-    topics : the ``/can/*`` topics to read (default: all, merged in time order)
+    file : path-like or binary file object
+        The MCAP file, a path or a seekable binary file object.
+    topics : list of str, optional
+        The ``/can/*`` topics to read (default: all, merged in time order).
     """
 
     def __init__(self, file: str | os.PathLike[str] | BinaryIO, *, topics: list[str] | None = None) -> None:

@@ -62,6 +62,16 @@ def is_can_log(path: str | os.PathLike[str]) -> bool:
     """Whether ``path`` is a CAN log format by its suffix (python-can's readers, or MDF), not MCAP.
 
     ``.mcap`` is excluded: python-can's table holds it once our own plug-in has been loaded.
+
+    Parameters
+    ----------
+    path : path-like
+        The file; only its suffix is looked at.
+
+    Returns
+    -------
+    bool
+        True for MDF and python-can's log formats, False otherwise.
     """
     suffix = Path(path).suffix.lower()
     return is_mdf(path) or (suffix in can.io.player.MESSAGE_READERS and suffix != ".mcap")
@@ -70,7 +80,27 @@ def is_can_log(path: str | os.PathLike[str]) -> bool:
 def log_batches(
     path: str | os.PathLike[str], batch_frames: int, channels: Sequence[str] | None = None
 ) -> Iterator[FrameBatch]:
-    """The frames of the log ``path`` in batches; ``channels``: an MDF file's bus channels to keep."""
+    """The frames of a CAN log in batches, at absolute times (as in the MCAP of the same frames).
+
+    Parameters
+    ----------
+    path : path-like
+        The log file (MDF 4 or a python-can format).
+    batch_frames : int
+        Frames per batch (the last may have fewer).
+    channels : sequence of str, optional
+        An MDF file's bus channels to keep (default: all).
+
+    Yields
+    ------
+    bridge.frames.FrameBatch
+        The next batch of frames; an ASC file's times are shifted to its ``Begin Triggerblock`` time.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        If python-can cannot read the file.
+    """
     if is_mdf(path):
         yield from read_mdf_frames(path).batches(batch_frames, None if channels is None else set(channels))
         return
@@ -94,6 +124,16 @@ def asc_start_ns(path: str | os.PathLike[str]) -> int:
     """The ``Begin Triggerblock`` time of an ASC file [ns since the epoch]; 0 if it has none.
 
     The time is local wall-clock time, as python-can's and Vector's writers put it.
+
+    Parameters
+    ----------
+    path : path-like
+        The ASC file; the trigger block is looked for in its first 50 lines.
+
+    Returns
+    -------
+    int
+        The start time [ns since the epoch], whole milliseconds; 0 if the header has no trigger block.
     """
     with open(path, encoding="utf-8", errors="replace") as file:
         for _, line in zip(range(_ASC_HEADER_LINES), file, strict=False):

@@ -28,6 +28,57 @@ class WindowBatch:
     a dropout); the value is then NaN, never a plausible number. ``faults`` is a bit set of
     :data:`FAULT_BITS`. ``verdict`` is the model's mobility verdict, ``measured_verdict`` the one
     from the measurement alone (:mod:`daq.mobility`); both index :data:`VERDICTS`.
+
+    Parameters
+    ----------
+    t_ns : numpy.ndarray
+        End of each window [ns], int64.
+    distance_m : numpy.ndarray
+        Distance travelled since the first radar reading [m].
+    v_true_mps : numpy.ndarray
+        True ground speed, from the radar [m/s].
+    v_theoretical_mps : numpy.ndarray
+        Theoretical speed omega r of the wheel at its rolling radius [m/s].
+    wheel_omega_radps : numpy.ndarray
+        Wheel angular speed omega, from the pickup [rad/s].
+    k3gn_display : numpy.ndarray
+        Speed shown on the K3GN panel meter, converted by the calibration [m/s].
+    hub_torque_nm : numpy.ndarray
+        Mean hub torque over the gate [N m].
+    tractive_force_n : numpy.ndarray
+        Measured tractive force, from the hub torques of the driven wheels [N].
+    force_valid : numpy.ndarray
+        Whether ``tractive_force_n`` is defined, bool.
+    slip : numpy.ndarray
+        Wheel slip 1 - v_true / v_theoretical [-].
+    slip_valid : numpy.ndarray
+        Whether ``slip`` is defined, bool.
+    model_force_n : numpy.ndarray
+        The model's tractive force at the measured slip [N].
+    residual_n : numpy.ndarray
+        Measured minus model tractive force [N].
+    variability_pct : numpy.ndarray
+        Running variability of the model against the measurement so far [%].
+    predicted_sinkage_m : numpy.ndarray
+        The model's sinkage z_0 [m].
+    contact_pressure_pa : numpy.ndarray
+        The model's contact pressure P_vc [Pa].
+    terrain_pressure_pa : numpy.ndarray
+        Terrain pressure at the critical sinkage, per the model (P2 Eq 1) [Pa].
+    sinkage_ok : numpy.ndarray
+        Whether the sinkage stays below the critical sinkage, bool.
+    clearance_ok : numpy.ndarray
+        Whether the sinkage stays below the ground clearance, bool.
+    pressure_ok : numpy.ndarray
+        Whether the contact pressure stays at or below the critical pressure, bool.
+    slip_ok : numpy.ndarray
+        Whether the slip stays at or below the critical slip, bool.
+    verdict : numpy.ndarray
+        The model's verdict, uint8 index into :data:`VERDICTS`.
+    measured_verdict : numpy.ndarray
+        The measurement's verdict, uint8 index into :data:`VERDICTS`.
+    faults : numpy.ndarray
+        Fault bit set of :data:`FAULT_BITS`, uint32.
     """
 
     t_ns: np.ndarray
@@ -64,12 +115,36 @@ class WindowBatch:
         return (self.verdict == self.measured_verdict) & (self.verdict != VERDICTS.index("unknown"))
 
     def slice(self, start: int, stop: int) -> WindowBatch:
-        """Rows ``start:stop``."""
+        """Rows ``start:stop``.
+
+        Parameters
+        ----------
+        start : int
+            First row.
+        stop : int
+            Row after the last.
+
+        Returns
+        -------
+        WindowBatch
+            The rows, as views of this batch's columns.
+        """
         return WindowBatch(**{k: getattr(self, k)[start:stop] for k in self.column_names()})
 
     @classmethod
     def concat(cls, batches: Sequence[WindowBatch]) -> WindowBatch:
-        """One batch of the rows of ``batches``, in order."""
+        """One batch of the rows of ``batches``, in order.
+
+        Parameters
+        ----------
+        batches : sequence of WindowBatch
+            Batches to join.
+
+        Returns
+        -------
+        WindowBatch
+            The joined batch (the batch itself when there is only one).
+        """
         if len(batches) == 1:
             return batches[0]
         return cls(**{k: np.concatenate([getattr(b, k) for b in batches]) for k in cls.column_names()})

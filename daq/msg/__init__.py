@@ -13,7 +13,23 @@ from model.errors import ParameterError
 
 
 def definition_text(type_name: str) -> str:
-    """The ``.msg`` text of ``type_name`` (``pkg/msg/Name`` or ``pkg/Name``), without its dependencies."""
+    """The ``.msg`` text of a message type, without its dependencies.
+
+    Parameters
+    ----------
+    type_name : str
+        Message type, ``pkg/msg/Name`` or ``pkg/Name``.
+
+    Returns
+    -------
+    str
+        The definition, as shipped in ``daq/msg/pkg.Name.msg``.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        If the package has no definition of ``type_name``.
+    """
     package, _, name = type_name.replace("/msg/", "/").partition("/")
     resource = files(__name__) / f"{package}.{name}.msg"
     if not name or not resource.is_file():
