@@ -40,14 +40,37 @@ _BUS_TYPE_CAN = 2
 
 @dataclass(frozen=True)
 class MdfFrames:
-    """The CAN frames of an MDF file in time order, with the bus channel of each frame."""
+    """The CAN frames of an MDF file in time order, with the bus channel of each frame.
+
+    Parameters
+    ----------
+    frames : bridge.frames.FrameBatch
+        The frames, in time order.
+    bus_channel : numpy.ndarray
+        Bus channel of each frame, uint8 (0 where the file records none).
+    start_ns : int
+        The header's measurement start [ns since the epoch, UTC].
+    """
 
     frames: FrameBatch
     bus_channel: np.ndarray  # uint8, per frame (0 where the file records none)
     start_ns: int  # the header's measurement start [ns since the epoch, UTC]
 
     def batches(self, batch_frames: int, channels: set[str] | None = None) -> Iterator[FrameBatch]:
-        """The frames in batches of ``batch_frames``; ``channels``: only these bus channels (as text)."""
+        """The frames in batches.
+
+        Parameters
+        ----------
+        batch_frames : int
+            Frames per batch (the last may have fewer).
+        channels : set of str, optional
+            Only these bus channels, as text (default: all).
+
+        Yields
+        ------
+        bridge.frames.FrameBatch
+            The next batch of frames.
+        """
         frames = self.frames
         if channels is not None:
             frames = frames.select(np.isin(self.bus_channel.astype(str), sorted(channels)))
@@ -56,12 +79,39 @@ class MdfFrames:
 
 
 def is_mdf(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` is named as an MDF file (``.mf4``, ``.mdf``)."""
+    """Whether ``path`` is named as an MDF file (``.mf4``, ``.mdf``).
+
+    Parameters
+    ----------
+    path : path-like
+        The file; only its suffix is looked at.
+
+    Returns
+    -------
+    bool
+        True if the suffix is one of :data:`MDF_SUFFIXES`, in any case.
+    """
     return Path(path).suffix.lower() in MDF_SUFFIXES
 
 
 def read_mdf_frames(path: str | os.PathLike[str]) -> MdfFrames:
-    """Every CAN frame of the MDF file ``path``; ParameterError if it is not MDF or holds no CAN logging."""
+    """Every CAN frame of an MDF file.
+
+    Parameters
+    ----------
+    path : path-like
+        The MDF 4 bus logging file.
+
+    Returns
+    -------
+    MdfFrames
+        Its frames in time order (stable across channel groups), with their bus channels.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        If the file is not MDF or holds no CAN logging.
+    """
     from asammdf import MDF  # imported here: only MDF input and output need it
 
     try:

@@ -64,8 +64,10 @@ class MdfSink:
 
     Parameters
     ----------
-    path : the ``.mf4`` to write (replaced if it exists: the caller decides whether it may be)
-    bus_channel : the ``BusChannel`` recorded with each frame (ASAM counts buses from 1)
+    path : path-like
+        The ``.mf4`` to write (replaced if it exists: the caller decides whether it may be).
+    bus_channel : int, default 1
+        The ``BusChannel`` recorded with each frame (ASAM counts buses from 1).
     """
 
     def __init__(self, path: str | os.PathLike[str], bus_channel: int = 1) -> None:
@@ -77,6 +79,15 @@ class MdfSink:
         self._rows = 0
 
     def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None:
+        """Keep a batch of raw frames and its decoded messages.
+
+        Parameters
+        ----------
+        frames : bridge.frames.FrameBatch
+            The raw frames.
+        decoded : bridge.batch_decode.DecodedBatch
+            Their messages decoded with the DBC.
+        """
         self._frames.append(frames)
         for name, message in decoded.messages.items():
             if len(message):
@@ -84,16 +95,49 @@ class MdfSink:
         self._rows += len(frames)
 
     def write_windows(self, windows: WindowBatch) -> None:
+        """Keep a batch of logger windows.
+
+        Parameters
+        ----------
+        windows : WindowBatch
+            The windows.
+        """
         self._windows.append(windows)
 
     def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None:
-        """Bus statistics are in the summary, not in the file."""
+        """Bus statistics are in the summary, not in the file.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time of the snapshot [ns] (ignored).
+        stats : bridge.frames.BusStatistics
+            The statistics (ignored).
+        """
 
     def write_event(self, t_ns: int, level: str, text: str) -> None:
-        """Events are not written."""
+        """Events are not written.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time of the event [ns] (ignored).
+        level : str
+            Its level (ignored).
+        text : str
+            Its text (ignored).
+        """
 
     def write_identification(self, t_ns: int, fit: object) -> None:
-        """The soil identification is in the summary and the MCAP, not in the file."""
+        """The soil identification is in the summary and the MCAP, not in the file.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time of the fit [ns] (ignored).
+        fit : object
+            The fit (ignored).
+        """
 
     def poll(self) -> None:
         """Nothing is written before :meth:`close`."""
@@ -115,7 +159,21 @@ def write_mdf(
     windows: WindowBatch | None,
     bus_channel: int = 1,
 ) -> None:
-    """Write ``frames`` (raw bus logging), ``decoded`` (per DBC message) and ``windows`` to ``path``."""
+    """Write raw frames, their decoded messages and the logger windows as MDF 4.10.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.mf4`` to write (replaced if it exists).
+    frames : bridge.frames.FrameBatch
+        The raw frames, written as ASAM bus logging; at least one.
+    decoded : dict of str to bridge.batch_decode.DecodedMessage
+        Decoded signals per DBC message name, one channel group each.
+    windows : WindowBatch or None
+        The logger windows, written as the ``lgp30_windows`` group (none if None or empty).
+    bus_channel : int, default 1
+        The ``BusChannel`` recorded with each frame (ASAM counts buses from 1).
+    """
     from asammdf import MDF, Signal, Source
 
     start_ns = int(frames.t_ns.min()) // NS_PER_S * NS_PER_S

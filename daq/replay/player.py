@@ -51,29 +51,46 @@ def replay(
 
     Parameters
     ----------
-    frames : recorded frames; ``timestamp`` [s] is the recorded time
-    bus : where frames go unless ``routes`` names their ``channel``; None: only routed frames are sent
-    rate : playback speed (2: twice as fast) [-]
-    realtime : wait for each frame's deadline (False: as fast as the bus takes them, ``--max``)
-    loops : passes over ``frames``; 0 repeats until ``stop`` (or a pass yields nothing)
-    start_s, end_s : play recorded time [first + start_s, first + end_s] of each pass [s]
-    id_filters : send only frames that match one of these (all frames when empty)
-    error_frames : send error frames too
-    skip_gaps_s : shorten played silences longer than this to this [s] (None: keep them)
-    routes : bus per source channel (``str(frame.channel)``: an MCAP topic, a log's channel)
-    stop : set it (e.g. from a signal handler) to end after the frame being sent
-    progress : called with 1 after each frame handed to a bus
-    send_timeout_s : how long ``send`` may block on a full queue before the frame counts as refused [s]
-    clock_ns : monotonic clock of the deadlines [ns]
+    frames : iterable of can.Message
+        Recorded frames; ``timestamp`` [s] is the recorded time.
+    bus : can.BusABC or None
+        Where frames go unless ``routes`` names their ``channel``; None: only routed frames are sent.
+    rate : float, default 1.0
+        Playback speed (2: twice as fast) [-].
+    realtime : bool, default True
+        Wait for each frame's deadline (False: as fast as the bus takes them, ``--max``).
+    loops : int, default 1
+        Passes over ``frames``; 0 repeats until ``stop`` (or a pass yields nothing).
+    start_s, end_s : float
+        Play recorded time [first + start_s, first + end_s] of each pass [s] (``end_s`` None: to the end).
+    id_filters : sequence of IdFilter, optional
+        Send only frames that match one of these (all frames when empty).
+    error_frames : bool, default True
+        Send error frames too.
+    skip_gaps_s : float, optional
+        Shorten played silences longer than this to this [s] (None: keep them).
+    routes : mapping of str to can.BusABC, optional
+        Bus per source channel (``str(frame.channel)``: an MCAP topic, a log's channel).
+    stop : threading.Event, optional
+        Set it (e.g. from a signal handler) to end after the frame being sent.
+    progress : callable, optional
+        Called with 1 after each frame handed to a bus.
+    send_timeout_s : float or None, default 0.01
+        How long ``send`` may block on a full queue before the frame counts as refused [s].
+    clock_ns : callable, default time.perf_counter_ns
+        Monotonic clock of the deadlines [ns].
 
     Returns
     -------
-    ReplayStats : counts, and the lateness of each paced send (send instant minus deadline)
+    ReplayStats
+        Counts, and the lateness of each paced send (send instant minus deadline).
 
     Raises
     ------
-    ParameterError : an option out of range (named as on the command line)
-    BusError : the interface went away (bus-off, unplugged, down)
+    model.errors.ParameterError
+        An option out of range (named as on the command line).
+    BusError
+        The interface went away (bus-off, unplugged, down).
     """
     check_options(rate=rate, loops=loops, start_s=start_s, end_s=end_s, skip_gaps_s=skip_gaps_s)
     stats = ReplayStats()
@@ -138,7 +155,26 @@ def replay(
 def check_options(
     *, rate: float, loops: int, start_s: float, end_s: float | None, skip_gaps_s: float | None
 ) -> None:
-    """ParameterError, naming the command-line option, for a value :func:`replay` cannot use."""
+    """ParameterError, naming the command-line option, for a value :func:`replay` cannot use.
+
+    Parameters
+    ----------
+    rate : float
+        Playback speed, finite and > 0 (``--rate``).
+    loops : int
+        Passes, >= 0 (``--loop``; 0: forever).
+    start_s : float
+        Start of the played span, finite and >= 0 (``--start``) [s].
+    end_s : float or None
+        End of the played span, finite and > ``start_s`` (``--end``; None: to the end) [s].
+    skip_gaps_s : float or None
+        Longest silence played, finite and > 0 (``--skip-gaps``; None: all kept) [s].
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For the first option out of range, naming it and its value.
+    """
     if not (math.isfinite(rate) and rate > 0):
         raise ParameterError(f"--rate = {rate} must be a finite number > 0")
     if loops < 0:

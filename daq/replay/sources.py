@@ -32,7 +32,20 @@ BATCH_FRAMES = 4096
 
 
 class FrameSource(Protocol):
-    """What :func:`daq.replay.replay` plays: an iterable of ``can.Message`` that can say what was lost."""
+    """What :func:`daq.replay.replay` plays: an iterable of ``can.Message`` that can say what was lost.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        Unused: a protocol is not instantiated, only matched (by ``name``, ``lost`` and ``__iter__``).
+
+    Attributes
+    ----------
+    name : str
+        The file played, for messages.
+    lost : str
+        What the last complete pass could not read (empty if nothing).
+    """
 
     name: str
     lost: str
@@ -47,8 +60,10 @@ class RecordingFrames:
 
     Parameters
     ----------
-    source : path, or a seekable binary file object (left open)
-    topics : topics to play (default: every ``/can/*`` topic); ParameterError names one not in the file
+    source : path-like or binary file object
+        The MCAP file, a path or a seekable binary file object (left open).
+    topics : iterable of str, optional
+        Topics to play (default: every ``/can/*`` topic); ParameterError names one not in the file.
     """
 
     def __init__(self, source: str | os.PathLike[str] | BinaryIO, topics: Iterable[str] | None = None):
@@ -92,8 +107,10 @@ class MdfFrames:
 
     Parameters
     ----------
-    path : the ``.mf4`` file (read whole at each iteration: about 24 bytes a frame)
-    channels : play only these bus channels (``"1"``, ``"2"`` ...; default: all)
+    path : path-like
+        The ``.mf4`` file (read whole at each iteration: about 24 bytes a frame).
+    channels : iterable of str, optional
+        Play only these bus channels (``"1"``, ``"2"`` ...; default: all).
     """
 
     def __init__(self, path: str | os.PathLike[str], channels: Iterable[str] | None = None):
@@ -121,8 +138,10 @@ class LogFrames:
 
     Parameters
     ----------
-    path : the log file
-    channels : play only frames whose ``str(channel)`` is one of these (default: all)
+    path : path-like
+        The log file.
+    channels : iterable of str, optional
+        Play only frames whose ``str(channel)`` is one of these (default: all).
     """
 
     def __init__(self, path: str | os.PathLike[str], channels: Iterable[str] | None = None):
@@ -160,10 +179,26 @@ class LogFrames:
 def open_frames(path: str | os.PathLike[str], topics: Iterable[str] | None = None) -> FrameSource:
     """The frames of ``path``: MCAP if it starts with MCAP's magic, else MDF or a python-can log by suffix.
 
-    ``topics``: MCAP topics, or a log's channels (``str(message.channel)``), to play (default: all).
-    Raises FileNotFoundError/IsADirectoryError/PermissionError for a file that cannot be opened,
-    RecordingError for an MCAP without CAN frames (or a ``.mcap`` that is not one), ParameterError
-    for an unknown format or topic.
+    Parameters
+    ----------
+    path : path-like
+        The recording or log.
+    topics : iterable of str, optional
+        MCAP topics, or a log's channels (``str(message.channel)``), to play (default: all).
+
+    Returns
+    -------
+    FrameSource
+        A :class:`RecordingFrames`, :class:`MdfFrames` or :class:`LogFrames`.
+
+    Raises
+    ------
+    FileNotFoundError, IsADirectoryError, PermissionError
+        For a file that cannot be opened.
+    RecordingError
+        For an MCAP without CAN frames (or a ``.mcap`` that is not one).
+    model.errors.ParameterError
+        For an unknown format or topic.
     """
     with open(path, "rb") as file:
         head = file.read(len(rec.MAGIC))

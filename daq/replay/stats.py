@@ -24,7 +24,13 @@ class LatenessHistogram:
         self.total_ns = 0
 
     def add(self, late_ns: int) -> None:
-        """Count one send ``late_ns`` after its deadline (negative: early, counted as 0)."""
+        """Count one send.
+
+        Parameters
+        ----------
+        late_ns : int
+            How late it left after its deadline [ns] (negative: early, counted as 0).
+        """
         late_ns = max(late_ns, 0)
         index = 0 if late_ns < FIRST_EDGE_NS else 1 + int(math.log(late_ns / FIRST_EDGE_NS) / math.log(RATIO))
         self.counts[min(index, N_BINS - 1)] += 1
@@ -33,7 +39,18 @@ class LatenessHistogram:
         self.max_ns = max(self.max_ns, late_ns)
 
     def quantile_ns(self, q: float) -> int | None:
-        """Upper edge of the bin holding quantile ``q`` (0..1), at most the maximum; None if empty."""
+        """Upper edge of the bin holding a quantile.
+
+        Parameters
+        ----------
+        q : float
+            The quantile, 0..1.
+
+        Returns
+        -------
+        int or None
+            The bin's upper edge [ns], at most the maximum; None if nothing was counted.
+        """
         if self.count == 0:
             return None
         index = int(np.searchsorted(np.cumsum(self.counts), math.ceil(q * self.count)))
@@ -43,7 +60,27 @@ class LatenessHistogram:
 
 @dataclass
 class ReplayStats:
-    """Counts and timing of a replay; lateness = send instant minus deadline [ns] (paced replays only)."""
+    """Counts and timing of a replay; lateness = send instant minus deadline [ns] (paced replays only).
+
+    Parameters
+    ----------
+    sent : int
+        Frames the bus accepted.
+    refused : int
+        Frames the bus refused (full queue, transmit buffer busy).
+    skipped : int
+        Frames read but not sent: outside --start/--end, not matching --filter, error frames.
+    passes : int
+        Passes over the file that played a frame (``--loop``).
+    wall_ns : int
+        Wall time from the first deadline to the last send [ns].
+    recorded_ns : int
+        Span of recorded time that was played, summed over passes [ns].
+    interrupted : bool
+        Stopped by the caller (SIGINT, SIGTERM) before the end.
+    lateness : LatenessHistogram
+        Lateness of the sends.
+    """
 
     #: frames the bus accepted
     sent: int = 0
@@ -62,7 +99,14 @@ class ReplayStats:
     lateness: LatenessHistogram = field(default_factory=LatenessHistogram)
 
     def as_dict(self) -> dict[str, object]:
-        """Plain numbers for JSON: counts, seconds and lateness percentiles [µs]."""
+        """Plain numbers for JSON: counts, seconds and lateness percentiles [µs].
+
+        Returns
+        -------
+        dict of str to object
+            The counts, ``wall_s`` and ``recorded_s`` [s], ``interrupted``, and ``late_p50_us``,
+            ``late_p99_us``, ``late_max_us`` [µs] (None when no send was timed).
+        """
 
         def us(value: int | None) -> float | None:
             return None if value is None else round(value / 1e3, 3)
