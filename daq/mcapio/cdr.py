@@ -43,7 +43,18 @@ def _align(offset: int, size: int) -> int:
 
 
 def string_positions(leaves: Sequence[Leaf]) -> list[int]:
-    """Indices of the ``string`` leaves."""
+    """Indices of the ``string`` leaves.
+
+    Parameters
+    ----------
+    leaves : sequence of Leaf
+        The flattened fields of a message type.
+
+    Returns
+    -------
+    list of int
+        Index in ``leaves`` of each ``string`` leaf, in order.
+    """
     return [i for i, leaf in enumerate(leaves) if leaf.type_name == STRING]
 
 
@@ -52,8 +63,23 @@ def body_fields(
 ) -> tuple[list[tuple[str, object, int]], int]:
     """(name, format, body offset) of every field, and the body size [bytes].
 
-    ``string_lengths`` gives the CDR length (bytes including the NUL) of each string leaf in turn;
-    leaves after the last given length are left out (a prefix layout, to read the next length).
+    Parameters
+    ----------
+    leaves : sequence of Leaf
+        The flattened fields of a message type.
+    string_lengths : sequence of int
+        The CDR length (bytes including the NUL) of each string leaf in turn; leaves after the last
+        given length are left out (a prefix layout, to read the next length).
+    big_endian : bool, default False
+        Byte order of the body.
+
+    Returns
+    -------
+    fields : list of (str, object, int)
+        Name, numpy format and offset from the start of the body [bytes] of each field; a string
+        has a ``#length`` pseudo-field before its bytes.
+    size : int
+        Size of the body laid out so far [bytes].
     """
     order = ">" if big_endian else "<"
     out: list[tuple[str, object, int]] = []
@@ -83,7 +109,24 @@ def body_fields(
 def record_dtype(
     leaves: Sequence[Leaf], string_lengths: Sequence[int], big_endian: bool = False, itemsize: int = 0
 ) -> np.dtype:
-    """Structured dtype of a whole Message record; ``itemsize`` 0 means exactly the layout's size."""
+    """Structured dtype of a whole Message record.
+
+    Parameters
+    ----------
+    leaves : sequence of Leaf
+        The flattened fields of a message type.
+    string_lengths : sequence of int
+        The CDR length of each string leaf in turn (:func:`body_fields`).
+    big_endian : bool, default False
+        Byte order of the body.
+    itemsize : int, default 0
+        Record size [bytes]; 0 means exactly the layout's size.
+
+    Returns
+    -------
+    numpy.dtype
+        The MCAP record header (:data:`RECORD_HEADER`) and the CDR fields at their offsets.
+    """
     return _record_dtype(tuple(leaves), tuple(string_lengths), big_endian, itemsize)
 
 
@@ -109,8 +152,25 @@ def encode_records(
 ) -> np.ndarray:
     """Message records (little-endian CDR) of ``len(t_ns)`` messages as one uint8 array.
 
-    ``columns`` maps each non-string leaf path to an array (or scalar); ``strings`` gives the value
-    of each string leaf, the same for every record; log and publish time are ``t_ns``.
+    Parameters
+    ----------
+    leaves : sequence of Leaf
+        The flattened fields of the message type.
+    columns : dict of str to array_like
+        Each non-string leaf path to an array (or scalar).
+    strings : sequence of bytes
+        The value of each string leaf, the same for every record.
+    channel_id : int
+        MCAP channel of the records.
+    sequence : numpy.ndarray
+        Sequence number of each record.
+    t_ns : numpy.ndarray
+        Log and publish time of each record [ns].
+
+    Returns
+    -------
+    numpy.ndarray
+        The records' bytes, uint8, one record after the other.
     """
     lengths = [len(s) + 1 for s in strings]
     dtype = record_dtype(leaves, lengths)
@@ -136,8 +196,29 @@ def decode_records(
     """Columns of ``count`` Message records of ``stride`` bytes each at ``offset`` of ``buffer``.
 
     Rows are grouped by byte order and string lengths; each group is read through one structured
-    view. Returns the ``wanted`` leaf paths (strings as ``object`` arrays of ``str``), plus
-    ``log_time``, and the mask of rows whose layout is consistent (others hold zeros).
+    view.
+
+    Parameters
+    ----------
+    buffer : numpy.ndarray
+        The bytes holding the records.
+    offset : int
+        Where the first record starts in ``buffer`` [bytes].
+    count : int
+        Number of records.
+    stride : int
+        Size of each record [bytes].
+    leaves : sequence of Leaf
+        The flattened fields of the message type.
+    wanted : set of str
+        The leaf paths to read.
+
+    Returns
+    -------
+    columns : dict of str to numpy.ndarray
+        The ``wanted`` leaf paths (strings as ``object`` arrays of ``str``), plus ``log_time`` [ns].
+    valid : numpy.ndarray
+        Mask of the rows whose layout is consistent (others hold zeros).
     """
     head = np.frombuffer(buffer, record_dtype([], [], itemsize=stride), count, offset)
     encapsulation = head["encapsulation"]

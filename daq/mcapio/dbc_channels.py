@@ -19,7 +19,23 @@ _WORD_BOUNDARY = re.compile(r"(?<=[a-z0-9])(?=[A-Z])|(?<=[A-Z])(?=[A-Z][a-z])")
 
 
 def snake_case(name: str) -> str:
-    """``AdcFullScale`` -> ``adc_full_scale``, ``CompH`` -> ``comp_h`` (a ROS 2 field name)."""
+    """``AdcFullScale`` -> ``adc_full_scale``, ``CompH`` -> ``comp_h`` (a ROS 2 field name).
+
+    Parameters
+    ----------
+    name : str
+        A DBC message or signal name in CamelCase.
+
+    Returns
+    -------
+    str
+        The snake_case name.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        If the result is not a valid ROS 2 field name.
+    """
     out = _WORD_BOUNDARY.sub("_", name).lower()
     if not re.fullmatch(r"[a-z][a-z0-9]*(_[a-z0-9]+)*", out):
         raise ParameterError(f"DBC name {name!r} gives no valid ROS 2 field name ({out!r})")
@@ -28,7 +44,19 @@ def snake_case(name: str) -> str:
 
 @dataclass(frozen=True)
 class DecodedType:
-    """One DBC message as a ROS 2 message type: field name per DBC signal name."""
+    """One DBC message as a ROS 2 message type: field name per DBC signal name.
+
+    Parameters
+    ----------
+    message_name : str
+        The DBC message name.
+    type_name : str
+        The ROS 2 type, ``lgp30_dbc/msg/<MessageName>``.
+    definition : str
+        Its ``.msg`` text.
+    fields : dict of str to str
+        DBC signal name -> field name.
+    """
 
     message_name: str
     type_name: str
@@ -37,11 +65,28 @@ class DecodedType:
 
     @property
     def topic(self) -> str:
+        """The MCAP topic of the decoded message, ``/decoded/<MessageName>``."""
         return f"/decoded/{self.message_name}"
 
 
 def decoded_types(database: cantools.database.can.Database) -> tuple[DecodedType, ...]:
-    """A :class:`DecodedType` for every message of ``database`` (multiplexed messages refused)."""
+    """A :class:`DecodedType` for every message of a DBC.
+
+    Parameters
+    ----------
+    database : cantools.database.can.Database
+        The DBC.
+
+    Returns
+    -------
+    tuple of DecodedType
+        One per message, in the database's order.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a multiplexed message (not supported).
+    """
     types = []
     for message in database.messages:
         if message.is_multiplexed():

@@ -39,7 +39,17 @@ _FIELD = re.compile(r"^(?P<type>[A-Za-z][\w/]*)(?:\[(?P<size>\d+)\])?\s+(?P<name
 
 @dataclass(frozen=True)
 class FieldSpec:
-    """One field of a message: ``type_name`` is a primitive, ``string`` or ``pkg/msg/Name``."""
+    """One field of a message: ``type_name`` is a primitive, ``string`` or ``pkg/msg/Name``.
+
+    Parameters
+    ----------
+    name : str
+        The field name.
+    type_name : str
+        A primitive, ``string`` or ``pkg/msg/Name``.
+    array_length : int or None, default None
+        Length of a fixed-size array (None: a single value).
+    """
 
     name: str
     type_name: str
@@ -50,6 +60,15 @@ class Leaf(NamedTuple):
     """A primitive or string at ``path`` (dotted) of a flattened message.
 
     A named tuple, not a dataclass: layouts are cached by their leaves, and a tuple hashes in C.
+
+    Parameters
+    ----------
+    path : str
+        Dotted path of the field in the message (``header.stamp.sec``).
+    type_name : str
+        A primitive or ``string``.
+    array_length : int or None, default None
+        Length of a fixed-size array (None: a single value).
     """
 
     path: str
@@ -58,7 +77,20 @@ class Leaf(NamedTuple):
 
 
 def full_type_name(type_name: str, package: str) -> str:
-    """``pkg/msg/Name`` of a field type written ``pkg/Name``, ``pkg/msg/Name`` or ``Name``."""
+    """``pkg/msg/Name`` of a field type written ``pkg/Name``, ``pkg/msg/Name`` or ``Name``.
+
+    Parameters
+    ----------
+    type_name : str
+        The type as written in a ``.msg`` file.
+    package : str
+        The package of the message holding the field (for a bare ``Name``).
+
+    Returns
+    -------
+    str
+        ``pkg/msg/Name``, or ``type_name`` itself for a primitive or ``string``.
+    """
     if type_name in PRIMITIVE_FORMATS or type_name == STRING:
         return type_name
     parts = type_name.split("/")
@@ -68,7 +100,25 @@ def full_type_name(type_name: str, package: str) -> str:
 
 
 def parse_fields(text: str, type_name: str) -> tuple[FieldSpec, ...]:
-    """The fields of one ``.msg`` text (comments and blank lines ignored)."""
+    """The fields of one ``.msg`` text (comments, constants and blank lines ignored).
+
+    Parameters
+    ----------
+    text : str
+        The ``.msg`` text.
+    type_name : str
+        Its type, ``pkg/msg/Name`` (nested types without a package are taken to be in ``pkg``).
+
+    Returns
+    -------
+    tuple of FieldSpec
+        The fields, in order.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a line that is not a supported field.
+    """
     package = type_name.split("/")[0]
     fields = []
     for raw in text.splitlines():
@@ -90,7 +140,14 @@ def parse_fields(text: str, type_name: str) -> tuple[FieldSpec, ...]:
 
 
 class MessageRegistry:
-    """Message definitions by ``pkg/msg/Name``; unknown types are asked of ``lookup``."""
+    """Message definitions by ``pkg/msg/Name``; unknown types are asked of ``lookup``.
+
+    Parameters
+    ----------
+    lookup : callable
+        Gives the ``.msg`` text of a type ``pkg/msg/Name`` not registered (e.g.
+        :func:`daq.msg.definition_text`).
+    """
 
     def __init__(self, lookup: Callable[[str], str]) -> None:
         self._lookup = lookup
@@ -98,7 +155,16 @@ class MessageRegistry:
         self._fields: dict[str, tuple[FieldSpec, ...]] = {}
 
     def register_schema_text(self, type_name: str, text: str) -> None:
-        """Add ``type_name`` and its dependencies from a concatenated ``ros2msg`` schema text."""
+        """Add a type and its dependencies from a concatenated ``ros2msg`` schema text.
+
+        Parameters
+        ----------
+        type_name : str
+            The message type, ``pkg/msg/Name``.
+        text : str
+            The schema text: the type's own text, then per dependency a line of ``=``, ``MSG: pkg/Name``
+            and its text.
+        """
         parts = re.split(r"^={3,}\s*$", text, flags=re.MULTILINE)
         self.register(type_name, parts[0])
         for part in parts[1:]:
@@ -108,18 +174,48 @@ class MessageRegistry:
             self.register(full_type_name(match[1], ""), part[match.end() :])
 
     def register(self, type_name: str, text: str) -> None:
-        """Add (or replace) the definition ``text`` of ``type_name``."""
+        """Add (or replace) the definition of a type.
+
+        Parameters
+        ----------
+        type_name : str
+            The message type, ``pkg/msg/Name``.
+        text : str
+            Its ``.msg`` text, without dependencies.
+        """
         self._fields[type_name] = parse_fields(text, type_name)
         self._texts[type_name] = text
 
     def fields(self, type_name: str) -> tuple[FieldSpec, ...]:
-        """The fields of ``type_name``."""
+        """The fields of a type, registering it from ``lookup`` if unknown.
+
+        Parameters
+        ----------
+        type_name : str
+            The message type, ``pkg/msg/Name``.
+
+        Returns
+        -------
+        tuple of FieldSpec
+            Its fields, in order.
+        """
         if type_name not in self._fields:
             self.register(type_name, self._lookup(type_name))
         return self._fields[type_name]
 
     def dependencies(self, type_name: str) -> list[str]:
-        """Nested message types of ``type_name``, depth first, each once."""
+        """Nested message types of a type, depth first, each once.
+
+        Parameters
+        ----------
+        type_name : str
+            The message type, ``pkg/msg/Name``.
+
+        Returns
+        -------
+        list of str
+            The nested types, ``pkg/msg/Name``.
+        """
         found: list[str] = []
 
         def visit(name: str) -> None:
@@ -133,7 +229,18 @@ class MessageRegistry:
         return found
 
     def schema_text(self, type_name: str) -> str:
-        """The concatenated ``ros2msg`` schema text of ``type_name`` with its dependencies."""
+        """The concatenated ``ros2msg`` schema text of a type with its dependencies.
+
+        Parameters
+        ----------
+        type_name : str
+            The message type, ``pkg/msg/Name``.
+
+        Returns
+        -------
+        str
+            The type's text, then for every dependency a line of 80 ``=``, ``MSG: pkg/Name`` and its text.
+        """
         self.fields(type_name)
         parts = [self._texts[type_name].rstrip("\n")]
         for dependency in self.dependencies(type_name):
@@ -142,7 +249,23 @@ class MessageRegistry:
         return "\n".join(parts) + "\n"
 
     def leaves(self, type_name: str) -> tuple[Leaf, ...]:
-        """The message flattened to its primitives and strings, in serialisation order."""
+        """The message flattened to its primitives and strings, in serialisation order.
+
+        Parameters
+        ----------
+        type_name : str
+            The message type, ``pkg/msg/Name``.
+
+        Returns
+        -------
+        tuple of Leaf
+            Its leaves.
+
+        Raises
+        ------
+        model.errors.ParameterError
+            For an array of strings or of messages (not supported).
+        """
         out: list[Leaf] = []
 
         def visit(name: str, prefix: str) -> None:

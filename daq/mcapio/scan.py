@@ -22,7 +22,21 @@ _FIRST_PROBE = 64
 
 @dataclass(frozen=True)
 class Run:
-    """``count`` records of ``opcode`` at ``offset``, each ``stride`` bytes (9-byte prefix included)."""
+    """``count`` records of ``opcode`` at ``offset``, each ``stride`` bytes (9-byte prefix included).
+
+    Parameters
+    ----------
+    opcode : int
+        The records' opcode.
+    offset : int
+        Where the first record starts in the region [bytes].
+    stride : int
+        Size of each record, opcode and length prefix included [bytes].
+    count : int
+        Number of records.
+    channel_id : int, default 0
+        Channel of Message records (0 for other records).
+    """
 
     opcode: int
     offset: int
@@ -33,7 +47,15 @@ class Run:
 
 @dataclass(frozen=True)
 class Tail:
-    """Bytes at ``offset`` that are no complete record (a damaged or cut region)."""
+    """Bytes at ``offset`` that are no complete record (a damaged or cut region).
+
+    Parameters
+    ----------
+    offset : int
+        Where the bytes start in the region [bytes].
+    why : str
+        Why they are no record.
+    """
 
     offset: int
     why: str
@@ -73,7 +95,20 @@ def _run_length(buffer: np.ndarray, offset: int, stride: int, opcode: int, chann
 
 
 def runs(buffer: np.ndarray, max_record: int) -> Iterator[Run | Tail]:
-    """Runs of ``buffer`` (uint8) in order; a :class:`Tail` ends the iteration if bytes are left."""
+    """Runs of a records region in order; a :class:`Tail` ends the iteration if bytes are left.
+
+    Parameters
+    ----------
+    buffer : numpy.ndarray
+        The region, uint8.
+    max_record : int
+        Longest record length believed [bytes]; a longer one makes a :class:`Tail`.
+
+    Yields
+    ------
+    Run or Tail
+        The next run, or the tail that ends the region.
+    """
     position, size = 0, buffer.size
     while position < size:
         if size - position < 9:
