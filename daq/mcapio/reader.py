@@ -49,7 +49,35 @@ _FRAME_FIELDS = ("id", "is_rtr", "is_extended", "is_error", "dlc", "data")
 
 @dataclass
 class ReadReport:
-    """What a pass over the file read, and what it could not (``damage``: offset, bytes, why)."""
+    """What a pass over the file read, and what it could not (``damage``: offset, bytes, why).
+
+    Parameters
+    ----------
+    complete : bool
+        Whether the pass read everything.
+    chunks_read : int
+        Chunks decompressed and decoded.
+    chunks_damaged : int
+        Chunks that could not be read.
+    chunks_skipped : int
+        Chunks not read: the summary says they hold none of the channels asked for.
+    bytes_unreadable : int
+        Bytes lost to damage [bytes].
+    messages_read : int
+        Messages decoded.
+    last_good_t_ns : int or None
+        Log time of the latest message decoded [ns] (None: none).
+    chunks_out_of_order : int
+        Chunks that lie in the file before a chunk with earlier messages of one of their channels
+        (all are decoded in time order).
+    frames_out_of_order : int
+        Frames still earlier than frames already delivered after the chunks were put in time order
+        (a chunk whose start time lies, in a file without summary): dropped, not delivered.
+    reason : str
+        The first loss, one line (empty if none).
+    damage : list of (int, int, str)
+        Each loss: offset [bytes], size [bytes], why.
+    """
 
     complete: bool = True
     chunks_read: int = 0
@@ -69,7 +97,17 @@ class ReadReport:
     damage: list[tuple[int, int, str]] = field(default_factory=list)
 
     def lose(self, offset: int, size: int, why: str) -> None:
-        """Note ``size`` unreadable bytes at ``offset``."""
+        """Note unreadable bytes.
+
+        Parameters
+        ----------
+        offset : int
+            Where they start in the file [bytes].
+        size : int
+            How many [bytes].
+        why : str
+            Why they cannot be read.
+        """
         self.complete = False
         self.bytes_unreadable += size
         self.damage.append((offset, size, why))
@@ -109,7 +147,15 @@ class _Region:
 
 
 class RecordingReader:
-    """A recording opened for reading (a path or a seekable binary file object)."""
+    """A recording opened for reading (a path or a seekable binary file object).
+
+    Parameters
+    ----------
+    source : path-like or binary file object
+        The MCAP file: a path (opened here, closed by :meth:`close`) or a seekable binary file object.
+    max_record_bytes : int, default MAX_RECORD_BYTES
+        Largest record (and decompressed chunk) accepted [bytes].
+    """
 
     def __init__(self, source: str | os.PathLike[str] | BinaryIO, max_record_bytes: int = MAX_RECORD_BYTES):
         if isinstance(source, (str, os.PathLike)):
@@ -191,7 +237,20 @@ class RecordingReader:
     def iter_frames(
         self, batch_frames: int = 65536, topics: Iterable[str] | None = None
     ) -> Iterator[FrameBatch]:
-        """Raw frames of ``topics`` (default: every ``/can/*`` channel, merged) in batches."""
+        """Raw frames in batches, merged in log time.
+
+        Parameters
+        ----------
+        batch_frames : int, default 65536
+            Frames per batch (the last may have fewer).
+        topics : iterable of str, optional
+            The ``/can/*`` topics to read (default: every one, merged).
+
+        Yields
+        ------
+        FrameBatch
+            The next batch of frames.
+        """
         wanted = None if topics is None else set(topics)
         pending: list[dict[str, np.ndarray]] = []
         pending_rows = 0
@@ -214,7 +273,13 @@ class RecordingReader:
             yield _frame_batch(pending, pending_rows)[0]
 
     def iter_windows(self) -> Iterator[WindowBatch]:
-        """The logger's windows, one batch per chunk that holds any."""
+        """The logger's windows, one batch per chunk that holds any.
+
+        Yields
+        ------
+        WindowBatch
+            The windows of the next chunk.
+        """
         wanted_types = {type_name: None for type_name in DERIVED_TOPICS.values()}
         for columns, _ in self._chunks(wanted_types, set(DERIVED_TOPICS)):
             batch = _window_batch(columns)
@@ -222,7 +287,19 @@ class RecordingReader:
                 yield batch
 
     def read_topic(self, topic: str) -> dict[str, np.ndarray]:
-        """Every message of ``topic`` as columns (leaf paths, strings as str) plus ``log_time``."""
+        """Every message of a topic as columns, in log time order.
+
+        Parameters
+        ----------
+        topic : str
+            The topic.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            One column per leaf path (strings as str), plus ``log_time`` [ns]; empty if the topic
+            has no message.
+        """
         parts: list[dict[str, np.ndarray]] = []
         for columns, _ in self._chunks(None, {topic}):
             for type_parts in columns.values():

@@ -94,19 +94,31 @@ class Recorder:
 
     Parameters
     ----------
-    can_channel : name of the bus; raw frames go to ``/can/<can_channel>`` with that frame_id.
-    dbc_path : the DBC; attached to the file, and its messages give the ``/decoded/*`` channels.
-    decoded : write the ``/decoded/*`` channels (False: only attach the DBC; about half the size,
-        and ``lgp30 analyze FILE --record OUT`` writes them later).
-    scenario_toml : the scenario's TOML text, attached as ``scenario.toml``.
-    metadata : Metadata records, name -> {key: value} strings (``calibration``, ``scenario``,
+    target : path-like or binary file object
+        Where the recording goes: a path, or a binary file object open for writing (left open).
+    can_channel : str, default "can0"
+        Name of the bus; raw frames go to ``/can/<can_channel>`` with that frame_id.
+    dbc_path : path-like, optional
+        The DBC; attached to the file, and its messages give the ``/decoded/*`` channels.
+    scenario_toml : str, optional
+        The scenario's TOML text, attached as ``scenario.toml``.
+    metadata : mapping of str to mapping of str to str, optional
+        Metadata records, name -> {key: value} strings (``calibration``, ``scenario``,
         ``lgp30``; ``lgp30`` gets ``version`` if not given).
-    flush_interval_s : a chunk is written once its first message is this old [s].
-    chunk_size : a chunk is written once its uncompressed records reach this size [bytes].
-    clock : wall clock [ns] (e.g. ``time.monotonic_ns``) for the interval in live mode; without it
+    flush_interval_s : float, default 0.5
+        A chunk is written once its first message is this old [s].
+    chunk_size : int, default 4 MiB
+        A chunk is written once its uncompressed records reach this size [bytes] (at least 1024).
+    clock : callable, optional
+        Wall clock [ns] (e.g. ``time.monotonic_ns``) for the interval in live mode; without it
         the interval is measured in message time.
-    compression_level : zstd level.
-    overwrite : replace an existing file at the path ``target`` (never through a symbolic link:
+    compression_level : int, default 1
+        zstd level.
+    decoded : bool, default True
+        Write the ``/decoded/*`` channels (False: only attach the DBC; about half the size,
+        and ``lgp30 analyze FILE --record OUT`` writes them later).
+    overwrite : bool, default False
+        Replace an existing file at the path ``target`` (never through a symbolic link:
         :func:`daq.outputs.open_stream`); without it an existing file is an error.
     """
 
@@ -183,8 +195,13 @@ class Recorder:
     def write_frames(self, batch: FrameBatch, decoded: Mapping[str, DecodedMessage] | None = None) -> None:
         """Record raw frames on ``/can/<channel>`` and the DBC's messages on ``/decoded/*``.
 
-        ``decoded``: the batch's messages as the pipeline decoded them with the same DBC
-        (:attr:`DecodedBatch.messages`), so they are not decoded twice; None: decoded here.
+        Parameters
+        ----------
+        batch : FrameBatch
+            The frames, classic CAN (8 data bytes at most).
+        decoded : mapping of str to DecodedMessage, optional
+            The batch's messages as the pipeline decoded them with the same DBC
+            (:attr:`DecodedBatch.messages`), so they are not decoded twice; None: decoded here.
         """
         n = len(batch)
         if n == 0:
@@ -220,7 +237,13 @@ class Recorder:
         self._close_if_due()
 
     def write_windows(self, batch: WindowBatch) -> None:
-        """Record the derived channels (tractive state, speeds, verdicts) of logger windows."""
+        """Record the derived channels (tractive state, speeds, verdicts) of logger windows.
+
+        Parameters
+        ----------
+        batch : WindowBatch
+            The windows.
+        """
         n = len(batch)
         if n == 0:
             return
@@ -248,7 +271,15 @@ class Recorder:
         self._close_if_due()
 
     def write_bus_statistics(self, t_ns: int, stats: BusStatistics) -> None:
-        """Record the logger's bus counters at ``t_ns`` on ``/derived/BusStats``."""
+        """Record the logger's bus counters at ``t_ns`` on ``/derived/BusStats``.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time of the snapshot [ns].
+        stats : BusStatistics
+            The counters.
+        """
         t = self._checked_times(np.array([t_ns], np.int64), "t_ns")
         columns = {
             **self._stamp_columns("stamp", t),
@@ -267,14 +298,32 @@ class Recorder:
         self._close_if_due()
 
     def write_event(self, t_ns: int, level: str, text: str) -> None:
-        """Record one logger event (a bus gap, a reconnect ...) at ``t_ns`` on ``/derived/Events``."""
+        """Record one logger event (a bus gap, a reconnect ...) at ``t_ns`` on ``/derived/Events``.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time of the event [ns].
+        level : str
+            Its level.
+        text : str
+            What happened.
+        """
         t = self._checked_times(np.array([t_ns], np.int64), "t_ns")
         stream = self._stream(EVENT_TOPIC, EVENT_TYPE, (level.encode("utf-8"), text.encode("utf-8")))
         self._append(stream, self._stamp_columns("stamp", t), t)
         self._close_if_due()
 
     def write_identification(self, t_ns: int, fit: TractionFit) -> None:
-        """Record one refit of the identified soil quantities at ``t_ns`` on ``/derived/Identification``."""
+        """Record one refit of the identified soil quantities at ``t_ns`` on ``/derived/Identification``.
+
+        Parameters
+        ----------
+        t_ns : int
+            Time of the refit [ns].
+        fit : TractionFit
+            The fit: values, 95 % intervals, variability and windows used.
+        """
         t = self._checked_times(np.array([t_ns], np.int64), "t_ns")
         columns: dict[str, object] = {
             **self._stamp_columns("stamp", t),
@@ -291,7 +340,19 @@ class Recorder:
         self._close_if_due()
 
     def add_attachment(self, name: str, data: bytes, media_type: str, log_time_ns: int = 0) -> None:
-        """Attach a file (DBC, scenario...) to the recording."""
+        """Attach a file (DBC, scenario...) to the recording.
+
+        Parameters
+        ----------
+        name : str
+            Name of the attachment.
+        data : bytes
+            Its content.
+        media_type : str
+            Its media type (``text/plain``).
+        log_time_ns : int, default 0
+            Its log time [ns].
+        """
         record = rec.attachment(log_time_ns, 0, name, media_type, data)
         offset = self._offset
         self._write(record)
@@ -301,8 +362,16 @@ class Recorder:
         self._stats.attachment_count += 1
 
     def add_metadata(self, name: str, values: Mapping[str, str]) -> None:
-        """Add a Metadata record ``name`` of string keys and values, sealed with its checksum
-        (:mod:`daq.mcapio.integrity`: key ``sha256``, which ``values`` must not use)."""
+        """Add a Metadata record of string keys and values, sealed with its checksum.
+
+        Parameters
+        ----------
+        name : str
+            Name of the record.
+        values : mapping of str to str
+            Its keys and values; key ``sha256`` is the checksum's (:mod:`daq.mcapio.integrity`) and
+            must not be used.
+        """
         bad = {k: v for k, v in values.items() if not (isinstance(k, str) and isinstance(v, str))}
         if bad:
             raise ParameterError(f"metadata {name!r} must map str to str, got {bad!r}")
