@@ -27,12 +27,27 @@ from model.errors import Lgp30Error
 
 @dataclass(frozen=True)
 class Subcommand:
-    """A subcommand module, imported only when its parser is built or it runs."""
+    """A subcommand module, imported only when its parser is built or it runs.
+
+    Parameters
+    ----------
+    NAME : str
+        The subcommand's name, that of its module ``daq/cli/<NAME>.py``.
+    HELP : str
+        Its one-line help, the module's ``HELP`` literal.
+    """
 
     NAME: str
     HELP: str
 
     def add_arguments(self, parser: argparse.ArgumentParser) -> None:
+        """Import the module and add its options to its parser (``--force`` where it writes files).
+
+        Parameters
+        ----------
+        parser : argparse.ArgumentParser
+            The subcommand's parser.
+        """
         module = importlib.import_module(f"{__name__}.{self.NAME}")
         module.add_arguments(parser)
         if getattr(module, "WRITES_FILES", False):
@@ -41,13 +56,40 @@ class Subcommand:
             )
 
     def run(self, args: argparse.Namespace) -> int:
+        """Import the module and run it.
+
+        Parameters
+        ----------
+        args : argparse.Namespace
+            The parsed command line.
+
+        Returns
+        -------
+        int
+            The module's exit status.
+        """
         return importlib.import_module(f"{__name__}.{self.NAME}").run(args)
 
 
 class OneLineParser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one line on stderr (exit status 2), like Lgp30Error."""
+    """An ArgumentParser whose usage errors are one line on stderr (exit status 2), like Lgp30Error.
+
+    Parameters
+    ----------
+    prog, usage, description, epilog, parents, formatter_class, prefix_chars
+        As for :class:`argparse.ArgumentParser`.
+    fromfile_prefix_chars, argument_default, conflict_handler, add_help, allow_abbrev, exit_on_error
+        As for :class:`argparse.ArgumentParser`.
+    """
 
     def error(self, message: str) -> NoReturn:
+        """Exit with status 2 after one line on stderr: ``PROG: error: MESSAGE`` (no usage text).
+
+        Parameters
+        ----------
+        message : str
+            What is wrong with the command line.
+        """
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
@@ -86,8 +128,18 @@ class _VersionAction(argparse.Action):
 
 
 def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentParser:
-    """The top-level parser with one subparser per subcommand; only those in ``commands`` (all when
-    None) get their arguments, which imports their modules."""
+    """The top-level parser with one subparser per subcommand.
+
+    Parameters
+    ----------
+    commands : collection of str, optional
+        The subcommands whose arguments are added, which imports their modules (all when None).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser; each subparser's defaults hold its ``run`` and itself.
+    """
     parser = OneLineParser(
         prog="lgp30",
         description="Virtual instrumentation rig and DAQ for LGP-30 traction tests on peat.",
@@ -108,7 +160,19 @@ def _chosen(argv: Sequence[str]) -> set[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``lgp30``; returns the exit status."""
+    """Entry point of ``lgp30``; returns the exit status.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The command line without the program name (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: the subcommand's; an :class:`~model.errors.Lgp30Error`'s own; 2 for a usage
+        error or a file that cannot be opened; 130 on an interrupt; 0 on a broken pipe.
+    """
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(_chosen(argv))
     try:

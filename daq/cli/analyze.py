@@ -36,8 +36,13 @@ WRITES_FILES = True
 def add_input_arguments(parser: argparse.ArgumentParser, *, file_nargs: str | None = None) -> None:
     """The recording and, for a file without them, its site set-up and calibration (also ``view``'s).
 
-    ``file_nargs="?"`` lets a FILE given after ``--rerun save PATH`` be taken from there
-    (:func:`_file_after_rerun`).
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    file_nargs : str, optional
+        ``nargs`` of FILE: ``"?"`` lets a FILE given after ``--rerun save PATH`` be taken from there
+        (:func:`_file_after_rerun`).
     """
     parser.add_argument(
         "file",
@@ -52,6 +57,13 @@ def add_input_arguments(parser: argparse.ArgumentParser, *, file_nargs: str | No
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``lgp30 analyze``: the input, ``--record``, ``--plot``, Rerun and ``--json``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     add_input_arguments(parser, file_nargs="?")
     parser.add_argument("--record", type=Path, default=None, metavar="OUT.mcap", help="write a derived MCAP")
     parser.add_argument("--plot", type=Path, default=None, metavar="OUT.png", help="write the run's figure")
@@ -60,7 +72,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def add_setup_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--scenario --seed --distance --calibration``: the set-up of a file that records none."""
+    """``--scenario --seed --distance --calibration``: the set-up of a file that records none.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     parser.add_argument("--scenario", default=None, help="site set-up when the file has none (name or TOML)")
     parser.add_argument("--seed", type=integer(SEED), help="survey seed with --scenario")
     parser.add_argument(
@@ -74,8 +92,28 @@ def add_setup_arguments(parser: argparse.ArgumentParser) -> None:
 def setup_of(
     args: argparse.Namespace, reader: RecordingReader | None
 ) -> tuple[Calibration, SiteSetup, dict | None]:
-    """The recorded calibration and site set-up, or those the options name (a note when guessed),
-    and the checks of the recorded ones (None: a log without set-up records)."""
+    """The set-up to analyse a file under, and the checks of the recorded one.
+
+    The options replace the recorded set-up; where the file records none they name it, and a note on
+    stderr says when the default scenario is guessed. Each recorded record that is changed,
+    unverified or implausible gets one line on stderr.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``--scenario --seed --distance --calibration``).
+    reader : RecordingReader or None
+        The MCAP recording (None for a CAN log).
+
+    Returns
+    -------
+    calibration : Calibration
+        The recorded calibration, or the one the options name.
+    site : SiteSetup
+        The recorded site set-up, or the one the options name.
+    checks : dict or None
+        :func:`daq.analyze.setup_checks` of the recorded ones (None: a log without set-up records).
+    """
     calibration, site = recorded_setup(reader) if reader is not None else (None, None)
     checks = None if reader is None else setup_checks(reader, calibration, site)
     if checks is not None:
@@ -125,6 +163,25 @@ def _file_after_rerun(args: argparse.Namespace) -> Path:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``lgp30 analyze``: the file through the logger pipeline, its summary printed.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a FILE that is missing or a directory.
+    daq.analyze.NothingReadableError
+        If not a single frame could be read.
+    """
     path = args.file = _file_after_rerun(args)
     if not path.exists():
         raise ParameterError(f"{path}: no such file")

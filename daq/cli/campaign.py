@@ -33,6 +33,13 @@ HELP = "run many (scenario, seed) pairs through the whole chain: table, figures 
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``lgp30 campaign``: the runs, where they run, the directory and the output.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     which = parser.add_mutually_exclusive_group()
     which.add_argument("--scenarios", nargs="+", metavar="NAME", help="scenario names or TOML files")
     which.add_argument("--matrix", choices=sorted(MATRICES), help="a named test matrix (default: papers)")
@@ -77,6 +84,25 @@ def _progress(total: int, initial: int) -> tqdm:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``lgp30 campaign``: the runs not yet stored in DIR, then the table, figures and result.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status: 0, or 1 if a run failed.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For ``--workers`` below 1.
+    KeyboardInterrupt
+        On Ctrl-C, SIGINT or SIGTERM, once the stored runs are reported (the same command resumes).
+    """
     from daq.campaign import execute, store, table
 
     calibration = None if args.calibration is None else os.path.abspath(args.calibration)
@@ -172,7 +198,22 @@ def _signals_interrupt() -> Iterator[None]:
 
 
 def write_outputs(root: Path, rows: list[dict], comparisons: list[dict]) -> dict[str, str]:
-    """The table as CSV and Parquet and the two figures (each through a temporary file); their paths."""
+    """The table as CSV and Parquet and the two figures (each through a temporary file).
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The campaign directory.
+    rows : list of dict
+        The table's rows, one per scenario.
+    comparisons : list of dict
+        The comparisons of conditions (runs needed to show each difference).
+
+    Returns
+    -------
+    dict of str to str
+        Path of each file by its name, ``campaign.json`` included (written by the caller).
+    """
     from daq.campaign import figures, store, table
 
     files = {
@@ -201,7 +242,18 @@ def _ci(row: dict, key: str, digits: int) -> str:
 
 
 def format_result(out: dict) -> str:
-    """The table and the comparisons as text."""
+    """The table and the comparisons as text.
+
+    Parameters
+    ----------
+    out : dict
+        The campaign's result, as written to ``campaign.json``.
+
+    Returns
+    -------
+    str
+        The text, lines without a final newline.
+    """
     lines = ["scenario              runs  force kN (95 % CI)          slip % (95 % CI)         stand rate"]
     for r in out["scenarios"]:
         lines.append(

@@ -21,6 +21,13 @@ LOAD_BUDGET = 0.5
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``lgp30 dbc``: ``-o FILE`` and ``--table``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     parser.add_argument("-o", "--output", metavar="FILE", type=Path, help="write the DBC to FILE")
     parser.add_argument(
         "--table", action="store_true", help="print the message catalogue and the bus load instead"
@@ -28,6 +35,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``lgp30 dbc``: the DBC text, or with ``--table`` the catalogue, to stdout or ``-o FILE``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     text = catalogue(load_database()) if args.table else dbc_text()
     if args.output is None:
         sys.stdout.write(text)
@@ -37,7 +56,18 @@ def run(args: argparse.Namespace) -> int:
 
 
 def catalogue(db: Database) -> str:
-    """The message catalogue of ``db`` and its worst-case bus load, as text."""
+    """The message catalogue of a DBC and its worst-case bus load, as text.
+
+    Parameters
+    ----------
+    db : cantools.database.can.Database
+        The DBC.
+
+    Returns
+    -------
+    str
+        One block of lines per message, then the bus load; ends with a newline.
+    """
     lines = []
     for message in db.messages:
         lines += _message_lines(message)

@@ -32,6 +32,13 @@ HELP = "run the emulated rig alone onto a bus (real time by default)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``lgp30 emulate``: bus, scenario, pace, ``--duration``, K3GN protocol and pty.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     add_bus_arguments(parser)
     add_scenario_arguments(parser)
     add_pace_arguments(parser, realtime=True)
@@ -54,6 +61,18 @@ def serve_k3gn_on_pty(rig: Rig, protocol: str) -> Iterator[str]:
 
     Build the rig with ``serve_gateway=False`` so that it leaves the gateway's messages to the
     gateway process.
+
+    Parameters
+    ----------
+    rig : bridge.rig.Rig
+        The rig whose K3GN server answers.
+    protocol : str
+        The K3GN protocol, ``compoway`` or ``modbus`` (it sets the serial framing).
+
+    Yields
+    ------
+    str
+        The pty's device path; the server stops when the block is left.
     """
     comms = load_config().comms
     port = PtyPort()
@@ -78,6 +97,23 @@ def serve_k3gn_on_pty(rig: Rig, protocol: str) -> Iterator[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``lgp30 emulate``: the rig steps until the scenario ends, ``--duration`` or a signal.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a ``--duration`` not > 0.
+    """
     if args.duration is not None and not args.duration > 0:
         raise ParameterError(f"--duration must be > 0 s, got {args.duration}")
     scenario = scenario_from_args(args)

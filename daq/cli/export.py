@@ -15,6 +15,13 @@ HELP = "write a recording as ASAM MDF 4 (raw CAN bus logging, decoded signals, d
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``lgp30 export``: FILE, ``--mf4 OUT.mf4``, ``--force`` and the set-up.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     parser.add_argument("file", type=Path, help="recording: our MCAP, any MCAP with CAN frames, or a CAN log")
     parser.add_argument("--mf4", type=Path, required=True, metavar="OUT.mf4", help="the MDF 4 file to write")
     parser.add_argument("--force", action="store_true", help="replace OUT.mf4 if it exists")
@@ -22,6 +29,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``lgp30 export``: the file through the logger pipeline into an MDF 4 file.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a FILE that is not a file, an OUT.mf4 that exists (without ``--force``) or is
+        not named ``.mf4``.
+    daq.analyze.NothingReadableError
+        If not a single frame could be read.
+    """
     path: Path = args.file
     if not path.is_file():
         raise ParameterError(f"{path}: no such file" if not path.exists() else f"{path}: is not a file")

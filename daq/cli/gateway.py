@@ -38,6 +38,13 @@ DISPLAY, STATS = "K3GNDisplay", "K3GNGatewayStats"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``lgp30 gateway``: the serial port, protocol, unit, baud, timeouts and bus.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     parser.add_argument("--port", required=True, metavar="DEV", help="serial device, e.g. /dev/ttyUSB0")
     parser.add_argument("--protocol", choices=PROTOCOLS, help="protocol (default: k3gn.toml comms.protocol)")
     parser.add_argument("--unit", type=integer(UNIT), help="unit number (default: comms.unit)")
@@ -54,7 +61,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def open_port(device: str, baud: int, framing: SerialSettings, timeout_s: float) -> serial.Serial:
-    """The serial port ``device`` with the protocol's framing (raises SerialException or OSError)."""
+    """The serial port ``device`` with the protocol's framing.
+
+    Parameters
+    ----------
+    device : str
+        The serial device (``/dev/ttyUSB0``, a pty).
+    baud : int
+        Bit rate [bit/s].
+    framing : sensors.k3gn.config.SerialSettings
+        Data bits, parity and stop bits of the protocol.
+    timeout_s : float
+        Reply timeout per read [s].
+
+    Returns
+    -------
+    serial.Serial
+        The open port.
+
+    Raises
+    ------
+    serial.SerialException, OSError
+        If the port cannot be opened.
+    """
     return serial.Serial(
         device,
         baudrate=baud,
@@ -66,12 +95,35 @@ def open_port(device: str, baud: int, framing: SerialSettings, timeout_s: float)
 
 
 def gateway_schedule() -> Schedule:
-    """K3GNDisplay and K3GNGatewayStats at their DBC cycles, ticking at the shorter one's divisor."""
+    """K3GNDisplay and K3GNGatewayStats at their DBC cycles, ticking at the shorter one's divisor.
+
+    Returns
+    -------
+    bridge.publisher.Schedule
+        The schedule, its step the greatest common divisor of the two cycles [ns].
+    """
     cycles = {name: cycle_time_ns(message_by_name(name)) for name in (DISPLAY, STATS)}
     return Schedule(cycles, math.gcd(*cycles.values()))
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``lgp30 gateway``: poll and publish until SIGINT/SIGTERM or ``--duration``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a ``--baud``, ``--timeout`` or ``--duration`` not > 0, or a port that cannot be opened.
+    """
     config = load_config()
     protocol = args.protocol or config.comms.protocol
     unit = config.comms.unit if args.unit is None else args.unit

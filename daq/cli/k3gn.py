@@ -26,7 +26,13 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``lgp30 k3gn`` (defaults from the config file)."""
+    """Options of ``lgp30 k3gn`` (defaults from the config file).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     parser.add_argument("--protocol", choices=PROTOCOLS, help="protocol (default: comms.protocol)")
     parser.add_argument("--unit", type=integer(UNIT), help="unit number (default: comms.unit)")
     parser.add_argument(
@@ -39,7 +45,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def speed_signal(config: K3GNConfig, speed_kmh: float | None, t_ns: int) -> float:
-    """The speed fed to the conditioner at ``t_ns`` after start [km/h]."""
+    """The speed fed to the conditioner at ``t_ns`` after start [km/h].
+
+    Parameters
+    ----------
+    config : sensors.k3gn.config.K3GNConfig
+        The meter's configuration; its ``[demo]`` gives the demo signal.
+    speed_kmh : float or None
+        Constant speed [km/h] (None: the demo signal, mean + amplitude x sin(2 pi t / period)).
+    t_ns : int
+        Time since start [ns].
+
+    Returns
+    -------
+    float
+        The speed [km/h].
+    """
     if speed_kmh is not None:
         return speed_kmh
     demo = config.demo
@@ -47,7 +68,23 @@ def speed_signal(config: K3GNConfig, speed_kmh: float | None, t_ns: int) -> floa
 
 
 def run(args: argparse.Namespace) -> int:
-    """Serve until SIGINT/SIGTERM; exit status 0."""
+    """Serve until SIGINT/SIGTERM; exit status 0.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a unit out of range for the protocol, a ``--baud`` not > 0 or a negative ``--speed-kmh``.
+    """
     config = load_config(args.config)
     protocol = args.protocol or config.comms.protocol
     unit = config.comms.unit if args.unit is None else args.unit

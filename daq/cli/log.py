@@ -33,6 +33,13 @@ WRITES_FILES = True
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``lgp30 log``: bus, scenario, recording, Rerun, duration, JSON, reconnects.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     add_bus_arguments(parser)
     add_scenario_arguments(parser)
     add_record_arguments(parser)
@@ -57,6 +64,23 @@ def _event(line: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``lgp30 log``: log the bus until ``--duration``, a signal or (``--no-reconnect``) a bus failure.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status: 0, or 1 if the bus failed.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a ``--duration`` not > 0.
+    """
     if args.duration is not None and not args.duration > 0:
         raise ParameterError(f"--duration must be > 0 s, got {args.duration}")
     setup = RunSetup.from_args(args, record_prefix="log-")

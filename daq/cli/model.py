@@ -21,7 +21,13 @@ WRITES_FILES = True
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options: loads, terrains, geometry, slips, path seed, output form, and every Reading option."""
+    """Options: loads, terrains, geometry, slips, path seed, output form, and every Reading option.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     parser.add_argument(
         "--load-kn", type=number(LOAD_KN), action="append", help="vehicle load [kN], repeatable (26, 34.5)"
     )
@@ -85,7 +91,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def reading_from(args: argparse.Namespace) -> Reading:
-    """The Reading the options ask for (ParameterError on a bad value)."""
+    """The Reading the options ask for (ParameterError on a bad value).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    model.reading.Reading
+        The reading: its options, ``n_share``, ``n_ruts`` and ``critical_sinkage_m``.
+    """
     return Reading(
         **{name: getattr(args, name) for name in OPTIONS},
         n_share=args.n_share,
@@ -95,7 +112,23 @@ def reading_from(args: argparse.Namespace) -> Reading:
 
 
 def cases(args: argparse.Namespace) -> list[dict]:
-    """Every mean-terrain and path case the options ask for."""
+    """Every mean-terrain and path case the options ask for.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    list of dict
+        The mean-terrain cases, then the path cases, each per terrain and load.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a load not > 0 kN, or a slip outside (0, 1].
+    """
     reading = reading_from(args)
     loads_kn = args.load_kn or [26.0, 34.5]
     terrains = args.terrain or list(TERRAIN_CONDITIONS)
@@ -153,7 +186,18 @@ def _path_row(case: dict) -> str:
 
 
 def text_report(all_cases: list[dict]) -> str:
-    """The simulation table (mean terrain) and the path table (min/median/max over the stations)."""
+    """The simulation table (mean terrain) and the path table (min/median/max over the stations).
+
+    Parameters
+    ----------
+    all_cases : list of dict
+        The cases of :func:`cases`.
+
+    Returns
+    -------
+    str
+        The tables as text (P2 Sect 3.1), with their units and notes.
+    """
     first = all_cases[0]["inputs"]
     slips = "/".join(f"{100 * s:g}" for s in first["slip"])
     reading = ", ".join(f"{k}={v}" for k, v in first["reading"].items())
@@ -184,7 +228,23 @@ def text_report(all_cases: list[dict]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print the tables (or JSON), or write the validation file."""
+    """Print the tables (or JSON), or write the validation file.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a bad option, or ``--width-m`` with ``--validate``.
+    """
     if args.validate:
         if args.width_m is not None:
             raise ParameterError(

@@ -29,6 +29,13 @@ class NothingSentError(Lgp30Error):
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``lgp30 replay``: FILE, timing, selection of the frames and the bus.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     parser.add_argument("file", metavar="FILE", help="MCAP recording or python-can log (by suffix)")
     timing = parser.add_argument_group("timing")
     pace = timing.add_mutually_exclusive_group()
@@ -94,6 +101,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``lgp30 replay``: the file's frames onto the bus (or the buses ``--map`` names).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a bad timing option, ``--filter`` or ``--map``.
+    NothingSentError
+        If no frame was sent (and the replay was not interrupted).
+    """
     timing = {
         "rate": _number(args.rate, "--rate", float),
         "loops": _number(args.loop, "--loop", int),

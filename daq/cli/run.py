@@ -44,6 +44,13 @@ HAND_OVER_FRAMES = 8192
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``lgp30 run``: scenario, pace, plant, bus, limits, recording, Rerun and ``--json``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     add_scenario_arguments(parser)
     add_pace_arguments(parser, realtime=False)
     parser.add_argument(
@@ -103,8 +110,27 @@ def _time_limited(setup: RunSetup, args: argparse.Namespace) -> RunSetup:
 
 
 def stop_reason(position_m: float, t_ns: int, scenario: Scenario, *, signalled: bool, by_option: bool) -> str:
-    """Why a run ended: ``path covered``, ``time limit`` (the scenario's), ``--max-duration`` or
-    ``signal`` (SIGINT/SIGTERM)."""
+    """Why a run ended.
+
+    Parameters
+    ----------
+    position_m : float
+        Where the vehicle stopped on the path [m].
+    t_ns : int
+        Simulated time at the end [ns].
+    scenario : model.scenario.Scenario
+        The scenario run (its distance and time limit).
+    signalled : bool
+        Whether SIGINT/SIGTERM (or a campaign's stop) ended it.
+    by_option : bool
+        Whether the time limit is ``--max-duration``'s.
+
+    Returns
+    -------
+    str
+        ``path covered``, ``time limit`` (the scenario's), ``--max-duration``, ``signal``
+        (SIGINT/SIGTERM), or ``stopped`` otherwise.
+    """
     if position_m >= scenario.distance_m:
         return "path covered"
     if t_ns >= scenario.max_duration_ns:
@@ -113,19 +139,43 @@ def stop_reason(position_m: float, t_ns: int, scenario: Scenario, *, signalled: 
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``lgp30 run``: one run of the whole chain (:func:`run_chain`), its summary printed.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     summary, sinks = run_chain(args)
     print_outcome(summary, sinks, args.json)
     return 0
 
 
 def run_chain(args: argparse.Namespace, stop: threading.Event | None = None) -> tuple[dict, list[Sink]]:
-    """One run of the whole chain as ``args`` (this module's options) ask; returns its summary and
-    the logger's sinks (whose recorder may have stopped on a full disk: :func:`print_outcome`).
+    """One run of the whole chain as ``args`` (this module's options) ask.
 
-    ``stop`` ends the run early when set; without it SIGINT/SIGTERM do (in the main thread).
     ``lgp30 campaign`` runs each (scenario, seed) through this same function. In fast mode the
     rig hands its frames to the logger directly (:mod:`bridge.handover`); in real time, or with
     ``--via-bus``, they travel over python-can's virtual bus to a receive thread.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of this module.
+    stop : threading.Event, optional
+        Ends the run early when set; without it SIGINT/SIGTERM do (in the main thread).
+
+    Returns
+    -------
+    summary : dict
+        The run's summary, with ``stop_reason``, ``path_progress`` and the emulator's ``truth``.
+    sinks : list of Sink
+        The logger's sinks (whose recorder may have stopped on a full disk: :func:`print_outcome`).
     """
     setup = _time_limited(RunSetup.from_args(args), args)
     calibration = setup.calibration

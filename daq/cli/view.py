@@ -29,6 +29,13 @@ WRITES_FILES = True
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``lgp30 view``: the input, how it is shown, the addresses and the window.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     analyze.add_input_arguments(parser)
     show = parser.add_mutually_exclusive_group()
     show.add_argument("--serve", action="store_true", help="serve the web viewer on --bind until Ctrl-C")
@@ -56,6 +63,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``lgp30 view``: the recording into the dashboard's .rrd, then shown, saved or photographed.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        For a native viewer without a display.
+    """
     for output in (args.save, args.screenshot):  # claimed before minutes of work, never overwritten silently
         if output is not None:
             claim(output, force=args.force, inputs=[args.file])
