@@ -219,8 +219,11 @@ class RecordingReader:
 
     @property
     def metadata_status(self) -> dict[str, str]:
-        """Each Metadata record's checksum: ``verified``, ``unverified`` (none: an older recording)
-        or ``mismatch`` (a value changed after recording), by name (:mod:`daq.mcapio.integrity`)."""
+        """Each Metadata record's checksum status, by name (:mod:`daq.mcapio.integrity`).
+
+        ``verified``, ``unverified`` (none: an older recording) or ``mismatch`` (a value changed after
+        recording).
+        """
         return {
             name: integrity.verified(name, values)[1]
             for name, values in self._records_of(rec.METADATA, rec.parse_metadata)
