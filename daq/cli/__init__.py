@@ -74,12 +74,7 @@ class Subcommand:
 class OneLineParser(argparse.ArgumentParser):
     """An ArgumentParser whose usage errors are one line on stderr (exit status 2), like Lgp30Error.
 
-    Parameters
-    ----------
-    prog, usage, description, epilog, parents, formatter_class, prefix_chars
-        As for :class:`argparse.ArgumentParser`.
-    fromfile_prefix_chars, argument_default, conflict_handler, add_help, allow_abbrev, exit_on_error
-        As for :class:`argparse.ArgumentParser`.
+    It takes the parameters of :class:`argparse.ArgumentParser`.
     """
 
     def error(self, message: str) -> NoReturn:

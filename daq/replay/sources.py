@@ -34,10 +34,7 @@ BATCH_FRAMES = 4096
 class FrameSource(Protocol):
     """What :func:`daq.replay.replay` plays: an iterable of ``can.Message`` that can say what was lost.
 
-    Parameters
-    ----------
-    *args, **kwargs
-        Unused: a protocol is not instantiated, only matched (by ``name``, ``lost`` and ``__iter__``).
+    A protocol: any object with ``name``, ``lost`` and ``__iter__`` is a source.
 
     Attributes
     ----------

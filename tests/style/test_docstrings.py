@@ -5,7 +5,7 @@ numpydoc's own validator (``numpydoc.validate``) checks each public object of ``
 description, a Returns (or Yields) section where the code returns a value. Names with a leading
 underscore, and modules whose name has one, are private and left out. The fields of pydantic schema
 models are documented by their ``Field(description=...)``, so their classes are checked for a summary
-only, and so are enumerations and protocol classes (no constructor a user calls). Functions wrapped
+only, and so are enumerations, protocol classes and classes that inherit their constructor. Functions wrapped
 by a decorator (``functools.cache``) are checked as the function they wrap.
 
 Run ``python tests/style/test_docstrings.py [PACKAGE ...]`` to list what is missing, one line each.
@@ -45,8 +45,11 @@ def _modules(package: str) -> Iterator[str]:
 
 
 def _summary_only(cls: type) -> bool:
-    """Pydantic models (fields documented by ``Field``), enumerations and protocol classes."""
-    return issubclass(cls, (BaseModel, enum.Enum)) or typing.Protocol in cls.__bases__
+    """Pydantic models (fields documented by ``Field``), enumerations, protocol classes, and classes
+    whose constructor is inherited (its parameters are documented where it is defined)."""
+    if issubclass(cls, (BaseModel, enum.Enum)) or typing.Protocol in cls.__bases__:
+        return True
+    return not (dataclasses.is_dataclass(cls) or "__init__" in vars(cls) or "__new__" in vars(cls))
 
 
 def _field_names(cls: type) -> set[str]:
