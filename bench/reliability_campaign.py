@@ -164,11 +164,11 @@ CLI_VALUES = ("nan", "inf", "-inf", "1e308", "-1e308", "-1", "word")
 #: the numeric options of every subcommand (daq/cli/*.py)
 CLI_OPTIONS = {
     "run": ["--seed", "--distance", "--bitrate"],
-    "log": ["--seed", "--distance", "--duration", "--bitrate"],
-    "emulate": ["--seed", "--distance", "--duration", "--bitrate"],
+    "log": ["--seed", "--distance", "--duration", "--bitrate", "--data-bitrate"],
+    "emulate": ["--seed", "--distance", "--duration", "--bitrate", "--data-bitrate"],
     "analyze": ["--seed", "--distance"],
-    "replay": ["--rate", "--loop", "--start", "--end", "--skip-gaps", "--bitrate"],
-    "gateway": ["--unit", "--baud", "--timeout", "--duration", "--bitrate"],
+    "replay": ["--rate", "--loop", "--start", "--end", "--skip-gaps", "--bitrate", "--data-bitrate"],
+    "gateway": ["--unit", "--baud", "--timeout", "--duration", "--bitrate", "--data-bitrate"],
     "k3gn": ["--unit", "--baud", "--speed-kmh"],
     "model": [
         "--load-kn",

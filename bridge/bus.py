@@ -60,6 +60,18 @@ def open_bus(
     ------
     BusError : unknown interface, no such device, interface down, permission denied, ...
     """
+    config = bus_config(interface, channel, bitrate=bitrate, **kwargs)
+    try:
+        return can.Bus(**config)
+    except Exception as exc:  # drivers raise anything from OSError to NameError; report them all
+        raise bus_error(exc, interface, config["channel"]) from exc
+
+
+def bus_config(interface: str, channel: str | None, **kwargs: Any) -> dict[str, Any]:
+    """The keyword arguments of :func:`can.Bus` that :func:`open_bus` passes (``ignore_config=True``).
+
+    BusError for an unknown interface or a ``socketcan`` bus without a channel.
+    """
     if interface not in can.interfaces.VALID_INTERFACES:
         raise BusError(f"unknown interface {interface!r} (known: {', '.join(known_interfaces())})")
     if interface == "virtual":
@@ -67,10 +79,7 @@ def open_bus(
         kwargs.setdefault("preserve_timestamps", True)
     elif interface == "socketcan" and not channel:
         raise BusError("interface 'socketcan' needs a channel, e.g. -c vcan0")
-    try:
-        return can.Bus(interface=interface, channel=channel, bitrate=bitrate, ignore_config=True, **kwargs)
-    except Exception as exc:  # drivers raise anything from OSError to NameError; report them all
-        raise bus_error(exc, interface, channel) from exc
+    return {**kwargs, "interface": interface, "channel": channel, "ignore_config": True}
 
 
 def bus_error(exc: BaseException, interface: str, channel: str | None, action: str = "open") -> BusError:

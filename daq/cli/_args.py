@@ -15,6 +15,7 @@ from model.schema import Bound
 
 #: bounds of options that no file has (the others come from the files' schemas)
 BITRATE = Bound("bit/s", ge=1_000, le=1_000_000, reason="classic CAN runs 1 kbit/s .. 1 Mbit/s")
+DATA_BITRATE = Bound("bit/s", ge=1_000, le=20_000_000, reason="a CAN FD data phase, at most 20 Mbit/s")
 TIMEOUT_S = Bound("s", gt=0.0, le=10.0, reason="a reply timeout per serial read")
 DEFLECTION_M = Bound("m", gt=0.0, lt=tyre().section_height_m, reason="below the tyre's section height")
 WIDTH_M = Bound("m", gt=0.0, le=2 * tyre().width_m, reason="at most twice the nominal section width")

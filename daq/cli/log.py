@@ -15,7 +15,7 @@ import can
 
 from bridge.bus import DEFAULT_VIRTUAL_CHANNEL, bus_error
 from daq.cli._args import number
-from daq.cli._bus import add_bus_arguments, bus_from_args
+from daq.cli._bus import add_bus_arguments, bus_from_args, bus_target
 from daq.cli._setup import (
     RunSetup,
     add_scenario_arguments,
@@ -45,11 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _open(args: argparse.Namespace) -> can.BusABC:
-    return checked_bus(bus_from_args(args), _interface(args), args.channel)
-
-
-def _interface(args: argparse.Namespace) -> str:
-    return str(args.interface or args._default_interface)
+    return checked_bus(bus_from_args(args), *bus_target(args))
 
 
 def _event(line: str) -> None:
@@ -61,8 +57,8 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"--duration must be > 0 s, got {args.duration}")
     setup = RunSetup.from_args(args, record_prefix="log-")
     bus = _open(args)
-    interface = _interface(args)
-    channel = str(args.channel or (DEFAULT_VIRTUAL_CHANNEL if interface == "virtual" else interface))
+    interface, given_channel = bus_target(args)
+    channel = given_channel or (DEFAULT_VIRTUAL_CHANNEL if interface == "virtual" else interface)
     if interface == "virtual":
         _event(
             "warning: python-can's virtual bus is in-process: frames sent by another process "
@@ -90,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
         bus.shutdown()
     summary.update(reconnect_summary(receiver))
     if receiver.error is not None:
-        summary["bus_error"] = str(bus_error(receiver.error, interface, args.channel, "receive on"))
+        summary["bus_error"] = str(bus_error(receiver.error, interface, given_channel, "receive on"))
         _event(f"error: {summary['bus_error']}")
     print_outcome(summary, pipeline.sinks, args.json)
     return 1 if receiver.error is not None else 0
