@@ -7,10 +7,19 @@ import threading
 import time
 from collections.abc import Callable
 
+import can
+
 #: sleep until this long before a deadline, then spin [ns]
 SPIN_WINDOW_NS = 1_000_000
 #: errnos after which the interface is gone (bus-off, unplugged, down), not merely busy
 FATAL_ERRNOS = frozenset({errno.ENETDOWN, errno.ENODEV, errno.ENXIO, errno.EBADF})
+#: what python-can's virtual (and neoVI) bus raises on a send after its shutdown, with no errno
+CLOSED_BUS_MESSAGE = "Cannot operate on a closed bus"
+
+
+def interface_gone(exc: can.CanOperationError) -> bool:
+    """Whether a send refused with ``exc`` means the interface is gone or shut down, not merely busy."""
+    return exc.error_code in FATAL_ERRNOS or str(exc) == CLOSED_BUS_MESSAGE
 
 
 def wait_until(

@@ -20,7 +20,7 @@ from bridge.codec import Codec, default_codec
 from bridge.counters import COUNTER_MODULUS, COUNTER_SIGNAL
 from bridge.dbc import cycle_time_ns, load_database
 from bridge.errors import EncodeError
-from bridge.pacing import FATAL_ERRNOS, wait_until
+from bridge.pacing import interface_gone, wait_until
 from model.errors import ParameterError
 
 
@@ -92,7 +92,7 @@ class Publisher:
         try:
             self.bus.send(message, timeout=self.send_timeout_s)
         except can.CanOperationError as exc:
-            if exc.error_code in FATAL_ERRNOS or getattr(self.bus, "_is_shutdown", False):
+            if interface_gone(exc):
                 raise bus_error(exc, type(self.bus).__name__, self.bus.channel_info, "send on") from exc
             self.send_errors += 1
             return False

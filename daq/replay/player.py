@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 import can
 
 from bridge.bus import bus_error
-from bridge.pacing import FATAL_ERRNOS, wait_until
+from bridge.pacing import interface_gone, wait_until
 from daq.replay.filters import IdFilter
 from daq.replay.stats import ReplayStats
 from model.constants import NS_PER_S
@@ -155,7 +155,7 @@ def _send(bus: can.BusABC, message: can.Message, timeout_s: float | None, stats:
     try:
         bus.send(message, timeout=timeout_s)
     except can.CanOperationError as exc:
-        if exc.error_code in FATAL_ERRNOS or getattr(bus, "_is_shutdown", False):
+        if interface_gone(exc):
             raise bus_error(exc, type(bus).__name__, bus.channel_info, "send on") from exc
         stats.refused += 1
         return

@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 from stepping_clock import SteppingClock
 
+from bridge.bus import open_bus
+from bridge.errors import BusError
 from daq.replay import IdFilter, ReplayStats, open_frames, parse_id_filter, replay
 from daq.replay.stats import LatenessHistogram
 from model.errors import ParameterError
@@ -47,6 +49,19 @@ def test_1x_timing_against_the_recorded_times(two_seconds, collector):
     # the timing figures themselves are the P5 benchmark's (bench/bench_replay.py), not asserted here
     assert stats.lateness.count == len(batch) and stats.wall_ns > 1.998e9
     assert np.all(np.diff(arrival) >= -1e-3)
+
+
+def test_a_busy_bus_refuses_frames_and_a_shut_down_one_ends_the_replay(tmp_path, build):
+    source = open_frames(build.write_recording(tmp_path / "run.mcap", build.rig_like(0.05)))
+    sender, receiver = open_bus(channel="replay-full"), open_bus(channel="replay-full", rx_queue_size=1)
+    try:
+        stats = replay(source, sender, realtime=False, send_timeout_s=0)
+        assert stats.sent == 1 and stats.refused == len(list(source)) - 1
+    finally:
+        receiver.shutdown()
+    sender.shutdown()
+    with pytest.raises(BusError, match=r"cannot send on VirtualBus .*: Cannot operate on a closed bus$"):
+        replay(source, sender, realtime=False)
 
 
 class StampingBus(can.BusABC):
