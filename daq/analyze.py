@@ -1,8 +1,9 @@
 """Offline analysis: a recording through the very same pipeline as the live logger, streamed.
 
-Our MCAP recordings carry their calibration and site set-up as metadata, so the analysis reproduces
-the live run's numbers exactly. Other inputs (an MCAP from another writer, CAN logs: MDF 4, ASC,
-BLF, candump .log ...: :mod:`daq.logfiles`) need the set-up from the command line.
+Our MCAP recordings carry their calibration and site set-up as metadata, and so does an ``.mf4``
+that ``lgp30 export`` wrote (:mod:`daq.mdfio.setup`), so the analysis reproduces the live run's
+numbers exactly. Other inputs (an MCAP from another writer, CAN logs: MDF 4, ASC, BLF, candump
+.log ...: :mod:`daq.logfiles`) need the set-up from the command line.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ from daq.calibration import Calibration
 from daq.comparison import ModelComparison, SiteSetup, tyre_setting
 from daq.logfiles import is_can_log, log_batches
 from daq.mcapio import ReadReport, RecordingReader
+from daq.mdfio import is_mdf
+from daq.mdfio.setup import MdfSetup, read_mdf_setup
 from daq.pipeline import Pipeline, Sink
 from daq.records import WindowBatch
 from model.errors import Lgp30Error
@@ -41,7 +44,17 @@ class Analysis:
     frames: int = 0
 
 
-def recorded_setup(reader: RecordingReader) -> tuple[Calibration | None, SiteSetup | None]:
+def setup_records(
+    path: str | os.PathLike[str], reader: RecordingReader | None
+) -> RecordingReader | MdfSetup | None:
+    """Where the input's recorded set-up is: the MCAP ``reader``, the set-up an exported ``.mf4``
+    embeds, or None (a log that records none)."""
+    if reader is not None:
+        return reader
+    return read_mdf_setup(path) if is_mdf(path) else None
+
+
+def recorded_setup(reader: RecordingReader | MdfSetup) -> tuple[Calibration | None, SiteSetup | None]:
     """The calibration and site set-up stored in one of our recordings (None where absent)."""
     meta = reader.metadata
     calibration = Calibration.from_metadata(meta["calibration"]) if "calibration" in meta else None
@@ -49,7 +62,9 @@ def recorded_setup(reader: RecordingReader) -> tuple[Calibration | None, SiteSet
     return calibration, site
 
 
-def setup_checks(reader: RecordingReader, calibration: Calibration | None, site: SiteSetup | None) -> dict:
+def setup_checks(
+    reader: RecordingReader | MdfSetup, calibration: Calibration | None, site: SiteSetup | None
+) -> dict:
     """How far the recorded set-up can be trusted: each Metadata record's checksum status
     (``verified``, ``unverified``, ``mismatch``: :attr:`RecordingReader.metadata_status`) and the
     physical sanity problems of the recorded calibration and site (``problems``: one line each).

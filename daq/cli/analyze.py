@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from daq.analyze import NothingReadableError, analyze, frames_of, recorded_setup, setup_checks
+from daq.analyze import NothingReadableError, analyze, frames_of, recorded_setup, setup_checks, setup_records
 from daq.calibration import Calibration
 from daq.cli._args import integer, number
 from daq.cli._setup import calibration_for, recording_metadata, scenario_from_args, site_of
@@ -19,6 +19,7 @@ from daq.dashboard import add_rerun_arguments
 from daq.dashboard.options import split_rerun_words
 from daq.identification import fitted_curve
 from daq.mcapio import RecordingReader
+from daq.mdfio.setup import MdfSetup
 from daq.outputs import claim
 from daq.progress import counted, recorded_frames
 from daq.records import WindowBatch
@@ -26,7 +27,7 @@ from daq.summary import path_progress
 from model.constants import DEFAULT_SCENARIO
 from model.errors import ParameterError
 from model.parameters import limits
-from model.scenario import DISTANCE_M, SEED
+from model.scenario import DISTANCE_M, SEED, Scenario
 
 NAME = "analyze"
 HELP = "analyse a recording (MCAP, ASC, BLF, candump .log) offline through the logger pipeline"
@@ -72,24 +73,27 @@ def add_setup_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def setup_of(
-    args: argparse.Namespace, reader: RecordingReader | None
-) -> tuple[Calibration, SiteSetup, dict | None]:
-    """The recorded calibration and site set-up, or those the options name (a note when guessed),
-    and the checks of the recorded ones (None: a log without set-up records)."""
-    calibration, site = recorded_setup(reader) if reader is not None else (None, None)
-    checks = None if reader is None else setup_checks(reader, calibration, site)
+    args: argparse.Namespace, records: RecordingReader | MdfSetup | None
+) -> tuple[Calibration, SiteSetup, dict | None, Scenario | None]:
+    """The recorded calibration and site set-up (``records``: :func:`daq.analyze.setup_records`),
+    or those the options name (a note when guessed); the checks of the recorded ones (None: a log
+    without set-up records); and the scenario the options name when the site is theirs (else None)."""
+    calibration, site = recorded_setup(records) if records is not None else (None, None)
+    checks = None if records is None else setup_checks(records, calibration, site)
     if checks is not None:
         _warn_setup(args, checks)
+    scenario = None
     if args.scenario is not None or site is None:
         if args.scenario is None:
             print(
                 f"lgp30 {args.command}: {args.file} has no site set-up; using scenario {DEFAULT_SCENARIO}",
                 file=sys.stderr,
             )
-        site = site_of(scenario_from_args(args))
+        scenario = scenario_from_args(args)
+        site = site_of(scenario)
     if args.calibration is not None or calibration is None:
         calibration = calibration_for(site, args.calibration)
-    return calibration, site, checks
+    return calibration, site, checks, scenario
 
 
 def _warn_setup(args: argparse.Namespace, checks: dict) -> None:
@@ -134,8 +138,9 @@ def run(args: argparse.Namespace) -> int:
         if output is not None:
             claim(output, force=args.force, inputs=[path])
     frames, reader = frames_of(path, topics=args.topic)
-    calibration, site, checks = setup_of(args, reader)
-    scenario = reader.metadata.get("scenario", {}).get("name") if reader is not None else None
+    records = setup_records(path, reader)
+    calibration, site, checks, _ = setup_of(args, records)
+    scenario = records.metadata.get("scenario", {}).get("name") if records is not None else None
     metadata = recording_metadata(calibration, site, None)
     sinks = open_sinks(
         args, args.record, metadata, None, channel="analyze", live=False, inputs=[path], site=site
@@ -170,10 +175,13 @@ def run(args: argparse.Namespace) -> int:
             "bytes_unreadable": report.bytes_unreadable,
             "chunks_out_of_order": report.chunks_out_of_order,
             "frames_out_of_order": report.frames_out_of_order,
-            "metadata": {name: checks[name] for name in ("calibration", "site")},
-            "setup_problems": checks["problems"],
         }
         reader.close()
+    if checks is not None:
+        result.summary.setdefault("damage", {}).update(
+            metadata={name: checks[name] for name in ("calibration", "site")},
+            setup_problems=checks["problems"],
+        )
     if result.frames == 0:
         raise NothingReadableError(f"{path}: no frame could be read")
     if args.plot is not None and result.windows:

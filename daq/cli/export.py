@@ -1,14 +1,29 @@
-"""``lgp30 export FILE --mf4 OUT.mf4``: a recording as ASAM MDF 4 for asammdf, CANape, MATLAB and the like."""
+"""``lgp30 export FILE --mf4 OUT.mf4``: a recording as ASAM MDF 4 for asammdf, CANape, MATLAB and the like.
+
+The file carries the set-up its decoded and derived channels were computed with
+(:mod:`daq.mdfio.setup`), so ``lgp30 analyze OUT.mf4`` needs no ``--scenario``: the recording's
+Metadata records verbatim where the export used them (a changed or unsealed record stays
+``mismatch`` or ``unverified``), the others sealed afresh (a log's set-up from the options, or an
+option's override), the DBC that decoded the channels and the scenario file.
+"""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from daq.analyze import NothingReadableError, analyze, frames_of
+from daq import __version__
+from daq.analyze import NothingReadableError, analyze, frames_of, setup_records
+from daq.calibration import Calibration
+from daq.cli._setup import recording_metadata, scenario_toml
+from daq.cli._sinks import DBC_FILE
 from daq.cli.analyze import add_setup_arguments, setup_of
+from daq.comparison import SiteSetup
+from daq.mcapio import RecordingReader, integrity
+from daq.mdfio.setup import MdfSetup
 from daq.mdfio.writer import MdfSink
 from model.errors import ParameterError
+from model.scenario import Scenario
 
 NAME = "export"
 HELP = "write a recording as ASAM MDF 4 (raw CAN bus logging, decoded signals, derived channels)"
@@ -31,8 +46,9 @@ def run(args: argparse.Namespace) -> int:
     if out.suffix.lower() != ".mf4":
         raise ParameterError(f"--mf4 {out}: the name must end in .mf4")
     frames, reader = frames_of(path)
-    calibration, site, _ = setup_of(args, reader)
-    sink = MdfSink(out)
+    records = setup_records(path, reader)
+    calibration, site, _, scenario = setup_of(args, records)
+    sink = MdfSink(out, setup=_setup(args, records, calibration, site, scenario))
     try:
         result = analyze(frames, calibration, site, sinks=[sink], recording=str(path))
     finally:
@@ -42,3 +58,27 @@ def run(args: argparse.Namespace) -> int:
         raise NothingReadableError(f"{path}: no frame could be read")
     print(f"lgp30 export: wrote {out} ({result.frames} frames, {result.summary.get('verdict')} run)")
     return 0
+
+
+def _setup(
+    args: argparse.Namespace,
+    records: RecordingReader | MdfSetup | None,
+    calibration: Calibration,
+    site: SiteSetup,
+    scenario: Scenario | None,
+) -> MdfSetup:
+    """The set-up the export used (:func:`setup_of`'s), as the ``.mf4`` embeds it."""
+    recorded = records.metadata_records if records is not None else {}
+    kept = {"lgp30"} | ({"calibration"} if args.calibration is None else set())
+    kept |= {"site", "scenario"} if scenario is None else set()
+    used = {"lgp30": {"version": __version__}, **recording_metadata(calibration, site, scenario)}
+    embedded = {name: recorded[name] for name in kept if name in recorded}
+    embedded |= {
+        name: integrity.sealed(name, values) for name, values in used.items() if name not in embedded
+    }
+    attachments = {DBC_FILE.name: ("text/plain", DBC_FILE.read_bytes())}
+    if scenario is not None:
+        attachments["scenario.toml"] = ("application/toml", scenario_toml(scenario).encode("utf-8"))
+    elif records is not None and "scenario.toml" in records.attachments:
+        attachments["scenario.toml"] = records.attachments["scenario.toml"]
+    return MdfSetup(embedded, attachments)

@@ -172,6 +172,11 @@ class RecordingReader:
         }
 
     @property
+    def metadata_records(self) -> dict[str, dict[str, str]]:
+        """Metadata records by name as stored, checksum included (to copy them into another file)."""
+        return dict(self._records_of(rec.METADATA, rec.parse_metadata))
+
+    @property
     def metadata_status(self) -> dict[str, str]:
         """Each Metadata record's checksum: ``verified``, ``unverified`` (none: an older recording)
         or ``mismatch`` (a value changed after recording), by name (:mod:`daq.mcapio.integrity`)."""

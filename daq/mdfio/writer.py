@@ -9,7 +9,8 @@ analysis itself, decoded once. The file holds
   (``extract_bus_logging``, the GUI's "Bus logging" tab) decode it with any DBC;
 - one channel group per DBC message (group name = message name, channels = its signals, DBC units);
 - ``lgp30_windows``: every :class:`daq.records.WindowBatch` column with its unit, the verdict with
-  its text table.
+  its text table;
+- the recording's set-up (calibration, site, scenario, DBC) as attachments (:mod:`daq.mdfio.setup`).
 
 Times: the header's start is the first frame's whole second (UTC); each record's time is float64
 seconds from it, computed from integer ns (ns-exact for runs shorter than about 10^6 s).
@@ -25,6 +26,7 @@ import numpy as np
 from bridge.batch_decode import DecodedBatch, DecodedMessage
 from bridge.dbc import load_database
 from bridge.frames import MAX_CLASSIC_DLC, BusStatistics, FrameBatch
+from daq.mdfio.setup import MdfSetup, embed_setup
 from daq.records import VERDICTS, WindowBatch
 from model.constants import NS_PER_S
 
@@ -66,11 +68,15 @@ class MdfSink:
     ----------
     path : the ``.mf4`` to write (replaced if it exists: the caller decides whether it may be)
     bus_channel : the ``BusChannel`` recorded with each frame (ASAM counts buses from 1)
+    setup : the set-up to embed (None: none)
     """
 
-    def __init__(self, path: str | os.PathLike[str], bus_channel: int = 1) -> None:
+    def __init__(
+        self, path: str | os.PathLike[str], bus_channel: int = 1, setup: MdfSetup | None = None
+    ) -> None:
         self.path = os.fspath(path)
         self.bus_channel = bus_channel
+        self.setup = setup
         self._frames: list[FrameBatch] = []
         self._decoded: dict[str, list[tuple[DecodedMessage, int]]] = {}
         self._windows: list[WindowBatch] = []
@@ -105,7 +111,7 @@ class MdfSink:
         frames = FrameBatch.concat(self._frames)
         decoded = {name: DecodedMessage.concat(parts) for name, parts in self._decoded.items()}
         windows = WindowBatch.concat(self._windows) if self._windows else None
-        write_mdf(self.path, frames, decoded, windows, self.bus_channel)
+        write_mdf(self.path, frames, decoded, windows, self.bus_channel, self.setup)
 
 
 def write_mdf(
@@ -114,8 +120,10 @@ def write_mdf(
     decoded: dict[str, DecodedMessage],
     windows: WindowBatch | None,
     bus_channel: int = 1,
+    setup: MdfSetup | None = None,
 ) -> None:
-    """Write ``frames`` (raw bus logging), ``decoded`` (per DBC message) and ``windows`` to ``path``."""
+    """Write ``frames`` (raw bus logging), ``decoded`` (per DBC message), ``windows`` and ``setup``
+    (attached) to ``path``."""
     from asammdf import MDF, Signal, Source
 
     start_ns = int(frames.t_ns.min()) // NS_PER_S * NS_PER_S
@@ -126,7 +134,11 @@ def write_mdf(
     bus = Source("CAN1", "CAN1", "lgp30 bus", Source.SOURCE_BUS, Source.BUS_TYPE_CAN)
     mdf = MDF(version="4.10")
     mdf.header.start_time = datetime.fromtimestamp(start_ns // NS_PER_S, UTC)
-    mdf.header.comment = "lgp30-daq: raw CAN bus logging, DBC-decoded signals and derived windows"
+    mdf.header.comment = "lgp30-daq: raw CAN bus logging, DBC-decoded signals and derived windows" + (
+        "; the recording's set-up is attached" if setup is not None else ""
+    )
+    if setup is not None:
+        embed_setup(mdf, setup)
     for kind, rows in (
         ("CAN_DataFrame", ~frames.is_remote & ~frames.is_error),
         ("CAN_RemoteFrame", frames.is_remote),
