@@ -68,9 +68,27 @@ def open_bus(
 
 
 def bus_config(interface: str, channel: str | None, **kwargs: Any) -> dict[str, Any]:
-    """The keyword arguments of :func:`can.Bus` that :func:`open_bus` passes (``ignore_config=True``).
+    """The keyword arguments of :func:`can.Bus` that :func:`open_bus` passes.
 
-    BusError for an unknown interface or a ``socketcan`` bus without a channel.
+    Parameters
+    ----------
+    interface : str
+        python-can interface name.
+    channel : str or None
+        Interface channel; ``"lgp30"`` for ``virtual`` when None.
+    **kwargs
+        Other bus options, passed on.
+
+    Returns
+    -------
+    dict
+        ``interface``, ``channel``, ``ignore_config=True`` and the options (``virtual``:
+        ``preserve_timestamps=True`` unless given).
+
+    Raises
+    ------
+    BusError
+        An unknown interface, or a ``socketcan`` bus without a channel.
     """
     if interface not in can.interfaces.VALID_INTERFACES:
         raise BusError(f"unknown interface {interface!r} (known: {', '.join(known_interfaces())})")

@@ -18,7 +18,18 @@ CLOSED_BUS_MESSAGE = "Cannot operate on a closed bus"
 
 
 def interface_gone(exc: can.CanOperationError) -> bool:
-    """Whether a send refused with ``exc`` means the interface is gone or shut down, not merely busy."""
+    """Whether a refused send means the interface is gone or shut down, not merely busy.
+
+    Parameters
+    ----------
+    exc : can.CanOperationError
+        What ``bus.send`` raised.
+
+    Returns
+    -------
+    bool
+        True for a fatal errno (:data:`FATAL_ERRNOS`) or python-can's closed-bus error.
+    """
     return exc.error_code in FATAL_ERRNOS or str(exc) == CLOSED_BUS_MESSAGE
 
 

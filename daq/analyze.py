@@ -47,8 +47,20 @@ class Analysis:
 def setup_records(
     path: str | os.PathLike[str], reader: RecordingReader | None
 ) -> RecordingReader | MdfSetup | None:
-    """Where the input's recorded set-up is: the MCAP ``reader``, the set-up an exported ``.mf4``
-    embeds, or None (a log that records none)."""
+    """Where the input's recorded set-up is.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The input file.
+    reader : RecordingReader or None
+        Its MCAP reader (None for a CAN log).
+
+    Returns
+    -------
+    RecordingReader or MdfSetup or None
+        ``reader``, the set-up an exported ``.mf4`` embeds, or None (a log that records none).
+    """
     if reader is not None:
         return reader
     return read_mdf_setup(path) if is_mdf(path) else None

@@ -29,7 +29,15 @@ _METADATA_MEDIA = "application/json"
 
 @dataclass(frozen=True)
 class MdfSetup:
-    """A recording's set-up: Metadata records as stored (checksum included) and attachments."""
+    """A recording's set-up: Metadata records as stored (checksum included) and attachments.
+
+    Parameters
+    ----------
+    metadata_records : dict
+        Metadata records by name, each mapping text to text, checksum key included.
+    attachments : dict
+        Attachments by name: (media type, data).
+    """
 
     metadata_records: dict[str, dict[str, str]]
     attachments: dict[str, tuple[str, bytes]] = field(default_factory=dict)  # name -> (media, data)
@@ -46,7 +54,15 @@ class MdfSetup:
 
 
 def embed_setup(mdf: object, setup: MdfSetup) -> None:
-    """Attach ``setup`` to the asammdf ``MDF`` being written (records first, then each attachment)."""
+    """Attach ``setup`` to an MDF file being written: the records first, then each attachment.
+
+    Parameters
+    ----------
+    mdf : asammdf.MDF
+        The MDF 4 file being written.
+    setup : MdfSetup
+        The set-up to embed.
+    """
     records = json.dumps(setup.metadata_records, ensure_ascii=False, indent=1, sort_keys=True).encode("utf-8")
     mdf.attach(records, file_name=METADATA_ATTACHMENT, mime=_METADATA_MEDIA, comment="lgp30 metadata")
     for name, (media, data) in setup.attachments.items():
@@ -54,10 +70,23 @@ def embed_setup(mdf: object, setup: MdfSetup) -> None:
 
 
 def read_mdf_setup(path: str | os.PathLike[str]) -> MdfSetup | None:
-    """The set-up an ``lgp30 export`` embedded in the MDF file ``path``; None if it holds none.
+    """The set-up an ``lgp30 export`` embedded in an MDF file.
 
-    ParameterError (one line) if the file is not MDF or its :data:`METADATA_ATTACHMENT` is not a
-    JSON object of records that map text to text.
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The MDF file.
+
+    Returns
+    -------
+    MdfSetup or None
+        The embedded set-up; None if the file holds none.
+
+    Raises
+    ------
+    ParameterError
+        The file is not MDF, or its :data:`METADATA_ATTACHMENT` is not a JSON object of records
+        that map text to text (one line).
     """
     from asammdf import MDF
 
