@@ -76,6 +76,36 @@ def open_bus(
     BusError
         Unknown interface, no such device, interface down, permission denied, ...
     """
+    config = bus_config(interface, channel, bitrate=bitrate, **kwargs)
+    try:
+        return can.Bus(**config)
+    except Exception as exc:  # drivers raise anything from OSError to NameError; report them all
+        raise bus_error(exc, interface, config["channel"]) from exc
+
+
+def bus_config(interface: str, channel: str | None, **kwargs: Any) -> dict[str, Any]:
+    """The keyword arguments of :func:`can.Bus` that :func:`open_bus` passes.
+
+    Parameters
+    ----------
+    interface : str
+        python-can interface name.
+    channel : str or None
+        Interface channel; ``"lgp30"`` for ``virtual`` when None.
+    **kwargs
+        Other bus options, passed on.
+
+    Returns
+    -------
+    dict
+        ``interface``, ``channel``, ``ignore_config=True`` and the options (``virtual``:
+        ``preserve_timestamps=True`` unless given).
+
+    Raises
+    ------
+    BusError
+        An unknown interface, or a ``socketcan`` bus without a channel.
+    """
     if interface not in can.interfaces.VALID_INTERFACES:
         raise BusError(f"unknown interface {interface!r} (known: {', '.join(known_interfaces())})")
     if interface == "virtual":
@@ -83,10 +113,7 @@ def open_bus(
         kwargs.setdefault("preserve_timestamps", True)
     elif interface == "socketcan" and not channel:
         raise BusError("interface 'socketcan' needs a channel, e.g. -c vcan0")
-    try:
-        return can.Bus(interface=interface, channel=channel, bitrate=bitrate, ignore_config=True, **kwargs)
-    except Exception as exc:  # drivers raise anything from OSError to NameError; report them all
-        raise bus_error(exc, interface, channel) from exc
+    return {**kwargs, "interface": interface, "channel": channel, "ignore_config": True}
 
 
 def bus_error(exc: BaseException, interface: str, channel: str | None, action: str = "open") -> BusError:
