@@ -191,12 +191,21 @@ def _p6(r: dict) -> list[Row]:
             max(cpu["--version"], cpu["--help"]) < 0.25,
         )
     ]
-    names = [k for k in cpu if k not in ("python", "eager", "--version", "--help")]
+    names = [k for k in cpu if k not in ("python", "eager", "--version", "--help", "run without [mdf]")]
     rows.append(
         (
             "P6",
             "start-up CPU: `lgp30 <subcommand> --help` (its imports and parser)",
             ", ".join(f"{name} {cpu[name]:.2f} s" for name in names),
+            "",
+            None,
+        )
+    )
+    rows.append(
+        (
+            "P6",
+            "start-up CPU: `lgp30 run --help` with asammdf installed (`[mdf]`, or the test extra) vs without",
+            f"{cpu['run']:.2f} s vs {cpu['run without [mdf]']:.2f} s",
             "",
             None,
         )

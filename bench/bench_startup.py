@@ -5,7 +5,8 @@ Each figure is the CPU time (user + system, ``resource.getrusage`` of the childr
 ``<subcommand> --help`` for every subcommand (its module imported and its parser built). Beside
 them, in the same run: Python's own start-up (``python -c pass``) and the eager path the command
 line used before discovery was lazy (every subcommand imported and every parser built:
-``daq.cli.build_parser()``).
+``daq.cli.build_parser()``). And ``run --help`` as installed without the ``[mdf]`` extra: python-can
+imports asammdf at ``import can`` whenever it is installed.
 
 Run: ``.venv/bin/python -m bench.bench_startup [--quick]``.
 """
@@ -20,6 +21,10 @@ from bench.measure import json_main, run_measured
 from daq.cli import _subcommands
 
 REPEATS = 5
+#: ``lgp30`` as installed without the ``[mdf]`` extra (python-can then finds no asammdf to import)
+WITHOUT_MDF = (
+    "import sys; sys.modules['asammdf'] = None; from daq.cli import main; sys.exit(main(sys.argv[1:]))"
+)
 
 
 def _cpu_s(command: list[str], repeats: int) -> float:
@@ -36,6 +41,7 @@ def run(quick: bool = False) -> dict:
         "--help": [*python, "-m", "daq", "--help"],
     }
     commands |= {c.NAME: [*python, "-m", "daq", c.NAME, "--help"] for c in _subcommands()}
+    commands["run without [mdf]"] = [*python, "-c", WITHOUT_MDF, "run", "--help"]
     return {"repeats": repeats, "cpu_s": {name: _cpu_s(cmd, repeats) for name, cmd in commands.items()}}
 
 

@@ -20,6 +20,7 @@ from daq.cli._sinks import DBC_FILE
 from daq.cli.analyze import add_setup_arguments, setup_of
 from daq.comparison import SiteSetup
 from daq.mcapio import RecordingReader, integrity
+from daq.mdfio.library import asammdf
 from daq.mdfio.setup import MdfSetup
 from daq.mdfio.writer import MdfSink
 from model.errors import ParameterError
@@ -68,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
     if not path.is_file():
         raise ParameterError(f"{path}: no such file" if not path.exists() else f"{path}: is not a file")
     out: Path = args.mf4
+    asammdf(f"lgp30 export --mf4 {out}")  # before any work: MDF 4 output needs the [mdf] extra
     if out.exists() and not args.force:
         raise ParameterError(f"--mf4 {out}: exists; --force replaces it")
     if out.suffix.lower() != ".mf4":

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from bridge.frames import MAX_CLASSIC_DLC, FrameBatch
+from daq.mdfio.library import asammdf
 from model.errors import ParameterError
 
 #: suffixes read as MDF (``.mf4``; ``.mdf`` for MDF 4 files named the older way)
@@ -112,10 +113,9 @@ def read_mdf_frames(path: str | os.PathLike[str]) -> MdfFrames:
     model.errors.ParameterError
         If the file is not MDF or holds no CAN logging.
     """
-    from asammdf import MDF  # imported here: only MDF input and output need it
-
+    mdf_class = asammdf(f"reading {path}").MDF
     try:
-        mdf = MDF(os.fspath(path))
+        mdf = mdf_class(os.fspath(path))
     except Exception as exc:  # asammdf raises anything on a file that is not MDF
         detail = " ".join(str(exc).split()) or type(exc).__name__
         raise ParameterError(f"{path}: not a readable MDF file ({detail})") from None

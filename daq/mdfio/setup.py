@@ -20,6 +20,7 @@ import os
 from dataclasses import dataclass, field
 
 from daq.mcapio import integrity
+from daq.mdfio.library import asammdf
 from model.errors import ParameterError
 
 #: the attachment that holds the Metadata records
@@ -88,10 +89,9 @@ def read_mdf_setup(path: str | os.PathLike[str]) -> MdfSetup | None:
         The file is not MDF, or its :data:`METADATA_ATTACHMENT` is not a JSON object of records
         that map text to text (one line).
     """
-    from asammdf import MDF
-
+    mdf_class = asammdf(f"reading {path}").MDF
     try:
-        mdf = MDF(os.fspath(path))
+        mdf = mdf_class(os.fspath(path))
     except Exception as exc:  # asammdf raises anything on a file that is not MDF
         detail = " ".join(str(exc).split()) or type(exc).__name__
         raise ParameterError(f"{path}: not a readable MDF file ({detail})") from None

@@ -26,6 +26,7 @@ import numpy as np
 from bridge.batch_decode import DecodedBatch, DecodedMessage
 from bridge.dbc import load_database
 from bridge.frames import MAX_CLASSIC_DLC, BusStatistics, FrameBatch
+from daq.mdfio.library import asammdf
 from daq.mdfio.setup import MdfSetup, embed_setup
 from daq.records import VERDICTS, WindowBatch
 from model.constants import NS_PER_S
@@ -184,7 +185,8 @@ def write_mdf(
     setup : MdfSetup or None, default None
         The set-up to embed as attachments (None: none).
     """
-    from asammdf import MDF, Signal, Source
+    library = asammdf(f"writing {path}")
+    MDF, Signal, Source = library.MDF, library.Signal, library.Source
 
     start_ns = int(frames.t_ns.min()) // NS_PER_S * NS_PER_S
 
