@@ -31,7 +31,7 @@ def add_pace_arguments(parser: argparse.ArgumentParser, *, realtime: bool) -> No
 def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     """``--scenario``, ``--seed``, ``--distance``, ``--calibration``."""
     parser.add_argument(
-        "--scenario", default=None, help="scenario name or TOML file (default: 26kn-15pct-12kmh)"
+        "--scenario", default=None, help=f"scenario name or TOML file (default: {DEFAULT_SCENARIO})"
     )
     parser.add_argument("--seed", type=integer(SEED), help="seed of the run (default: the scenario's)")
     parser.add_argument("--distance", type=number(DISTANCE_M), metavar="M", help="path length [m]")

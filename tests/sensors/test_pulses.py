@@ -9,6 +9,7 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
+from bridge.dbc import load_database, signal_modulus
 from sensors.noise import NormalStream
 from sensors.pulses import COUNT_MODULUS, MAX_EDGE_AGE_S, MAX_PULSE_RATE_HZ, PhaseEdges, PulseInput
 
@@ -72,3 +73,12 @@ def test_jittered_edges_stay_in_their_step_and_in_order(jitter_us, seed) -> None
         edge_ns = end - round(counter.sample(end).last_edge_age * 1e9)
         assert start <= edge_ns <= end and edge_ns >= last
         last = edge_ns
+
+
+@pytest.mark.parametrize("message", ["RadarSpeed", "WheelPickup"])
+def test_the_pulse_inputs_limits_are_the_dbcs(message: str) -> None:
+    """The instrument's count width, rate and edge-age limits are what its DBC message can carry."""
+    signals = {s.name: s for s in load_database().get_message_by_name(message).signals}
+    assert signal_modulus(message, "PulseCount") == COUNT_MODULUS
+    assert signals["PulseRate"].maximum == MAX_PULSE_RATE_HZ
+    assert signals["LastEdgeAge"].maximum == MAX_EDGE_AGE_S
