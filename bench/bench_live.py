@@ -19,7 +19,8 @@ dashboard in save mode, all in this process (one GIL, as ``lgp30 run``).
 Every run reports the counts that show nothing was lost: received, decoded, counter gaps, queue
 overflow.
 
-Run: ``.venv/bin/python -m bench.bench_live [--quick]``.
+Run: ``.venv/bin/python -m bench.bench_live [--quick]``; ``--latency RATE ... [--repeat N]`` runs only
+the paced latency runs at those rates (``N`` runs each, medians of their p50/p99).
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ from bridge.bus import open_bus
 from daq.analyze import recorded_setup
 from daq.cli._sinks import open_sinks
 from daq.comparison import ModelComparison
+from daq.dashboard.options import DEFAULT_WINDOW_S
 from daq.live import log_bus
 from daq.mcapio import RecordingReader
 from daq.pipeline import Pipeline
@@ -121,7 +123,12 @@ def logger_run(
     channel = f"bench-live-{tag}-{time.monotonic_ns()}"
     sender, receiver = open_bus("virtual", channel), open_bus("virtual", channel)
     record = CACHE_DIR / f"live-{tag}.mcap"
-    args = argparse.Namespace(rerun=["save", str(record.with_suffix(".rrd"))], rerun_bind="127.0.0.1")
+    args = argparse.Namespace(
+        rerun=["save", str(record.with_suffix(".rrd"))],
+        rerun_bind="127.0.0.1",
+        rerun_window=DEFAULT_WINDOW_S,
+        force=True,  # each run (and each repeat) overwrites its files of the run before
+    )
     probe = HandOffProbe()
     sinks = [*open_sinks(args, record, {}, None, channel="virtual", live=True), probe]
     pipeline = Pipeline(calibration, ModelComparison(site), sinks)
@@ -213,11 +220,48 @@ def run(quick: bool = False) -> dict:
     return out
 
 
+def latency_only(rates: list[float], repeat: int, quick: bool = False) -> dict:
+    """Only the paced runs: per rate, the p50/p99 of each of ``repeat`` runs and their medians [ms]."""
+    path = source_recording()
+    messages = _messages(load_source(path).frames)
+    out = {}
+    for rate in rates:
+        count = min(len(messages), round(rate * LATENCY_RUN_S * (0.5 if quick else 1)))
+        runs = [logger_run(path, messages[:count], rate, f"paced-{rate:g}") for _ in range(repeat)]
+        latency = [percentiles_ms(r["latency_ns"]) for r in runs]
+        out[f"paced_{rate:g}"] = {
+            "frames": count,
+            "achieved_per_s": [round(r["received"] / r["elapsed_s"]) for r in runs],
+            "all_received": all(r["received"] == r["sent"] == r["decoded"] for r in runs),
+            **{f"latency_{k}": [round(lat[k], 2) for lat in latency] for k in ("p50_ms", "p99_ms")},
+            **{
+                f"median_latency_{k}": round(float(np.median([lat[k] for lat in latency])), 2)
+                for k in ("p50_ms", "p99_ms")
+            },
+        }
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="30 000 frames, fewer runs")
+    parser.add_argument(
+        "--quick", action="store_true", help="30 000 frames, fewer runs; half-length paced runs"
+    )
+    parser.add_argument(
+        "--latency",
+        type=float,
+        nargs="+",
+        metavar="RATE",
+        help="only the paced latency runs, at these rates [frames/s]",
+    )
+    parser.add_argument("--repeat", type=int, default=1, metavar="N", help="runs per rate of --latency")
     args = parser.parse_args()
-    print(json.dumps(run(args.quick), indent=1))
+    if args.repeat < 1:
+        parser.error(f"--repeat: must be >= 1, got {args.repeat}")
+    if args.latency is not None and not all(rate > 0 for rate in args.latency):
+        parser.error(f"--latency: rates must be > 0 frames/s, got {args.latency}")
+    result = run(args.quick) if args.latency is None else latency_only(args.latency, args.repeat, args.quick)
+    print(json.dumps(result, indent=1))
 
 
 if __name__ == "__main__":
