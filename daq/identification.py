@@ -13,6 +13,7 @@ variance, with the slip's random error from the radar's (``daq/identification.to
 
 from __future__ import annotations
 
+import importlib
 import math
 from array import array
 
@@ -73,6 +74,9 @@ class LiveIdentification:
         self._distance, self._model = array("d"), array("d")
         self._next = MIN_WINDOWS
         self.fit: TractionFit | None = None
+        # the fit's optimiser, imported now (set-up), not by the first refit: its ~1 s import would
+        # stall a live logger there and leave its windows that much late
+        importlib.import_module("scipy.optimize")
 
     def add(self, w: WindowBatch) -> list[tuple[int, TractionFit]]:
         """Fold in windows; the refits they triggered, each with the end time [ns] of its last window."""
