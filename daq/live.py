@@ -9,6 +9,7 @@ but cannot receive (a SocketCAN interface that is down) into a one-line :class:`
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import socket
@@ -88,7 +89,12 @@ def log_bus(
     done (None while it runs); the loop then ends as soon as that many frames were received.
     ``reopen``, ``backoff`` and ``on_event`` go to the :class:`Receiver`: the loop then outlives bus
     failures; without ``reopen`` it ends at the first one (``receiver.error``).
+
+    The objects that exist when the loop starts (modules, the model, the sinks) are frozen out of the
+    garbage collector while it runs: a full collection over them would pause the loop for up to
+    ~0.3 s, and none of them becomes cyclic garbage meanwhile.
     """
+    gc.freeze()
     receiver = Receiver(bus, reopen=reopen, backoff=backoff, on_event=on_event).start()
     deadline = None if duration_s is None else time.monotonic() + duration_s
     recorded_gaps = 0
@@ -118,6 +124,7 @@ def log_bus(
             rest = receiver.drain(batch_frames, wait_s=0.0)
         _record_gaps(receiver, pipeline, recorded_gaps)
         pipeline.stats.queue_overflow = receiver.overflow
+        gc.unfreeze()
     return receiver
 
 
