@@ -30,6 +30,7 @@ LEVELS = ("TRACE", "DEBUG", "INFO", "WARN", "ERROR", "CRITICAL")
 _VERDICT_LEVELS = {"mobile": "INFO", "at_risk": "WARN", "immobile": "ERROR", "unknown": "WARN"}
 _NO_STATE = -1
 _CURVE_COLORS = {"surveyed": layout.RED, "identified": layout.PURPLE}
+_SCALARS = rr.Scalars.descriptor_scalars()
 
 #: (t_ns, distance_mm) of the rows of a batch.
 _Times = tuple[np.ndarray, np.ndarray]
@@ -189,9 +190,7 @@ class Dashboard:
                 keep &= (np.asarray(batch.faults, dtype=np.uint32) & K3GN_BLIND) == 0
             _send_scalars(rec, series.entity, indexes, values, keep)
         for line in self._limit_lines:
-            rec.send_columns(
-                line.entity, indexes, rr.Scalars.columns(scalars=np.full(len(batch), line.value))
-            )
+            rec.send_columns(line.entity, indexes, [_scalar_column(np.full(len(batch), line.value))])
 
         self._log_plane_points(rec, batch, indexes)
         self._log_readout(rec, batch, _indexes(t_ns[-1:], distance_mm[-1:]))
@@ -371,9 +370,15 @@ def _indexes(t_ns: np.ndarray, distance_mm: np.ndarray) -> list[rr.TimeColumn]:
     ]
 
 
+def _scalar_column(values: np.ndarray, lengths: np.ndarray | None = None) -> rr.ComponentColumn:
+    """The column ``rr.Scalars.columns(scalars=values).partition(lengths)`` holds (default one value
+    per row), built directly: the archetype's generic path costs ~3x more per call, and the
+    dashboard makes about 15 such calls per batch of windows."""
+    return rr.ComponentColumn(_SCALARS, rr.components.ScalarBatch(values), lengths=lengths)
+
+
 def _send_scalars(
     rec: rr.RecordingStream, entity: str, indexes: list[rr.TimeColumn], values: np.ndarray, keep: np.ndarray
 ) -> None:
     """One ``send_columns`` call; rows not kept are empty (a gap in the plot, not a zero)."""
-    columns = rr.Scalars.columns(scalars=values[keep]).partition(keep.astype(np.int32))
-    rec.send_columns(entity, indexes, columns)
+    rec.send_columns(entity, indexes, [_scalar_column(values[keep], keep.astype(np.int32))])
