@@ -9,6 +9,7 @@ but cannot receive (a SocketCAN interface that is down) into a one-line :class:`
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import socket
@@ -114,6 +115,10 @@ def log_bus(
 ) -> Receiver:
     """Receive from ``bus`` and feed ``pipeline`` until ``stop`` is set or ``duration_s`` has passed.
 
+    The objects that exist when the loop starts (modules, the model, the sinks) are frozen out of the
+    garbage collector while it runs: a full collection over them would pause the loop for up to
+    ~0.3 s, and none of them becomes cyclic garbage meanwhile.
+
     Parameters
     ----------
     bus : can.BusABC
@@ -142,6 +147,7 @@ def log_bus(
     daq.receiver.Receiver
         The stopped receiver (counts, gaps, error).
     """
+    gc.freeze()
     receiver = Receiver(bus, reopen=reopen, backoff=backoff, on_event=on_event).start()
     deadline = None if duration_s is None else time.monotonic() + duration_s
     recorded_gaps = 0
@@ -171,6 +177,7 @@ def log_bus(
             rest = receiver.drain(batch_frames, wait_s=0.0)
         _record_gaps(receiver, pipeline, recorded_gaps)
         pipeline.stats.queue_overflow = receiver.overflow
+        gc.unfreeze()
     return receiver
 
 
