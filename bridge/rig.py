@@ -223,6 +223,7 @@ class Rig:
             cycles = {k: v for k, v in schedule.cycle_ns.items() if k not in GATEWAY_MESSAGES}
             schedule = Schedule(cycles, schedule.step_ns)
         self.schedule = schedule
+        self._reader_of = self._readers()
         self.on_truth = on_truth
         self._instruments = {"torque": self.torque, "radar": self.radar, "pickup": self.pickup}
         self._faults = self._fault_timeline()
@@ -283,30 +284,32 @@ class Rig:
         self.meter.update(t, self.conditioner.output)
         if self.on_truth is not None:
             self.on_truth(truth)
-        for name in self.schedule.due(t):
-            self._publish(name, t)
+        self._publish(self.schedule.due(t), t)
         return truth
 
-    def _publish(self, name: str, t_ns: int) -> None:
-        if "bus_off" in self._can_faults:
+    def _readers(self) -> dict[str, Callable[[int], object]]:
+        """The reading of each message of the schedule at ``t_ns``, by message name."""
+        readers: dict[str, Callable[[int], object]] = {
+            "TorqueBridge": self.torque.read,
+            "TorqueAmpConfig": self.torque.read_config,
+            "RadarSpeed": self.radar.read,
+            "WheelPickup": self.pickup.read,
+            "K3GNDisplay": lambda t_ns: self.gateway.poll(),
+            "K3GNGatewayStats": lambda t_ns: self.gateway.stats,
+        }
+        for name in self.schedule.cycle_ns:
+            if name not in readers:  # pragma: no cover - the DBC and this table are kept in step by tests
+                raise BusError(f"rig: no instrument sends {name}")
+        return readers
+
+    def _publish(self, names: tuple[str, ...], t_ns: int) -> None:
+        if not names or "bus_off" in self._can_faults:
             return
-        if name == "TorqueBridge":
-            values = signal_values(self.torque.read(t_ns))
-        elif name == "TorqueAmpConfig":
-            values = signal_values(self.torque.read_config(t_ns))
-        elif name == "RadarSpeed":
-            values = signal_values(self.radar.read(t_ns))
-        elif name == "WheelPickup":
-            values = signal_values(self.pickup.read(t_ns))
-        elif name == "K3GNDisplay":
-            values = signal_values(self.gateway.poll())
-        elif name == "K3GNGatewayStats":
-            values = signal_values(self.gateway.stats)
-        else:  # pragma: no cover - the DBC and this table are kept in step by tests
-            raise BusError(f"rig: no instrument sends {name}")
-        self.publisher.send(name, values, t_ns)
-        if "error_frames" in self._can_faults and name == "RadarSpeed":
-            self.publisher.send_error_frame(t_ns)
+        send, readers, can_faults = self.publisher.send, self._reader_of, self._can_faults
+        for name in names:
+            send(name, signal_values(readers[name](t_ns)), t_ns)
+            if name == "RadarSpeed" and "error_frames" in can_faults:
+                self.publisher.send_error_frame(t_ns)
 
     def run_to_end(self, max_steps: int | None = None) -> int:
         """Step until the plant is done; returns the number of steps.
