@@ -196,6 +196,27 @@ class MessageCodec:
             For a missing or unknown signal, a value that is not a finite number, or one outside
             the DBC range.
         """
+        return self.pack(values).to_bytes(self.length, "little")
+
+    def pack(self, values: Mapping[str, float | int]) -> int:
+        """The frame's data for ``values`` as one little-endian integer (:meth:`encode` without the bytes).
+
+        Parameters
+        ----------
+        values : mapping of str to float or int
+            A physical value for every signal of the message, and nothing else [DBC units].
+
+        Returns
+        -------
+        int
+            The data bytes read as one little-endian integer, below ``2**(8 * length)``.
+
+        Raises
+        ------
+        EncodeError
+            For a missing or unknown signal, a value that is not a finite number, or one outside
+            the DBC range.
+        """
         word = 0
         for name, start, mask, scale, offset, raw_min, raw_max in self._packers:
             try:
@@ -212,7 +233,7 @@ class MessageCodec:
         if len(values) != len(self._packers):
             unknown = sorted(set(values) - self._names)
             raise EncodeError(f"{self.name}: unknown signal(s) {unknown} (known: {sorted(self._names)})")
-        return word.to_bytes(self.length, "little")
+        return word
 
     def _range_error(self, name: str, value: float | int) -> EncodeError:
         layout = next(s for s in self.signals if s.name == name)

@@ -168,6 +168,39 @@ class BusStatistics:
         return sum(self.unresolved.values())
 
 
+#: one frame as :func:`frames_from_rows` takes it: timestamp [s], identifier, extended, remote, error,
+#: DLC, and the data bytes (the first 8) read as one little-endian integer
+FrameRow = tuple[float, int, bool, bool, bool, int, int]
+
+
+def frames_from_rows(rows: Sequence[FrameRow]) -> FrameBatch:
+    """Frames given as :data:`FrameRow` tuples as a :class:`FrameBatch`; ``t_ns = round(timestamp * 1e9)``.
+
+    Parameters
+    ----------
+    rows : sequence of FrameRow
+        The frames, in arrival order.
+
+    Returns
+    -------
+    FrameBatch
+        Their columns.
+    """
+    if not rows:
+        return FrameBatch.empty()
+    timestamp, arbitration_id, is_extended, is_remote, is_error, dlc, data = zip(*rows, strict=True)
+    return FrameBatch(
+        t_ns=np.array([round(t * 1e9) for t in timestamp], dtype=np.int64),
+        arbitration_id=np.array(arbitration_id, dtype=np.uint32),
+        is_extended=np.array(is_extended, dtype=bool),
+        is_remote=np.array(is_remote, dtype=bool),
+        is_error=np.array(is_error, dtype=bool),
+        dlc=np.array(dlc, dtype=np.uint8),
+        # each little-endian 64-bit word, viewed as its bytes, is the zero-padded data of its frame
+        data=np.array(data, dtype="<u8").view(np.uint8).reshape(len(rows), MAX_CLASSIC_DLC),
+    )
+
+
 def frames_from_messages(messages: Iterable[can.Message]) -> FrameBatch:
     """Received python-can messages as a :class:`FrameBatch`; ``t_ns = round(timestamp * 1e9)``.
 
@@ -183,17 +216,28 @@ def frames_from_messages(messages: Iterable[can.Message]) -> FrameBatch:
     FrameBatch
         Their columns.
     """
-    rows = list(messages)
-    data = np.zeros((len(rows), MAX_CLASSIC_DLC), dtype=np.uint8)
-    for i, m in enumerate(rows):
-        payload = bytes(m.data[:MAX_CLASSIC_DLC])
-        data[i, : len(payload)] = np.frombuffer(payload, dtype=np.uint8)
-    return FrameBatch(
-        t_ns=np.array([round(m.timestamp * 1e9) for m in rows], dtype=np.int64),
-        arbitration_id=np.array([m.arbitration_id for m in rows], dtype=np.uint32),
-        is_extended=np.array([m.is_extended_id for m in rows], dtype=bool),
-        is_remote=np.array([m.is_remote_frame for m in rows], dtype=bool),
-        is_error=np.array([m.is_error_frame for m in rows], dtype=bool),
-        dlc=np.array([m.dlc for m in rows], dtype=np.uint8),
-        data=data,
+    return frames_from_rows([frame_row(m) for m in messages])
+
+
+def frame_row(message: can.Message) -> FrameRow:
+    """A python-can message as a :data:`FrameRow` (its data past 8 bytes cut, the DLC kept).
+
+    Parameters
+    ----------
+    message : can.Message
+        The message.
+
+    Returns
+    -------
+    FrameRow
+        Its row.
+    """
+    return (
+        message.timestamp,
+        message.arbitration_id,
+        message.is_extended_id,
+        message.is_remote_frame,
+        message.is_error_frame,
+        message.dlc,
+        int.from_bytes(message.data[:MAX_CLASSIC_DLC], "little"),
     )

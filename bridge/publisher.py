@@ -4,11 +4,13 @@ In real-time mode a frame stamped ``t_ns`` (simulated time) leaves at the absolu
 ``start + t_ns`` of a monotonic clock, ``start`` fixed by the first frame: the publisher sleeps
 until about 1 ms before it and spins the rest, so errors never accumulate. In fast mode it never
 waits. Either way the frame's timestamp is ``(epoch_ns + t_ns) / 1e9`` [s], with ``epoch_ns``
-fixed when the publisher starts.
+fixed when the publisher starts. In fast mode onto a :class:`~bridge.handover.HandOverBus` the
+frames go straight into its rows, without a ``can.Message`` each (the same frames).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Mapping
 
@@ -20,6 +22,7 @@ from bridge.codec import Codec, default_codec
 from bridge.counters import COUNTER_MODULUS, COUNTER_SIGNAL
 from bridge.dbc import cycle_time_ns, load_database
 from bridge.errors import EncodeError
+from bridge.handover import HandOverBus
 from bridge.pacing import FATAL_ERRNOS, wait_until
 from model.errors import ParameterError
 
@@ -82,6 +85,8 @@ class Publisher:
         #: worst lateness of a real-time send after its deadline [ns]
         self.max_late_ns = 0
         self._counters = dict.fromkeys(self.codec.messages, 0)
+        #: in fast mode, an in-process hand-over bus takes the frames straight into its rows (no can.Message)
+        self._hand_over = bus if isinstance(bus, HandOverBus) and not realtime else None
 
     def send(self, message_name: str, values: Mapping[str, float | int], t_ns: int) -> bool:
         """Send ``message_name`` with ``values`` (physical, without ``Counter``) stamped at ``t_ns``.
@@ -111,21 +116,26 @@ class Publisher:
         if COUNTER_SIGNAL in values:
             raise EncodeError(f"{message_name}: {COUNTER_SIGNAL} is added by the publisher, not the caller")
         counter = self._counters[message_name]
-        data = codec.encode({**values, COUNTER_SIGNAL: counter})
+        data = codec.pack({**values, COUNTER_SIGNAL: counter})
+        # the counter advances even when the bus refuses the frame, so the receiver sees the gap
+        self._counters[message_name] = (counter + 1) % COUNTER_MODULUS
+        timestamp = (self.epoch_ns + t_ns) / 1e9
+        if self._hand_over is not None:
+            self._hand_over.put(timestamp, codec.frame_id, codec.length, data)
+            self.frames_sent += 1
+            return True
         message = can.Message(
-            timestamp=(self.epoch_ns + t_ns) / 1e9,
+            timestamp=timestamp,
             arbitration_id=codec.frame_id,
             is_extended_id=False,
             dlc=codec.length,
-            data=data,
+            data=data.to_bytes(codec.length, "little"),
             check=False,
         )
         if self.realtime:
             if self.start_monotonic_ns is None:
                 self.start_monotonic_ns = self._clock_ns() - t_ns
             self._wait_until(self.start_monotonic_ns + t_ns)
-        # the counter advances even when the bus refuses the frame, so the receiver sees the gap
-        self._counters[message_name] = (counter + 1) % COUNTER_MODULUS
         try:
             self.bus.send(message, timeout=self.send_timeout_s)
         except can.CanOperationError as exc:
@@ -182,7 +192,7 @@ class Schedule:
     Attributes
     ----------
     cycle_ns : dict of str to int
-        As given.
+        As given (read once: the messages due per tick are worked out from it as ticks come).
     step_ns : int
         As given.
 
@@ -202,6 +212,10 @@ class Schedule:
                 )
         self.cycle_ns = dict(cycle_ns)
         self.step_ns = step_ns
+        #: steps after which the messages due repeat (the cycles' least common multiple, in steps)
+        self._period_steps = math.lcm(*(cycle // step_ns for cycle in self.cycle_ns.values()))
+        #: the messages due per phase (step number modulo the period), filled as phases come
+        self._due_by_phase: dict[int, tuple[str, ...]] = {}
 
     @classmethod
     def from_database(cls, step_ns: int, db: Database | None = None) -> Schedule:
@@ -240,6 +254,12 @@ class Schedule:
         model.errors.ParameterError
             If ``t_ns`` is not a multiple of ``step_ns``.
         """
-        if t_ns % self.step_ns:
+        steps, rest = divmod(t_ns, self.step_ns)
+        if rest:
             raise ParameterError(f"t_ns={t_ns} is not a multiple of step_ns={self.step_ns}")
-        return tuple(name for name, cycle in self.cycle_ns.items() if t_ns % cycle == 0)
+        phase = steps % self._period_steps
+        names = self._due_by_phase.get(phase)
+        if names is None:
+            names = tuple(name for name, cycle in self.cycle_ns.items() if t_ns % cycle == 0)
+            self._due_by_phase[phase] = names
+        return names

@@ -15,7 +15,6 @@ from contextlib import contextmanager
 import can
 
 from bridge.bus import open_bus
-from bridge.frames import frames_from_messages
 from bridge.handover import HandOverBus
 from bridge.publisher import Publisher
 from bridge.rig import Rig, TruthWindows
@@ -238,10 +237,10 @@ def _hand_over(rig: Rig, bus: HandOverBus, pipeline: Pipeline, stop: threading.E
     while not rig.done and not stop.is_set():
         rig.step()
         if len(bus) >= HAND_OVER_FRAMES:
-            pipeline.process(frames_from_messages(bus.take()))
+            pipeline.process(bus.take())
     rest = bus.take()
-    if rest:
-        pipeline.process(frames_from_messages(rest))
+    if len(rest):
+        pipeline.process(rest)
 
 
 def _over_bus(

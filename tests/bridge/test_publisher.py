@@ -1,4 +1,4 @@
-"""The publisher (counters, timestamps, pacing, send errors) and the message schedule."""
+"""The publisher (counters, timestamps, pacing, send errors), the message schedule and the hand-over bus."""
 
 from __future__ import annotations
 
@@ -14,6 +14,8 @@ from stepping_clock import SteppingClock
 from bridge.bus import open_bus
 from bridge.dbc import cycle_time_ns
 from bridge.errors import BusError, EncodeError
+from bridge.frames import frames_from_messages
+from bridge.handover import HandOverBus
 from bridge.publisher import Publisher, Schedule
 from model.errors import ParameterError
 
@@ -219,3 +221,68 @@ def test_schedule_rejects_incompatible_steps():
         Schedule({"A": 10}, 0)
     with pytest.raises(ParameterError, match="t_ns=1500000"):
         Schedule.from_database(STEP_NS).due(1_500_000)
+
+
+# the in-process hand-over bus: the batch it gives is the one python-can's messages give
+
+
+def _columns(batch) -> dict[str, np.ndarray]:
+    return {name: getattr(batch, name) for name in batch.__dataclass_fields__}
+
+
+def _assert_same(got, expected) -> None:
+    got, expected = _columns(got), _columns(expected)
+    for name, column in expected.items():
+        assert got[name].dtype == column.dtype, name
+        np.testing.assert_array_equal(got[name], column, err_msg=name)
+
+
+def test_fast_publisher_hands_over_the_columns_of_its_python_can_messages(codec):
+    hand_over, recording = HandOverBus("test"), RecordingBus()
+    for bus in (hand_over, recording):
+        publisher = _publish_one_second(codec, bus)
+        publisher.send_error_frame(999_000_000)  # through python-can's send, in order with the rest
+    batch = hand_over.take()
+    assert len(batch) == len(recording.sent) == publisher.frames_sent + 1 > 1000
+    assert batch.is_error[-1] and not batch.is_error[:-1].any()
+    _assert_same(batch, frames_from_messages(recording.sent))
+    assert len(hand_over) == 0 and len(hand_over.take()) == 0
+    for bus in (hand_over, recording):
+        bus.shutdown()
+
+
+def test_realtime_publisher_sends_python_can_messages_to_it(codec):
+    bus = HandOverBus("test")
+    publisher = Publisher(bus, realtime=True, codec=codec, epoch_ns=0)
+    values = {s.name: s.offset for s in codec["RadarSpeed"].signals if s.name != "Counter"}
+    publisher.send("RadarSpeed", values, 0)
+    batch = bus.take()
+    assert batch.t_ns.tolist() == [0] and batch.arbitration_id.tolist() == [0x110]
+    assert bytes(batch.data[0]) == codec.encode("RadarSpeed", values | {"Counter": 0})
+    bus.shutdown()
+
+
+def test_hand_built_messages_keep_their_flags_and_short_data_is_zero_padded():
+    bus = HandOverBus("test")
+    messages = [
+        can.Message(timestamp=1.5, arbitration_id=0x1ABCDEF, is_extended_id=True, data=b"\x01\x02\x03"),
+        can.Message(timestamp=2.0, arbitration_id=0x7FF, is_extended_id=False, is_remote_frame=True, dlc=2),
+        can.Message(timestamp=2.25, arbitration_id=0x100, is_extended_id=False, data=bytes(range(8))),
+    ]
+    for message in messages:
+        bus.send(message)
+    bus.put(2.5, 0x101, 4, 0x04030201)
+    batch = bus.take()
+    assert batch.t_ns.tolist() == [1_500_000_000, 2_000_000_000, 2_250_000_000, 2_500_000_000]
+    assert batch.arbitration_id.tolist() == [0x1ABCDEF, 0x7FF, 0x100, 0x101]
+    assert batch.is_extended.tolist() == [True, False, False, False]
+    assert batch.is_remote.tolist() == [False, True, False, False]
+    assert batch.dlc.tolist() == [3, 2, 8, 4]
+    assert batch.data.tolist() == [
+        [1, 2, 3, 0, 0, 0, 0, 0],
+        [0] * 8,
+        list(range(8)),
+        [1, 2, 3, 4, 0, 0, 0, 0],
+    ]
+    _assert_same(frames_from_messages(messages), batch.slice(0, 3))
+    bus.shutdown()
