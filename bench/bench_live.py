@@ -40,8 +40,8 @@ from daq.cli._sinks import open_sinks
 from daq.comparison import ModelComparison
 from daq.live import log_bus
 from daq.mcapio import RecordingReader
-from daq.pipeline import Pipeline
-from daq.records import BusStatistics, FrameBatch, WindowBatch
+from daq.pipeline import Pipeline, Sink
+from daq.records import FrameBatch, WindowBatch
 
 #: paced rates of the latency runs [frames/s]: the rig's own (~1.2 k/s), 20 k/s, the P2 target
 LATENCY_RATES = (1_221, 20_000, 50_000)
@@ -49,32 +49,14 @@ LATENCY_RATES = (1_221, 20_000, 50_000)
 LATENCY_RUN_S = 10.0
 
 
-class HandOffProbe:
+class HandOffProbe(Sink):
     """A sink, last in the list: when each window batch was handed on [perf_counter ns], and its ends."""
 
     def __init__(self) -> None:
         self.handed: list[tuple[int, np.ndarray]] = []
 
-    def write_frames(self, frames: FrameBatch, decoded: object) -> None:
-        """Frames are not timed."""
-
     def write_windows(self, windows: WindowBatch) -> None:
         self.handed.append((time.perf_counter_ns(), windows.t_ns.copy()))
-
-    def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None:
-        """Statistics are not timed."""
-
-    def write_event(self, t_ns: int, level: str, text: str) -> None:
-        """Events are not timed."""
-
-    def write_identification(self, t_ns: int, fit: object) -> None:
-        """Refits are not timed."""
-
-    def poll(self) -> None:
-        """Nothing to flush."""
-
-    def close(self) -> None:
-        """Nothing to close."""
 
 
 def _messages(frames: FrameBatch) -> list[can.Message]:

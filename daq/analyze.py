@@ -138,22 +138,11 @@ def setup_checks(
     return checks
 
 
-class WindowCollector:
+class WindowCollector(Sink):
     """A sink that keeps the windows (for plots); everything else it ignores."""
 
     def __init__(self) -> None:
         self.windows: list[WindowBatch] = []
-
-    def write_frames(self, frames: FrameBatch, decoded: object) -> None:
-        """Frames are not kept.
-
-        Parameters
-        ----------
-        frames : bridge.frames.FrameBatch
-            Raw frames (ignored).
-        decoded : object
-            Their decoded columns (ignored).
-        """
 
     def write_windows(self, windows: WindowBatch) -> None:
         """Keep a batch of windows.
@@ -164,47 +153,6 @@ class WindowCollector:
             The windows, appended to :attr:`windows`.
         """
         self.windows.append(windows)
-
-    def write_bus_stats(self, t_ns: int, stats: object) -> None:
-        """Statistics are in the summary.
-
-        Parameters
-        ----------
-        t_ns : int
-            Time of the snapshot [ns] (ignored).
-        stats : object
-            Bus statistics (ignored).
-        """
-
-    def write_event(self, t_ns: int, level: str, text: str) -> None:
-        """Events are not kept.
-
-        Parameters
-        ----------
-        t_ns : int
-            Time of the event [ns] (ignored).
-        level : str
-            Its level (ignored).
-        text : str
-            Its text (ignored).
-        """
-
-    def write_identification(self, t_ns: int, fit: object) -> None:
-        """The final fit is in the summary.
-
-        Parameters
-        ----------
-        t_ns : int
-            Time of the fit [ns] (ignored).
-        fit : object
-            The fit (ignored).
-        """
-
-    def poll(self) -> None:
-        """Nothing to flush."""
-
-    def close(self) -> None:
-        """Nothing to close."""
 
 
 def analyze(

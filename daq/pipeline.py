@@ -9,7 +9,6 @@ on the frames, not on how they were batched, so ``lgp30 analyze`` reproduces a l
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Protocol
 
 import numpy as np
 
@@ -26,12 +25,12 @@ from daq.windows import WindowAccumulator
 from model.identify import TractionFit
 
 
-class Sink(Protocol):
-    """Where the pipeline's output goes (an MCAP recorder, a dashboard ...).
+class Sink:
+    """Where the pipeline's output goes (an MCAP recorder, a dashboard ...): the base of every sink.
 
     ``write_frames`` gets each batch with the pipeline's own decode of it (decoded once, shared by
-    every sink); ``poll`` is called while no frames arrive, ``close`` once at the end. Any object
-    with these methods is a sink.
+    every sink); ``poll`` is called while no frames arrive, ``close`` once at the end. Each method
+    here does nothing: a sink overrides those it uses.
     """
 
     def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None:

@@ -15,6 +15,7 @@ from bridge.frames import BusStatistics, FrameBatch
 from daq.curves import CURVE_SLIPS
 from daq.identification import fitted_curve
 from daq.mcapio.errors import RecordingError
+from daq.pipeline import Sink
 from daq.records import WindowBatch
 from model.identify import TractionFit
 
@@ -27,7 +28,7 @@ _BITS_PER_DLC = np.array([frame_bits(d) for d in range(9)], np.int64)
 BRIDGE_SIGNAL = "/signals/bridge_counts"
 
 
-class DashboardSink:
+class DashboardSink(Sink):
     """Feeds a :class:`Dashboard`: windows, the 1 kHz bridge signal, bus statistics and bus load.
 
     Times on the dashboard's ``sim_time`` timeline start at the run's first frame. The bridge signal
@@ -145,7 +146,7 @@ class DashboardSink:
         self.dashboard.close()
 
 
-class RecorderSink:
+class RecorderSink(Sink):
     """The pipeline's output into an MCAP :class:`~daq.mcapio.Recorder`.
 
     ``aligned`` (offline and fast runs): frames, windows and bus statistics are handed to the recorder

@@ -17,6 +17,7 @@ import numpy as np
 from bridge.batch_decode import DecodedBatch
 from bridge.frames import BusStatistics, FrameBatch
 from daq.dashboard.readout import latest
+from daq.pipeline import Sink
 from daq.records import WindowBatch
 
 #: Wall seconds between two updates of the line.
@@ -89,8 +90,10 @@ class StatusLine:
             self._width = 0
 
 
-class StatusSink:
+class StatusSink(Sink):
     """A pipeline sink that shows distance, speed, slip, force, frames and lost on a :class:`StatusLine`.
+
+    Events and refits of the identification it ignores.
 
     Parameters
     ----------
@@ -147,20 +150,6 @@ class StatusSink:
             The totals.
         """
         self._lost = int(stats.lost_total)
-
-    def write_event(self, t_ns: int, level: str, text: str) -> None:
-        """Ignore a logger event (the line shows none).
-
-        Parameters
-        ----------
-        t_ns : int
-            Its time [ns].
-        level : str
-            Its level.
-        text : str
-            What happened.
-        """
-        pass
 
     def poll(self) -> None:
         """Update the line if it is due."""

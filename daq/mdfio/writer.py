@@ -25,9 +25,10 @@ import numpy as np
 
 from bridge.batch_decode import DecodedBatch, DecodedMessage
 from bridge.dbc import load_database
-from bridge.frames import MAX_CLASSIC_DLC, BusStatistics, FrameBatch
+from bridge.frames import MAX_CLASSIC_DLC, FrameBatch
 from daq.mdfio.library import asammdf
 from daq.mdfio.setup import MdfSetup, embed_setup
+from daq.pipeline import Sink
 from daq.records import VERDICTS, WindowBatch
 from model.constants import NS_PER_S
 
@@ -62,8 +63,11 @@ WINDOW_UNITS = {
 _FRAME_FIELDS = ("BusChannel", "ID", "IDE", "DLC", "DataLength", "DataBytes", "Dir")
 
 
-class MdfSink:
+class MdfSink(Sink):
     """Collects a run's frames, decoded messages and windows; :meth:`close` writes ``path`` as MDF 4.10.
+
+    Bus statistics, events and the soil identification are not written (they are in the summary and
+    the MCAP), and nothing is written before :meth:`close`.
 
     Parameters
     ----------
@@ -111,44 +115,6 @@ class MdfSink:
             The windows.
         """
         self._windows.append(windows)
-
-    def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None:
-        """Bus statistics are in the summary, not in the file.
-
-        Parameters
-        ----------
-        t_ns : int
-            Time of the snapshot [ns] (ignored).
-        stats : bridge.frames.BusStatistics
-            The statistics (ignored).
-        """
-
-    def write_event(self, t_ns: int, level: str, text: str) -> None:
-        """Events are not written.
-
-        Parameters
-        ----------
-        t_ns : int
-            Time of the event [ns] (ignored).
-        level : str
-            Its level (ignored).
-        text : str
-            Its text (ignored).
-        """
-
-    def write_identification(self, t_ns: int, fit: object) -> None:
-        """The soil identification is in the summary and the MCAP, not in the file.
-
-        Parameters
-        ----------
-        t_ns : int
-            Time of the fit [ns] (ignored).
-        fit : object
-            The fit (ignored).
-        """
-
-    def poll(self) -> None:
-        """Nothing is written before :meth:`close`."""
 
     def close(self) -> None:
         """Write the file (nothing if no frame arrived)."""

@@ -11,6 +11,7 @@ import pytest
 
 from bridge.errors import BusError
 from daq.live import checked_bus
+from daq.pipeline import Sink
 from daq.receiver import Backoff, Receiver
 from model.errors import ParameterError
 
@@ -164,18 +165,11 @@ def test_checked_bus_passes_healthy_and_socketless_buses():
     assert checked_bus(other, "virtual", "x") is other
 
 
-class EventSink:
+class EventSink(Sink):
     """A pipeline sink that keeps the events and ignores the rest."""
 
     def __init__(self) -> None:
         self.events: list[tuple[int, str, str]] = []
-
-    def write_frames(self, frames, decoded) -> None: ...
-    def write_windows(self, windows) -> None: ...
-    def write_bus_stats(self, t_ns, stats) -> None: ...
-    def write_identification(self, t_ns, fit) -> None: ...
-    def poll(self) -> None: ...
-    def close(self) -> None: ...
 
     def write_event(self, t_ns: int, level: str, text: str) -> None:
         self.events.append((t_ns, level, text))

@@ -8,6 +8,7 @@ import sys
 
 from daq.records import BusStatistics
 from daq.status import StatusLine, StatusSink
+from model.identify import TractionFit
 from tests.dashboard.conftest import build_windows
 
 
@@ -41,6 +42,17 @@ def test_the_sink_shows_the_latest_valid_values_frames_and_lost() -> None:
     assert "9.6 km/h" in text and "slip 20.0 %" in text and "F 7.00 kN" in text  # row 2: 5 + 2 kN
     assert text.endswith("0 frames | 0 lost")
     assert stream.getvalue().startswith("\r")
+
+
+def test_the_sink_ignores_events_and_refits_of_the_identification() -> None:
+    stream = io.StringIO()
+    sink = StatusSink(StatusLine(stream, clock=FakeClock()))
+    fit = TractionFit(
+        True, {"T": 1.0e4, "i_K": 0.1}, {"T": (1.0e4, 1.0e4), "i_K": (0.1, 0.1)}, 9, 9.0, 1.0, 1.0, 1.0
+    )
+    sink.write_event(0, "WARN", "bus gap")
+    sink.write_identification(0, fit)  # every pipeline sink takes refits (a live run on a terminal)
+    assert sink.text() == "waiting for frames | 0 frames | 0 lost" and stream.getvalue() == ""
 
 
 def test_nothing_extra_when_stdout_is_not_a_terminal() -> None:
