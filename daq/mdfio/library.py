@@ -8,6 +8,9 @@ start-up (bench P6) whether it touches an ``.mf4`` or not.
 from __future__ import annotations
 
 import importlib
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from types import ModuleType
 
 from model.errors import ParameterError
@@ -38,3 +41,35 @@ def asammdf(purpose: str) -> ModuleType:
         return importlib.import_module("asammdf")
     except ImportError:
         raise ParameterError(f"{purpose} needs asammdf, which is not installed: {INSTALL}") from None
+
+
+@contextmanager
+def open_mdf(path: str | os.PathLike[str]) -> Iterator[object]:
+    """An MDF file opened with asammdf for reading, closed on leaving the block.
+
+    Parameters
+    ----------
+    path : path-like
+        The MDF file.
+
+    Yields
+    ------
+    asammdf.MDF
+        The open file.
+
+    Raises
+    ------
+    model.errors.ParameterError
+        If asammdf is not installed, or the file is not a readable MDF file (one line, with asammdf's
+        reason).
+    """
+    mdf_class = asammdf(f"reading {path}").MDF
+    try:
+        mdf = mdf_class(os.fspath(path))
+    except Exception as exc:  # asammdf raises anything on a file that is not MDF
+        detail = " ".join(str(exc).split()) or type(exc).__name__
+        raise ParameterError(f"{path}: not a readable MDF file ({detail})") from None
+    try:
+        yield mdf
+    finally:
+        mdf.close()

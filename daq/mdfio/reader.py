@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from bridge.frames import MAX_CLASSIC_DLC, FrameBatch
-from daq.mdfio.library import asammdf
+from daq.mdfio.library import open_mdf
 from model.errors import ParameterError
 
 #: suffixes read as MDF (``.mf4``; ``.mdf`` for MDF 4 files named the older way)
@@ -113,13 +113,7 @@ def read_mdf_frames(path: str | os.PathLike[str]) -> MdfFrames:
     model.errors.ParameterError
         If the file is not MDF or holds no CAN logging.
     """
-    mdf_class = asammdf(f"reading {path}").MDF
-    try:
-        mdf = mdf_class(os.fspath(path))
-    except Exception as exc:  # asammdf raises anything on a file that is not MDF
-        detail = " ".join(str(exc).split()) or type(exc).__name__
-        raise ParameterError(f"{path}: not a readable MDF file ({detail})") from None
-    try:
+    with open_mdf(path) as mdf:
         start_ns = _start_ns(mdf.header)
         parts = [
             _group_frames(mdf, index, name, kind, start_ns)
@@ -128,8 +122,6 @@ def read_mdf_frames(path: str | os.PathLike[str]) -> MdfFrames:
             for name, kind in _FRAME_CHANNELS.items()
             if name in {channel.name for channel in group.channels} and group.channel_group.cycles_nr
         ]
-    finally:
-        mdf.close()
     if not parts:
         raise ParameterError(f"{path}: holds no CAN bus logging (no CAN_DataFrame channel group)")
     frames = FrameBatch.concat([frames for frames, _ in parts])

@@ -20,7 +20,7 @@ import os
 from dataclasses import dataclass, field
 
 from daq.mcapio import integrity
-from daq.mdfio.library import asammdf
+from daq.mdfio.library import open_mdf
 from model.errors import ParameterError
 
 #: the attachment that holds the Metadata records
@@ -89,19 +89,11 @@ def read_mdf_setup(path: str | os.PathLike[str]) -> MdfSetup | None:
         The file is not MDF, or its :data:`METADATA_ATTACHMENT` is not a JSON object of records
         that map text to text (one line).
     """
-    mdf_class = asammdf(f"reading {path}").MDF
-    try:
-        mdf = mdf_class(os.fspath(path))
-    except Exception as exc:  # asammdf raises anything on a file that is not MDF
-        detail = " ".join(str(exc).split()) or type(exc).__name__
-        raise ParameterError(f"{path}: not a readable MDF file ({detail})") from None
-    try:
+    with open_mdf(path) as mdf:
         found = {
             str(attachment.file_name): (attachment.mime, bytes(attachment.extract()))
             for attachment in mdf.attachments
         }
-    finally:
-        mdf.close()
     if METADATA_ATTACHMENT not in found:
         return None
     records = _records(found.pop(METADATA_ATTACHMENT)[1])
