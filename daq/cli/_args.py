@@ -1,4 +1,5 @@
-"""Argparse types for the command line's numbers: finite, in their physical range, with one-line errors.
+"""Argparse types for the command line's numbers: finite, in their physical range, with one-line errors;
+and the options that several subcommands declare alike.
 
 Every numeric option takes its :class:`model.schema.Bound` (the same object the files' schemas use
 where the option overrides a file's key), so ``--load-kn inf`` or ``-b -500`` ends as
@@ -25,6 +26,18 @@ CRITICAL_SINKAGE_M = Bound("m", gt=0.0, le=tyre().diameter_m, reason="within the
 REPLAY_RATE = Bound("", gt=0.0, le=1000.0, reason="playback speed; --max for no pacing")
 LOOPS = Bound("", ge=0, le=1_000_000, reason="0 plays forever")
 RECORDING_S = Bound("s", ge=0.0, le=1e7, reason="within a recording (115 days)")
+
+
+def add_protocol_argument(parser: argparse.ArgumentParser) -> None:
+    """``--protocol``: the emulated K3GN's protocol (``run``, ``emulate``, ``campaign``)."""
+    parser.add_argument(
+        "--protocol", choices=("compoway", "modbus"), default="compoway", help="K3GN protocol"
+    )
+
+
+def add_json_argument(parser: argparse.ArgumentParser) -> None:
+    """``--json``: the run's summary as one JSON object (``run``, ``log``, ``analyze``)."""
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
 
 def number(bound: Bound) -> Callable[[str], float]:

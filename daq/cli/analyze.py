@@ -10,7 +10,7 @@ import numpy as np
 
 from daq.analyze import NothingReadableError, analyze, frames_of, recorded_setup, setup_checks, setup_records
 from daq.calibration import Calibration
-from daq.cli._args import integer, number
+from daq.cli._args import add_json_argument, integer, number
 from daq.cli._setup import calibration_for, recording_metadata, scenario_from_args, site_of
 from daq.cli._sinks import open_sinks, print_outcome
 from daq.comparison import SiteSetup
@@ -69,7 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--record", type=Path, default=None, metavar="OUT.mcap", help="write a derived MCAP")
     parser.add_argument("--plot", type=Path, default=None, metavar="OUT.png", help="write the run's figure")
     add_rerun_arguments(parser)
-    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    add_json_argument(parser)
 
 
 def add_setup_arguments(parser: argparse.ArgumentParser) -> None:

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from daq.campaign.plan import MATRICES, Settings, plan
+from daq.cli._args import add_protocol_argument
 from model.errors import ParameterError
 
 if TYPE_CHECKING:
@@ -69,9 +70,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--distance", type=float, default=None, metavar="M", help="path length of every run [m]"
     )
     parser.add_argument("--calibration", default=None, metavar="FILE", help="calibration TOML of every run")
-    parser.add_argument(
-        "--protocol", choices=("compoway", "modbus"), default="compoway", help="K3GN protocol"
-    )
+    add_protocol_argument(parser)
     parser.add_argument("--force", action="store_true", help="write into a DIR that is not this campaign's")
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
 

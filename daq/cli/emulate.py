@@ -16,7 +16,7 @@ from contextlib import contextmanager
 
 from bridge.publisher import Publisher
 from bridge.rig import Rig
-from daq.cli._args import number
+from daq.cli._args import add_protocol_argument, number
 from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.cli._setup import add_pace_arguments, add_scenario_arguments, scenario_from_args
 from daq.live import stop_on_signals
@@ -45,9 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--duration", type=number(DURATION_S), metavar="S", help="stop after S simulated seconds"
     )
-    parser.add_argument(
-        "--protocol", choices=("compoway", "modbus"), default="compoway", help="K3GN protocol"
-    )
+    add_protocol_argument(parser)
     parser.add_argument(
         "--k3gn-pty",
         action="store_true",

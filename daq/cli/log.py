@@ -14,7 +14,7 @@ import threading
 import can
 
 from bridge.bus import DEFAULT_VIRTUAL_CHANNEL, bus_error
-from daq.cli._args import number
+from daq.cli._args import add_json_argument, number
 from daq.cli._bus import add_bus_arguments, bus_from_args, bus_target
 from daq.cli._setup import (
     RunSetup,
@@ -45,7 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_record_arguments(parser)
     add_rerun_arguments(parser)
     parser.add_argument("--duration", type=number(DURATION_S), metavar="S", help="stop after S seconds")
-    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    add_json_argument(parser)
     parser.add_argument(
         "--no-reconnect", action="store_true", help="stop at the first bus failure instead of reopening"
     )

@@ -19,7 +19,7 @@ from bridge.frames import frames_from_messages
 from bridge.handover import HandOverBus
 from bridge.publisher import Publisher
 from bridge.rig import Rig, TruthWindows
-from daq.cli._args import number
+from daq.cli._args import add_json_argument, add_protocol_argument, number
 from daq.cli._setup import (
     RunSetup,
     add_pace_arguments,
@@ -65,9 +65,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="in fast mode too, send the frames over python-can's virtual bus to a receive thread "
         "(as in real time) instead of handing them to the logger directly; the same numbers",
     )
-    parser.add_argument(
-        "--protocol", choices=("compoway", "modbus"), default="compoway", help="K3GN protocol"
-    )
+    add_protocol_argument(parser)
     parser.add_argument(
         "--max-duration",
         "--duration",
@@ -79,7 +77,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_record_arguments(parser)
     add_rerun_arguments(parser)
-    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    add_json_argument(parser)
 
 
 #: Speed [fraction of the target] a --distance run is given time for when it raises the time limit:
