@@ -41,12 +41,9 @@ def test_config_files_and_environment_are_ignored(tmp_path, monkeypatch):
     monkeypatch.setenv("CAN_INTERFACE", "socketcan")
     monkeypatch.setenv("CAN_CHANNEL", "can7")
     monkeypatch.setenv("CAN_CONFIG", '{"receive_own_messages": true}')
-    bus = open_bus(channel="iso")
-    try:
+    with open_bus(channel="iso") as bus:
         assert bus.channel_info == "Virtual bus channel iso"
         assert bus.receive_own_messages is False
-    finally:
-        bus.shutdown()
 
 
 def test_bus_config_file_is_read_only_on_request(tmp_path):

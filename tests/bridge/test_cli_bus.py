@@ -18,38 +18,26 @@ def _parse(argv: list[str], default_interface: str = "virtual") -> argparse.Name
 
 
 def test_defaults_open_the_embedded_virtual_bus():
-    bus = bus_from_args(_parse([]))
-    try:
+    with bus_from_args(_parse([])) as bus:
         assert bus.channel_info == "Virtual bus channel lgp30"
-    finally:
-        bus.shutdown()
 
 
 def test_options_reach_the_bus():
-    bus = bus_from_args(
+    with bus_from_args(
         _parse(["-i", "virtual", "-c", "hil", "-b", "250000", "--bus-kwargs", "receive_own_messages=True"])
-    )
-    try:
+    ) as bus:
         assert bus.channel_info == "Virtual bus channel hil"
         assert bus.receive_own_messages is True
-    finally:
-        bus.shutdown()
 
 
 def test_bus_config_fills_only_what_the_command_line_leaves_out(tmp_path):
     path = tmp_path / "bus.ini"
     path.write_text("[default]\ninterface = virtual\nchannel = fromfile\nreceive_own_messages = true\n")
-    bus = bus_from_args(_parse(["--bus-config", str(path)], default_interface="socketcan"))
-    try:
+    with bus_from_args(_parse(["--bus-config", str(path)], default_interface="socketcan")) as bus:
         assert bus.channel_info == "Virtual bus channel fromfile"
         assert bus.receive_own_messages is True
-    finally:
-        bus.shutdown()
-    bus = bus_from_args(_parse(["--bus-config", str(path), "-c", "cli"]))
-    try:
+    with bus_from_args(_parse(["--bus-config", str(path), "-c", "cli"])) as bus:
         assert bus.channel_info == "Virtual bus channel cli"
-    finally:
-        bus.shutdown()
 
 
 def test_default_interface_is_per_subcommand():
