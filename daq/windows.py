@@ -208,9 +208,7 @@ class WindowAccumulator:
         dict of str to numpy.ndarray or None
             Equal-length columns named :data:`MEASURED_FIELDS`, one row per window (``None`` if none).
         """
-        if self._latest_t is None or self._next_window is None:
-            return None
-        return self._close(self._latest_t // self.cal.period_ns)
+        return self._close(last=False)
 
     def finish(self) -> Columns | None:
         """Every remaining window, the last one included.
@@ -220,13 +218,14 @@ class WindowAccumulator:
         dict of str to numpy.ndarray or None
             Equal-length columns named :data:`MEASURED_FIELDS`, one row per window (``None`` if none).
         """
-        if self._latest_t is None or self._next_window is None:
-            return None
-        return self._close(self._latest_t // self.cal.period_ns + 1)
+        return self._close(last=True)
 
-    def _close(self, stop_window: int) -> Columns | None:
+    def _close(self, last: bool) -> Columns | None:
+        """The windows before the latest frame's, and with ``last`` that one too."""
         start_window = self._next_window
-        assert start_window is not None
+        if self._latest_t is None or start_window is None:
+            return None
+        stop_window = self._latest_t // self.cal.period_ns + int(last)
         if stop_window <= start_window:
             return None
         period = self.cal.period_ns
