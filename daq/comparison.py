@@ -15,15 +15,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from daq.mobility import RunMobility
-from daq.records import VERDICTS
+from daq.records import VERDICT_CODE, VERDICTS
 from model.errors import ParameterError
 from model.parameters import limits
 from model.predict import Contact, contact_geometry, mobility, predict
 from model.reading import Reading
 from model.terrain import TerrainProfile
 from model.tyre import TyreContact, tyre_contact
-
-VERDICT_CODE = {name: code for code, name in enumerate(VERDICTS)}
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from daq.records import VERDICTS
+from daq.records import VERDICT_CODE
 from model.parameters import limits
 
 #: Below this true speed, with the wheel turning, a window counts as spinning in place [m/s].
@@ -41,8 +41,6 @@ HORIZON_S = 5.0
 PATH_COVERED_SHARE = 0.95
 #: A run is at risk when its slip exceeds the critical slip over this share of the distance covered.
 SLIP_PATH_SHARE = 0.10
-
-CODE = {name: code for code, name in enumerate(VERDICTS)}
 
 
 @dataclass(frozen=True)
@@ -112,10 +110,10 @@ class MeasuredMobility:
         )
         with np.errstate(invalid="ignore"):
             over = slip > self.critical_slip
-        codes = np.full(v_true.size, CODE["unknown"], np.uint8)
-        codes[np.isfinite(slip)] = CODE["mobile"]
-        codes[over | spinning] = CODE["at_risk"]
-        codes[stuck] = CODE["immobile"]
+        codes = np.full(v_true.size, VERDICT_CODE["unknown"], np.uint8)
+        codes[np.isfinite(slip)] = VERDICT_CODE["mobile"]
+        codes[over | spinning] = VERDICT_CODE["at_risk"]
+        codes[stuck] = VERDICT_CODE["immobile"]
         self._fold(rows["distance_m"], slip, over, stuck, codes)
         return codes
 
@@ -161,7 +159,7 @@ class MeasuredMobility:
         self.over_slip_distance_m += float(step[over].sum())
         self.stuck_windows += int(stuck.sum())
         self.duration_windows += int(codes.size)
-        self.judged_windows += int(np.count_nonzero(codes != CODE["unknown"]))
+        self.judged_windows += int(np.count_nonzero(codes != VERDICT_CODE["unknown"]))
         if np.isfinite(slip).any():
             self.peak_slip = float(np.fmax(self.peak_slip, np.nanmax(slip)))
 

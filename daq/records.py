@@ -18,6 +18,8 @@ __all__ = ["FAULT_BITS", "K3GN_BLIND", "VERDICTS", "BusStatistics", "FrameBatch"
 
 #: Verdict codes of :attr:`WindowBatch.verdict` and :attr:`WindowBatch.measured_verdict`.
 VERDICTS = ("mobile", "at_risk", "immobile", "unknown")
+#: The code of each verdict name (the inverse of :data:`VERDICTS`).
+VERDICT_CODE = {name: code for code, name in enumerate(VERDICTS)}
 
 
 @dataclass(frozen=True)
