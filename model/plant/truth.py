@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 
-@dataclass(frozen=True, slots=True)
-class Truth:
+class Truth(NamedTuple):
     """The plant's state at simulated time ``t_ns`` (SI units).
+
+    Immutable; a named tuple rather than a frozen dataclass because the plant builds one at every
+    physics step and a frozen dataclass's constructor costs several times more.
 
     Parameters
     ----------
