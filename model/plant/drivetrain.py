@@ -43,6 +43,18 @@ class Drivetrain:
         self.idle_radps = spec.engine_idle_rpm * RPM
         self.high_idle_radps = spec.engine_high_idle_rpm * RPM
         self.wheel_inertia_kgm2 = spec.n_driven_wheels * spec.wheel_inertia_kgm2
+        # per-step constants: the governor's droop span, the parabola's span and depth
+        self._droop_span_radps = self.high_idle_radps - self.rated_radps
+        self._rise_span_radps = self.rated_radps - self.peak_radps
+        self._rise_depth_nm = self.peak_torque_nm - self.rated_torque_nm
+        # by gear: the overall ratio and the inertia with the clutch engaged
+        self._ratios = {REVERSE: -spec.reverse_ratio * spec.final_drive}
+        for gear, gear_ratio in enumerate(spec.gear_ratios, start=1):
+            self._ratios[gear] = gear_ratio * spec.final_drive
+        self._engaged_inertia_kgm2 = {
+            gear: self.wheel_inertia_kgm2 + spec.engine_inertia_kgm2 * ratio**2
+            for gear, ratio in self._ratios.items()
+        }
 
     def full_load_torque(self, engine_radps: float) -> float:
         """Engine full-load torque at an engine speed.
@@ -60,15 +72,15 @@ class Drivetrain:
         float
             Full-load torque [N m].
         """
-        w = max(abs(engine_radps), self.peak_radps)
+        w = abs(engine_radps)
+        if self.peak_radps > w:
+            w = self.peak_radps
         if w >= self.high_idle_radps:
             return 0.0
         if w >= self.rated_radps:
-            return (
-                self.rated_torque_nm * (self.high_idle_radps - w) / (self.high_idle_radps - self.rated_radps)
-            )
-        u = (w - self.peak_radps) / (self.rated_radps - self.peak_radps)
-        return self.peak_torque_nm - (self.peak_torque_nm - self.rated_torque_nm) * u * u
+            return self.rated_torque_nm * (self.high_idle_radps - w) / self._droop_span_radps
+        u = (w - self.peak_radps) / self._rise_span_radps
+        return self.peak_torque_nm - self._rise_depth_nm * u * u
 
     def ratio(self, gear: int) -> float:
         """Overall ratio engine/wheel, signed: negative in reverse.
@@ -88,13 +100,12 @@ class Drivetrain:
         ParameterError
             For any other gear.
         """
-        if gear == REVERSE:
-            return -self.spec.reverse_ratio * self.spec.final_drive
-        if not 1 <= gear <= len(self.spec.gear_ratios):
+        try:
+            return self._ratios[gear]
+        except KeyError:
             raise ParameterError(
                 f"drivetrain: gear must be -1 or 1..{len(self.spec.gear_ratios)}, got {gear}"
-            )
-        return self.spec.gear_ratios[gear - 1] * self.spec.final_drive
+            ) from None
 
     def inertia(self, gear: int, wheel_radps: float) -> float:
         """Rotating inertia reduced to the wheels.
@@ -114,10 +125,9 @@ class Drivetrain:
         float
             Inertia [kg m^2].
         """
-        ratio = self.ratio(gear)
-        if abs(wheel_radps * ratio) < self.peak_radps:
+        if abs(wheel_radps * self.ratio(gear)) < self.peak_radps:
             return self.wheel_inertia_kgm2
-        return self.wheel_inertia_kgm2 + self.spec.engine_inertia_kgm2 * ratio**2
+        return self._engaged_inertia_kgm2[gear]
 
     def wheel_torque(self, throttle: float, gear: int, wheel_radps: float) -> float:
         """Total torque at the driven wheels (drag when the throttle is off).
@@ -136,11 +146,15 @@ class Drivetrain:
         float
             Torque [N m].
         """
+        spec = self.spec
         ratio = self.ratio(gear)
         engine = wheel_radps * ratio
         drive = throttle * self.full_load_torque(engine)
-        drag = (1.0 - throttle) * self.spec.engine_drag_nm * max(-1.0, min(1.0, engine / self.idle_radps))
-        return (drive - drag) * ratio * self.spec.efficiency
+        idle = engine / self.idle_radps  # clipped to [-1, 1]
+        if not -1.0 < idle < 1.0:
+            idle = -1.0 if idle <= -1.0 else 1.0
+        drag = (1.0 - throttle) * spec.engine_drag_nm * idle
+        return (drive - drag) * ratio * spec.efficiency
 
     def speed_at(self, gear: int, engine_fraction: float, rolling_radius_m: float) -> float:
         """Ground speed at which ``gear`` turns the engine at ``engine_fraction`` of rated speed.
