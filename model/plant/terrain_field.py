@@ -159,6 +159,7 @@ class TerrainField:
         self.cohesion: list[float] = cohesion.tolist()
         self.k_w: list[float] = np.asarray(props.K_w, dtype=float).tolist()
         self.rut: list[float] = [0.0] * n
+        self._last_cell = n - 1
         self.obstacles = draw_obstacles(length_m, diameter_m, spec, seed)
         obstacle_id = np.full(n, -1)
         for i, ob in enumerate(self.obstacles):
@@ -179,4 +180,6 @@ class TerrainField:
             Index of the cell.
         """
         i = int((x_m - self.x0_m) / self.cell_m)
-        return min(max(i, 0), len(self.rut) - 1)
+        if i < 0:
+            return 0
+        return i if i < self._last_cell else self._last_cell
