@@ -55,6 +55,7 @@ class Driver:
         self.events: list[tuple[int, str, str]] = []
         self._seen: deque[tuple[int, float | None]] = deque()
         self._delay_ns = round(spec.reaction_time_s * NS_PER_S)
+        self._stuck_detect_ns = spec.stuck_detect_s * NS_PER_S
         self._integral = 0.0
         self._last_ns: int | None = None
         self._state_since_ns = 0
@@ -63,9 +64,11 @@ class Driver:
     def _perceived(self, t_ns: int, display_kmh: float | None) -> float | None:
         seen = self._seen
         seen.append((t_ns, display_kmh))
-        while len(seen) > 1 and seen[1][0] <= t_ns - self._delay_ns:
+        reacted_ns = t_ns - self._delay_ns
+        while len(seen) > 1 and seen[1][0] <= reacted_ns:
             seen.popleft()
-        return seen[0][1] if seen[0][0] <= t_ns - self._delay_ns else None
+        t_seen, value = seen[0]
+        return value if t_seen <= reacted_ns else None
 
     def _enter(self, state: str, t_ns: int) -> None:
         self.state = state
@@ -78,7 +81,7 @@ class Driver:
         raw = s.gain_per_kmh * (error + self._integral / s.integral_time_s)
         if 0.0 < raw < 1.0 or (raw >= 1.0 and error < 0.0) or (raw <= 0.0 and error > 0.0):
             self._integral += error * dt_s
-        return min(1.0, max(0.0, raw))
+        return raw if 0.0 < raw < 1.0 else (1.0 if raw >= 1.0 else 0.0)
 
     def _shift(self, seen: float) -> None:
         g = self.gear
@@ -103,27 +106,31 @@ class Driver:
             Throttle in [0, 1].
         """
         s = self.spec
-        dt_ns = 0 if self._last_ns is None else t_ns - self._last_ns
+        last_ns = self._last_ns
+        dt_ns = 0 if last_ns is None else t_ns - last_ns
         self._last_ns = t_ns
         seen = self._perceived(t_ns, display_kmh)
+        state = self.state
+        if state == DRIVE:
+            if seen is not None:
+                slow = abs(seen) < s.stuck_speed_kmh and self.throttle >= s.stuck_throttle
+                self._slow_ns = self._slow_ns + dt_ns if slow else 0
+                if self._slow_ns >= self._stuck_detect_ns:
+                    self.throttle = 0.0
+                    self._enter(BACK_OFF, t_ns)
+                else:
+                    self._shift(seen)
+                    self.throttle = self._pi(self.target_kmh - seen, dt_ns / NS_PER_S)
+            return self.throttle
         in_state_s = (t_ns - self._state_since_ns) / NS_PER_S
-        if self.state == BACK_OFF:
+        if state == BACK_OFF:
             self.throttle = 0.0
             if in_state_s >= s.back_off_s:
                 self.gear, self.throttle = REVERSE, s.reverse_throttle
                 self._enter(REVERSING, t_ns)
-        elif self.state == REVERSING:
+        else:  # REVERSING
             self.throttle = s.reverse_throttle
             if in_state_s >= s.reverse_s:
                 self.gear, self._integral, self.throttle = 1, 0.0, 0.0
                 self._enter(DRIVE, t_ns)
-        elif seen is not None:
-            slow = abs(seen) < s.stuck_speed_kmh and self.throttle >= s.stuck_throttle
-            self._slow_ns = self._slow_ns + dt_ns if slow else 0
-            if self._slow_ns >= s.stuck_detect_s * NS_PER_S:
-                self.throttle = 0.0
-                self._enter(BACK_OFF, t_ns)
-            else:
-                self._shift(seen)
-                self.throttle = self._pi(self.target_kmh - seen, dt_ns / NS_PER_S)
         return self.throttle
