@@ -97,6 +97,20 @@ class FieldRun:
             if scenario.plant == "papers-model"
             else None
         )
+        # constants of the physics step
+        self._dt_s = self.dt_ns / NS_PER_S
+        self._distance_m = scenario.distance_m
+        self._max_duration_ns = scenario.max_duration_ns
+        self._n_driven_wheels = n
+        self._radius_m = float(self.contact.rolling_radius_m)
+        self._width_m = float(self.contact.width_m)
+        self._contact_length_m = float(self.contact.contact_length_m)
+        self._half_contact_m = 0.5 * self._contact_length_m
+        self._hysteresis_rho = (
+            spec.soil.tyre_hysteresis * float(self.contact.deflection_m) / self.tyre.section_height_m
+        )
+        self._sinkage_rest_rate = 1.0 / spec.soil.sinkage_time_s  # 1/T of the sinkage relaxation
+        self._stuck_ns = spec.stuck.time_s * NS_PER_S
         self.t_ns = 0
         self.position_m = 0.0
         self.speed_mps = 0.0
@@ -115,7 +129,7 @@ class FieldRun:
     @property
     def done(self) -> bool:
         """The path end is reached or the safety limit on simulated time is hit."""
-        return self.position_m >= self.scenario.distance_m or self.t_ns >= self.scenario.max_duration_ns
+        return self.position_m >= self._distance_m or self.t_ns >= self._max_duration_ns
 
     @property
     def events(self) -> list[tuple[int, str, str]]:
@@ -127,13 +141,15 @@ class FieldRun:
         front wheel (-1: none). The rut resistance counts the sinkage beyond the rut already left in
         the cell ahead of the wheel in that direction."""
         terrain = self.terrain
-        half = 0.5 * float(self.contact.contact_length_m)
-        ahead = terrain.index(self.position_m + math.copysign(half, direction))
-        new_sinkage = max(0.0, self.sinkage_m - terrain.rut[ahead])
-        rho = self.spec.soil.tyre_hysteresis * float(self.contact.deflection_m) / self.tyre.section_height_m
-        rho += soil.rut_resistance_coefficient(new_sinkage, self.tyre.diameter_m)
-        front = terrain.obstacle_id[cell]
-        rear = terrain.obstacle_id[terrain.index(self.position_m - self.vehicle.wheel_base_m)]
+        position = self.position_m
+        ahead = terrain.index(position + math.copysign(self._half_contact_m, direction))
+        new_sinkage = self.sinkage_m - terrain.rut[ahead]
+        if not new_sinkage > 0.0:
+            new_sinkage = 0.0
+        rho = self._hysteresis_rho + soil.rut_resistance_coefficient(new_sinkage, self.tyre.diameter_m)
+        obstacle_id = terrain.obstacle_id
+        front = obstacle_id[cell]
+        rear = obstacle_id[terrain.index(position - self.vehicle.wheel_base_m)]
         for ob in (front, rear):
             if ob >= 0:
                 rho += 0.5 * terrain.obstacles[ob].resistance
@@ -152,84 +168,89 @@ class FieldRun:
         Truth
             The plant's state after the step.
         """
-        spec, terrain = self.spec, self.terrain
-        dt = self.dt_ns / NS_PER_S
-        throttle = min(1.0, max(0.0, float(throttle)))
+        soil_spec, terrain, drivetrain = self.spec.soil, self.terrain, self.drivetrain
+        dt = self._dt_s
+        throttle = float(throttle)
+        if not 0.0 < throttle < 1.0:
+            throttle = 1.0 if throttle >= 1.0 else 0.0
         gear = self.driver.gear
-        radius = float(self.contact.rolling_radius_m)
+        radius = self._radius_m
         weight = self.scenario.load_n
+        n = self._n_driven_wheels
         v, omega = self.speed_mps, self.omega_radps
+        abs_v = abs(v)
         cell = self._cell
+        rut = terrain.rut
 
-        target = soil.sinkage_target(terrain.z_static[cell], v, self._slip, spec.soil)
-        rate = 1.0 / spec.soil.sinkage_time_s + abs(v) / spec.soil.sinkage_relax_length_m
-        self.sinkage_m += (target - self.sinkage_m) * min(1.0, rate * dt)
-        depth = max(self.sinkage_m, terrain.rut[cell])
-
-        contact_length = float(self.contact.contact_length_m) + math.sqrt(self.tyre.diameter_m * depth)
-        capacity = weight * terrain.mu[cell] + (
-            spec.drivetrain.n_driven_wheels
-            * terrain.cohesion[cell]
-            * float(self.contact.width_m)
-            * contact_length
+        target = soil.sinkage_target(terrain.z_static[cell], v, self._slip, soil_spec)
+        rate = self._sinkage_rest_rate + abs_v / soil_spec.sinkage_relax_length_m
+        relaxed = rate * dt
+        sinkage = self.sinkage_m = self.sinkage_m + (target - self.sinkage_m) * (
+            relaxed if relaxed < 1.0 else 1.0
         )
-        slip_constant = spec.soil.slip_modulus_factor * terrain.k_w[cell] / contact_length
+        rut_depth = rut[cell]
+        depth = rut_depth if rut_depth > sinkage else sinkage
+
+        contact_length = self._contact_length_m + math.sqrt(self.tyre.diameter_m * depth)
+        capacity = weight * terrain.mu[cell] + (n * terrain.cohesion[cell] * self._width_m * contact_length)
+        slip_constant = soil_spec.slip_modulus_factor * terrain.k_w[cell] / contact_length
         rim = omega * radius
-        self._slip = (rim - v) / max(abs(rim), abs(v), SLIP_SPEED_FLOOR_MPS)
+        slip_speed = abs(rim)
+        if abs_v > slip_speed:
+            slip_speed = abs_v
+        if slip_speed < SLIP_SPEED_FLOOR_MPS:
+            slip_speed = SLIP_SPEED_FLOOR_MPS
+        slip = self._slip = (rim - v) / slip_speed
         if self.papers_traction is None:
-            traction = soil.traction(self._slip, capacity, slip_constant)
+            traction = soil.traction(slip, capacity, slip_constant)
         else:
-            traction = self.papers_traction(self._slip)
-        direction = v if abs(v) >= REST_SPEED_MPS else traction
+            traction = self.papers_traction(slip)
+        direction = v if abs_v >= REST_SPEED_MPS else traction
         rho, obstacle = self._resistance_coefficient(cell, direction)
         resistance_max = rho * weight
 
-        if abs(v) < REST_SPEED_MPS and abs(traction) <= resistance_max:
+        if abs_v < REST_SPEED_MPS and abs(traction) <= resistance_max:
             resistance, v_new = traction, 0.0
         else:
+            mass = self.mass_kg
             resistance = math.copysign(resistance_max, direction)
-            v_new = v + (traction - resistance) / self.mass_kg * dt
+            v_new = v + (traction - resistance) / mass * dt
             if v != 0.0 and v_new * v < 0.0:  # resistance stops the vehicle, it cannot reverse it
                 v_new = 0.0
-                resistance = traction + self.mass_kg * v / dt
+                resistance = traction + mass * v / dt
 
-        inertia = self.drivetrain.inertia(gear, omega)
-        alpha = (self.drivetrain.wheel_torque(throttle, gear, omega) - radius * traction) / inertia
-        n = spec.drivetrain.n_driven_wheels
-        hub_torque = (radius * traction + self.drivetrain.wheel_inertia_kgm2 * alpha) / n
+        inertia = drivetrain.inertia(gear, omega)
+        alpha = (drivetrain.wheel_torque(throttle, gear, omega) - radius * traction) / inertia
+        hub_torque = (radius * traction + drivetrain.wheel_inertia_kgm2 * alpha) / n
 
-        self.t_ns += self.dt_ns
-        self.omega_radps = omega + alpha * dt
+        t_ns = self.t_ns = self.t_ns + self.dt_ns
+        omega = self.omega_radps = omega + alpha * dt
         self.speed_mps = v_new
-        self.position_m += v_new * dt
-        self.angle_rad += self.omega_radps * dt
-        self._leave_cell(cell)
-        if v_new == 0.0 and abs(self._slip) > DIGGING_SLIP:
+        position = self.position_m = self.position_m + v_new * dt
+        angle = self.angle_rad = self.angle_rad + omega * dt
+        new_cell = self._cell = terrain.index(position)
+        if new_cell != cell:  # the rut left behind keeps the deepest sinkage
+            rut[cell] = max(rut[cell], sinkage)
+        if v_new == 0.0 and abs(slip) > DIGGING_SLIP:
             self._dig(cell, contact_length, depth, dt)
         self._update_stuck(throttle, gear)
-        self._note_obstacle(obstacle)
-        rim = self.omega_radps * radius
-        return Truth(
-            t_ns=self.t_ns,
-            position_m=self.position_m,
-            speed_true_mps=v_new,
-            wheel_omega_radps=self.omega_radps,
-            wheel_angle_rad=self.angle_rad,
-            hub_torque_nm=hub_torque,
-            tractive_force_n=traction,
-            motion_resistance_n=resistance,
-            slip=1.0 - v_new / rim if abs(rim) >= ROLLING_SPEED_MPS else math.nan,
-            sinkage_m=depth,
-            stuck=self.stuck,
-            obstacle=obstacle >= 0,
+        if obstacle != self._obstacle:
+            self._note_obstacle(obstacle)
+        rim = omega * radius
+        return Truth(  # positional, in the order of Truth's fields (cheaper than keywords)
+            t_ns,
+            position,
+            v_new,
+            omega,
+            angle,
+            hub_torque,
+            traction,
+            resistance,
+            1.0 - v_new / rim if abs(rim) >= ROLLING_SPEED_MPS else math.nan,
+            depth,
+            self.stuck,
+            obstacle >= 0,
         )
-
-    def _leave_cell(self, cell: int) -> None:
-        """Move to the cell of the new position; the rut left behind keeps the deepest sinkage."""
-        new_cell = self._cell = self.terrain.index(self.position_m)
-        if new_cell != cell:
-            rut = self.terrain.rut
-            rut[cell] = max(rut[cell], self.sinkage_m)
 
     def _dig(self, cell: int, contact_length: float, depth: float, dt: float) -> None:
         """A wheel spinning at rest digs: the rut under and ahead of it deepens towards its sinkage
@@ -251,13 +272,14 @@ class FieldRun:
             return
         slow = abs(self.speed_mps) < s.speed_mps and throttle >= s.throttle and gear != REVERSE
         self._slow_ns = self._slow_ns + self.dt_ns if slow else 0
-        if self._slow_ns >= s.time_s * NS_PER_S:
+        if self._slow_ns >= self._stuck_ns:
             self.stuck = True
             self._stuck_at = (self.t_ns, self.position_m)
             self._events.append((self.t_ns, "stuck", f"at {self.position_m:.1f} m"))
 
     def _note_obstacle(self, obstacle: int) -> None:
-        if obstacle >= 0 and obstacle != self._obstacle:
+        """The obstacle under the front wheel changed to ``obstacle`` (-1: none)."""
+        if obstacle >= 0:
             ob = self.terrain.obstacles[obstacle]
             self._events.append(
                 (self.t_ns, "obstacle", f"{ob.kind} {ob.height_m * 100:.0f} cm at {ob.start_m:.1f} m")

@@ -181,7 +181,7 @@ def sinkage_target(z_static_m: float, speed_mps: float, slip: float, spec: SoilS
         Target sinkage [m].
     """
     z = z_static_m * creep_factor(speed_mps, spec) * (1.0 + spec.slip_sinkage * abs(slip))
-    return min(z, spec.sinkage_max_m)
+    return spec.sinkage_max_m if spec.sinkage_max_m < z else z
 
 
 def rut_resistance_coefficient(new_sinkage_m: float, diameter_m: float) -> float:
