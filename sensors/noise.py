@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -19,10 +20,11 @@ class NormalStream:
         The seeded source of the blocks.
     """
 
+    __slots__ = ("_block", "_rng")
+
     def __init__(self, rng: np.random.Generator) -> None:
         self._rng = rng
-        self._block = np.empty(0)
-        self._next = 0
+        self._block: Iterator[float] = iter(())
 
     def draw(self) -> float:
         """The next standard normal number.
@@ -32,12 +34,11 @@ class NormalStream:
         float
             A draw from N(0, 1).
         """
-        if self._next == self._block.size:
-            self._block = self._rng.standard_normal(_BLOCK)
-            self._next = 0
-        value = float(self._block[self._next])
-        self._next += 1
-        return value
+        try:
+            return next(self._block)
+        except StopIteration:  # the block is used up: the next one, as Python floats
+            self._block = iter(self._rng.standard_normal(_BLOCK).tolist())
+            return next(self._block)
 
 
 class OrnsteinUhlenbeck:
@@ -61,11 +62,16 @@ class OrnsteinUhlenbeck:
         The current x.
     """
 
+    __slots__ = ("_a", "_draw", "_dt_s", "_sigma", "_sigma_sqrt_1_a2", "_tau_s", "value")
+
     def __init__(self, sigma: float, tau_s: float, normals: NormalStream) -> None:
         self._sigma = sigma
         self._tau_s = tau_s
-        self._normals = normals
-        self.value = sigma * normals.draw()
+        self._draw = normals.draw
+        # the step dt [s] that a and sigma sqrt(1 - a^2) were worked out for (the physics step, fixed)
+        self._dt_s = math.nan
+        self._a = self._sigma_sqrt_1_a2 = math.nan
+        self.value = sigma * self._draw()
 
     def step(self, dt_s: float) -> float:
         """Advance by ``dt_s`` [s] and return the new value.
@@ -80,6 +86,8 @@ class OrnsteinUhlenbeck:
         float
             The new x, also kept in ``value``.
         """
-        a = math.exp(-dt_s / self._tau_s)
-        self.value = self.value * a + self._sigma * math.sqrt(1.0 - a * a) * self._normals.draw()
+        if dt_s != self._dt_s:  # a new step: its factors, once
+            a = math.exp(-dt_s / self._tau_s)
+            self._dt_s, self._a, self._sigma_sqrt_1_a2 = dt_s, a, self._sigma * math.sqrt(1.0 - a * a)
+        self.value = self.value * self._a + self._sigma_sqrt_1_a2 * self._draw()
         return self.value

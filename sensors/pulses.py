@@ -9,7 +9,6 @@ zeros for the radar). The counter/timer input counts the edges, wraps the count 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,33 +43,45 @@ class PhaseEdges:
         The current phase [pulses].
     """
 
+    __slots__ = ("_next", "_offsets", "_period", "_threshold", "phase")
+
     def __init__(self, offsets: np.ndarray, phase: float) -> None:
         self._offsets = [float(x) for x in offsets]
+        self._period = len(self._offsets)
         self.phase = phase
         n = int(np.floor(phase))
-        while n + self._offsets[n % len(self._offsets)] <= phase:
+        while n + self._offsets[n % self._period] <= phase:
             n += 1
         self._next = n
+        self._threshold = self._edge_threshold(n)
 
-    def advance(self, dphase: float) -> Iterator[tuple[int, float]]:
-        """Grow the phase by ``dphase >= 0``; yield (pulse index, fraction of the step) per edge crossed.
+    def _edge_threshold(self, n: int) -> float:
+        """The phase at which edge ``n`` happens, n + offsets[n % len(offsets)] [pulses]."""
+        return n + self._offsets[n % self._period]
+
+    def advance(self, dphase: float) -> list[tuple[int, float]]:
+        """Grow the phase by ``dphase >= 0``; the (pulse index, fraction of the step) of each edge crossed.
 
         Parameters
         ----------
         dphase : float
             Phase growth over the step [pulses], >= 0.
 
-        Yields
-        ------
-        tuple of (int, float)
-            The pulse index of an edge crossed and where it lies in the step, a fraction in (0, 1].
+        Returns
+        -------
+        list of tuple of (int, float)
+            In order, the pulse index of each edge crossed and where it lies in the step, a fraction
+            in (0, 1]; empty if none.
         """
         start = self.phase
-        self.phase = start + dphase
-        while (threshold := self._next + self._offsets[self._next % len(self._offsets)]) <= self.phase:
+        phase = self.phase = start + dphase
+        edges = []
+        while (threshold := self._threshold) <= phase:
             # the edge lies after ``start``: a fraction underflowing to 0 (subnormal phases) is the least > 0
-            yield self._next, min(max((threshold - start) / dphase, _LEAST_FRACTION), 1.0)
+            edges.append((self._next, min(max((threshold - start) / dphase, _LEAST_FRACTION), 1.0)))
             self._next += 1
+            self._threshold = self._edge_threshold(self._next)
+        return edges
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,9 +117,11 @@ class PulseInput:
         Its random source.
     """
 
+    __slots__ = ("_count", "_draw", "_jitter_ns", "_last_ns", "_period_ns")
+
     def __init__(self, jitter_s: float, normals: NormalStream) -> None:
         self._jitter_ns = jitter_s * 1e9
-        self._normals = normals
+        self._draw = normals.draw
         self._count = 0
         self._last_ns: int | None = None
         self._period_ns: int | None = None
@@ -125,11 +138,12 @@ class PulseInput:
         step_end_ns : int
             End of that step [ns].
         """
-        jittered = t_ns + round(self._jitter_ns * self._normals.draw())
-        earliest = step_start_ns if self._last_ns is None else max(step_start_ns, self._last_ns)
+        jittered = t_ns + round(self._jitter_ns * self._draw())
+        last_ns = self._last_ns
+        earliest = step_start_ns if last_ns is None else max(step_start_ns, last_ns)
         jittered = min(max(jittered, earliest), step_end_ns)
-        if self._last_ns is not None:
-            self._period_ns = jittered - self._last_ns
+        if last_ns is not None:
+            self._period_ns = jittered - last_ns
         self._last_ns = jittered
         self._count += 1
 
@@ -149,10 +163,11 @@ class PulseInput:
         PulseSample
             Count, rate and last-edge age in DBC units.
         """
-        if self._last_ns is None:
+        last_ns = self._last_ns
+        if last_ns is None:
             return PulseSample(self._count % COUNT_MODULUS, 0.0, MAX_EDGE_AGE_S)
-        age_s = max(t_ns - self._last_ns, 0) * 1e-9
+        age_s = max(t_ns - last_ns, 0) * 1e-9
         rate = 0.0
         if self._period_ns is not None and age_s < MAX_EDGE_AGE_S:
-            rate = min(1e9 / max(self._period_ns, t_ns - self._last_ns, 1), MAX_PULSE_RATE_HZ)
+            rate = min(1e9 / max(self._period_ns, t_ns - last_ns, 1), MAX_PULSE_RATE_HZ)
         return PulseSample(self._count % COUNT_MODULUS, rate, min(age_s, MAX_EDGE_AGE_S))

@@ -260,7 +260,8 @@ def _butterworth(
 ) -> tuple[tuple[float, ...], tuple[float, ...], float]:
     """Digital Butterworth (bilinear, prewarped) at step ``dt_ns``: (b, a, sum h^2) padded to biquads.
 
-    sum h^2 is the white-noise power gain of the discrete filter (impulse response energy).
+    sum h^2 is the white-noise power gain of the discrete filter (impulse response energy). All are
+    Python floats (the chain's arithmetic then stays off numpy scalars).
     """
     from scipy import signal  # imported when a transducer is built: scipy.signal is slow to import
 
@@ -274,31 +275,35 @@ def _butterworth(
     impulse[0] = 1.0
     power_gain = float(np.sum(signal.lfilter(b, a, impulse) ** 2))
     pad = 3 - len(b)
-    return tuple(b) + (0.0,) * pad, tuple(a) + (0.0,) * pad, power_gain
+    return tuple(b.tolist()) + (0.0,) * pad, tuple(a.tolist()) + (0.0,) * pad, power_gain
 
 
 class _LowPass:
     """Biquad in transposed direct form II, started at the steady state of ``first_input``.
 
     The step (hence the coefficients) is known from the second physics step on; the first input is
-    passed through and held as the initial steady state.
+    passed through and held as the initial steady state, taken up when the coefficients are first set.
     """
+
+    __slots__ = ("_a1", "_a2", "_b0", "_b1", "_b2", "_s1", "_s2", "first_input")
 
     def __init__(self) -> None:
         self.first_input: float | None = None
-        self._started = False
-        self._s1 = 0.0
-        self._s2 = 0.0
+        self._s1 = self._s2 = 0.0
+        self._b0 = self._b1 = self._b2 = self._a1 = self._a2 = math.nan
 
-    def step(self, x: float, b: tuple[float, ...], a: tuple[float, ...]) -> float:
-        if not self._started:
-            x0 = x if self.first_input is None else self.first_input
+    def set_coefficients(self, b: tuple[float, ...], a: tuple[float, ...]) -> None:
+        if self.first_input is not None:
+            x0, self.first_input = self.first_input, None
             self._s2 = (b[2] - a[2]) * x0
             self._s1 = (b[1] - a[1]) * x0 + self._s2
-            self._started = True
-        y = b[0] * x + self._s1
-        self._s1 = b[1] * x - a[1] * y + self._s2
-        self._s2 = b[2] * x - a[2] * y
+        self._b0, self._b1, self._b2 = b
+        _, self._a1, self._a2 = a
+
+    def step(self, x: float) -> float:
+        y = self._b0 * x + self._s1
+        self._s1 = self._b1 * x - self._a1 * y + self._s2
+        self._s2 = self._b2 * x - self._a2 * y
         return y
 
 
@@ -335,9 +340,14 @@ class TorqueTransducer:
             NormalStream(temperature_rng),
         )
         self._filter = _LowPass()
+        # constants of update() [V/V, 1/K]; the filtered noise's scale is set with the step
+        self._noise_rms_v_per_v = 1e-6 * params.noise_uv_per_v_rms
+        self._gain_drift_per_k = 1e-6 * params.gain_drift_ppm_per_k
+        self._dt_ns: int | None = None
+        self._filtered_noise_v_per_v = math.nan
         self._faults: set[str] = set()
         self._shunt = False
-        self._t0_ns: int | None = None
+        self._t0_ns = 0
         self._last_ns: int | None = None
         self._reading: TorqueBridgeReading | None = None
         self.temperature_c = params.ambient_temperature_c
@@ -386,24 +396,29 @@ class TorqueTransducer:
             physics rate.
         """
         p = self.params
-        if self._last_ns is not None and t_ns <= self._last_ns:
-            raise ParameterError(f"torque update t_ns = {t_ns}: not after the previous step {self._last_ns}")
-        dt_ns = None if self._last_ns is None else t_ns - self._last_ns
-        if self._t0_ns is None:
+        last_ns = self._last_ns
+        if last_ns is None:
             self._t0_ns = t_ns
+            fluctuation = self._temperature_fluctuation.value
+        elif t_ns <= last_ns:
+            raise ParameterError(f"torque update t_ns = {t_ns}: not after the previous step {last_ns}")
+        else:
+            fluctuation = self._temperature_fluctuation.step((t_ns - last_ns) * 1e-9)
         self._last_ns = t_ns
-        self._update_temperature((t_ns - self._t0_ns) * 1e-9, dt_ns)
+        self.temperature_c = self._temperature((t_ns - self._t0_ns) * 1e-9, fluctuation)
         ratio, r_bridge = self._bridge(truth.hub_torque_nm)
         delta_t = self.temperature_c - p.reference_temperature_c
         ratio += 1e-6 * (p.zero_offset_uv_per_v + p.zero_drift_uv_per_v_per_k * delta_t)
-        gain = p.amplifier_gain * (1.0 + 1e-6 * p.gain_drift_ppm_per_k * delta_t)
-        if dt_ns is None:  # the stationary output: signal plus noise of the stated rms
-            y = (ratio + 1e-6 * p.noise_uv_per_v_rms * self._noise.draw()) * p.excitation_v * gain
+        gain = p.amplifier_gain * (1.0 + self._gain_drift_per_k * delta_t)
+        if last_ns is None:  # the stationary output: signal plus noise of the stated rms
+            y = (ratio + self._noise_rms_v_per_v * self._noise.draw()) * p.excitation_v * gain
             self._filter.first_input = y
         else:
-            b, a, power_gain = _butterworth(p.filter_order, p.filter_cutoff_hz, dt_ns)
-            noise = 1e-6 * p.noise_uv_per_v_rms / math.sqrt(power_gain) * self._noise.draw()
-            y = self._filter.step((ratio + noise) * p.excitation_v * gain, b, a)
+            dt_ns = t_ns - last_ns
+            if dt_ns != self._dt_ns:
+                self._set_step(dt_ns)
+            noise = self._filtered_noise_v_per_v * self._noise.draw()
+            y = self._filter.step((ratio + noise) * p.excitation_v * gain)
         if "saturation" in self._faults:
             y = p.amplifier_rail_v
         y = min(max(y, -p.amplifier_rail_v), p.amplifier_rail_v)
@@ -421,6 +436,15 @@ class TorqueTransducer:
             excitation_sense=p.excitation_v,
             excitation_current=1e3 * current_a,
         )
+
+    def _set_step(self, dt_ns: int) -> None:
+        """The low-pass and the scale of the noise behind it for a physics step of ``dt_ns`` [ns]."""
+        p = self.params
+        b, a, power_gain = _butterworth(p.filter_order, p.filter_cutoff_hz, dt_ns)
+        self._filter.set_coefficients(b, a)
+        # noise of the stated rms at the filter's output
+        self._filtered_noise_v_per_v = self._noise_rms_v_per_v / math.sqrt(power_gain)
+        self._dt_ns = dt_ns
 
     def read(self, t_ns: int) -> TorqueBridgeReading:
         """The TorqueBridge signals as sampled by the ADC at the latest physics step.
@@ -465,16 +489,11 @@ class TorqueTransducer:
             adc_full_scale=p.adc_full_scale_v,
         )
 
-    def _update_temperature(self, elapsed_s: float, dt_ns: int | None) -> None:
+    def _temperature(self, elapsed_s: float, fluctuation: float) -> float:
         """Hub temperature: ambient + warm-up rise (1 - exp(-t / tau_w)) + an OU fluctuation [degC]."""
         p = self.params
-        fluctuation = (
-            self._temperature_fluctuation.value
-            if dt_ns is None
-            else self._temperature_fluctuation.step(dt_ns * 1e-9)
-        )
         warmup = p.warmup_rise_k * -math.expm1(-elapsed_s / p.warmup_time_constant_s)
-        self.temperature_c = p.ambient_temperature_c + warmup + fluctuation
+        return p.ambient_temperature_c + warmup + fluctuation
 
     def _bridge(self, torque_nm: float) -> tuple[float, float]:
         """Solve the bridge: (Vout/Vex, bridge resistance [Ohm]) for hub torque ``torque_nm``."""
@@ -482,7 +501,7 @@ class TorqueTransducer:
         r = p.gauge_resistance_ohm
         k_eps = self._k_eps_per_nm * torque_nm
         a_top, a_bottom = r * (1.0 - k_eps), r * (1.0 + k_eps)
-        b_top, b_bottom = r * (1.0 + k_eps), r * (1.0 - k_eps)
+        b_top, b_bottom = a_bottom, a_top  # the opposite arms
         if self._shunt:
             a_top = _parallel(a_top, p.shunt_resistance_ohm)
         if "open_arm" in self._faults:
