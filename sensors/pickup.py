@@ -176,6 +176,7 @@ class WheelPickup:
         pitch = params.tooth_pitch_error_rms * pitch_rng.standard_normal(params.teeth)
         self._pitch_error = np.clip(pitch - pitch.mean(), -_MAX_PITCH_ERROR, _MAX_PITCH_ERROR)
         self._input = PulseInput(params.edge_jitter_s, NormalStream(jitter_rng))
+        self._teeth_per_rad = params.teeth * params.gear_ratio / (2.0 * math.pi)
         self._edges: PhaseEdges | None = None
         self._faults: set[str] = set()
         self._last_ns: int | None = None
@@ -216,25 +217,26 @@ class WheelPickup:
             If ``t_ns`` is not after the previous step.
         """
         p = self.params
-        teeth_per_rad = p.teeth * p.gear_ratio / (2.0 * math.pi)
-        if self._last_ns is not None and t_ns <= self._last_ns:
-            raise ParameterError(f"pickup update t_ns = {t_ns}: not after the previous step {self._last_ns}")
-        frequency = p.tooth_frequency_hz(truth.wheel_omega_radps)
-        self._amplitude = 0.0 if "open_coil" in self._faults else p.amplitude_vpp(frequency)
+        last_ns = self._last_ns
+        if last_ns is not None and t_ns <= last_ns:
+            raise ParameterError(f"pickup update t_ns = {t_ns}: not after the previous step {last_ns}")
+        open_coil = "open_coil" in self._faults
+        self._amplitude = 0.0 if open_coil else p.amplitude_vpp(p.tooth_frequency_hz(truth.wheel_omega_radps))
         threshold = p.disarm_threshold_vpp if self._armed else p.arm_threshold_vpp
-        self._armed = self._amplitude >= threshold and "open_coil" not in self._faults
-        if self._edges is None or self._last_ns is None:  # the first step sets the phase
-            self._edges = PhaseEdges(self._pitch_error, truth.wheel_angle_rad * teeth_per_rad)
+        armed = self._armed = self._amplitude >= threshold and not open_coil
+        angle = truth.wheel_angle_rad
+        if self._edges is None or last_ns is None:  # the first step sets the phase
+            self._edges = PhaseEdges(self._pitch_error, angle * self._teeth_per_rad)
         else:
-            step_start_ns = self._last_ns
-            dphase = abs(truth.wheel_angle_rad - self._last_angle_rad) * teeth_per_rad
-            for tooth, fraction in self._edges.advance(dphase):
-                missing = "missing_pulse" in self._faults and tooth % p.teeth == 0
-                if self._armed and not missing:
-                    t_edge = step_start_ns + round(fraction * (t_ns - step_start_ns))
-                    self._input.edge(t_edge, step_start_ns, t_ns)
+            edges = self._edges.advance(abs(angle - self._last_angle_rad) * self._teeth_per_rad)
+            if armed:
+                missing_pulse = "missing_pulse" in self._faults
+                for tooth, fraction in edges:
+                    if not (missing_pulse and tooth % p.teeth == 0):
+                        t_edge = last_ns + round(fraction * (t_ns - last_ns))
+                        self._input.edge(t_edge, last_ns, t_ns)
         self._last_ns = t_ns
-        self._last_angle_rad = truth.wheel_angle_rad
+        self._last_angle_rad = angle
 
     def read(self, t_ns: int) -> WheelPickupReading:
         """The WheelPickup signals at ``t_ns`` (edges counted up to the latest physics step).

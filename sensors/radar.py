@@ -158,6 +158,8 @@ class DopplerRadar:
     def __init__(self, params: RadarParams, rng: np.random.Generator) -> None:
         self.params = params
         self._scale = params.scale  # fixed for the run; update() needs it every step
+        self._lock_speed_mps = params.lock_speed_kmh * _KMH
+        self._full_quality_speed_mps = params.full_quality_speed_kmh * _KMH
         noise_rng, jitter_rng, self._dropout_rng = rng.spawn(3)
         self._speed_error = OrnsteinUhlenbeck(
             params.speed_noise_rms, params.speed_noise_correlation_time_s, NormalStream(noise_rng)
@@ -170,7 +172,7 @@ class DopplerRadar:
         self._dropout_start_ns = math.inf
         self._dropout_end_ns = -math.inf
         self._locked = False
-        self._quality = 0
+        self._speed_mps = 0.0  # |true speed| at the latest step, for the quality
         #: the present output frequency [Hz] (0 without lock), fed to the K3GN's F/V conditioner
         self.frequency_hz = 0.0
 
@@ -207,32 +209,32 @@ class DopplerRadar:
             If ``t_ns`` is not after the previous step.
         """
         p = self.params
-        if self._last_ns is None:
+        last_ns = self._last_ns
+        if last_ns is None:
             self._dropout_end_ns = t_ns
             step_start_ns = t_ns
             dphase = 0.0
             factor = self._scale * (1.0 + self._speed_error.value)
+        elif t_ns <= last_ns:
+            raise ParameterError(f"radar update t_ns = {t_ns}: not after the previous step {last_ns}")
         else:
-            if t_ns <= self._last_ns:
-                raise ParameterError(
-                    f"radar update t_ns = {t_ns}: not after the previous step {self._last_ns}"
-                )
-            step_start_ns = self._last_ns
-            factor = self._scale * (1.0 + self._speed_error.step((t_ns - self._last_ns) * 1e-9))
+            step_start_ns = last_ns
+            factor = self._scale * (1.0 + self._speed_error.step((t_ns - last_ns) * 1e-9))
             dphase = abs(truth.position_m - self._last_position_m) * p.pulses_per_m * factor
         speed = abs(truth.speed_true_mps)
-        self._locked = (
-            speed >= p.lock_speed_kmh * _KMH and "dropout" not in self._faults and not self._in_dropout(t_ns)
+        locked = self._locked = (
+            speed >= self._lock_speed_mps and "dropout" not in self._faults and not self._in_dropout(t_ns)
         )
-        for _, fraction in self._edges.advance(dphase):
-            if self._locked:
+        edges = self._edges.advance(dphase)
+        if locked:
+            for _, fraction in edges:
                 self._input.edge(
                     step_start_ns + round(fraction * (t_ns - step_start_ns)), step_start_ns, t_ns
                 )
         self._last_ns = t_ns
         self._last_position_m = truth.position_m
-        self.frequency_hz = speed * p.pulses_per_m * factor if self._locked else 0.0
-        self._quality = self._quality_pct(speed) if self._locked else 0
+        self._speed_mps = speed
+        self.frequency_hz = speed * p.pulses_per_m * factor if locked else 0.0
 
     def read(self, t_ns: int) -> RadarSpeedReading:
         """The RadarSpeed signals at ``t_ns`` (edges counted up to the latest physics step).
@@ -252,14 +254,14 @@ class DopplerRadar:
             pulse_count=pulses.pulse_count,
             pulse_rate=pulses.pulse_rate,
             last_edge_age=pulses.last_edge_age,
-            quality=self._quality,
+            quality=self._quality_pct(self._speed_mps) if self._locked else 0,
             signal_valid=self._locked,
         )
 
     def _quality_pct(self, speed_mps: float) -> int:
         """Quality rising linearly from quality_at_lock_pct at the lock speed to 100 % at full speed."""
         p = self.params
-        lock, full = p.lock_speed_kmh * _KMH, p.full_quality_speed_kmh * _KMH
+        lock, full = self._lock_speed_mps, self._full_quality_speed_mps
         share = min(max((speed_mps - lock) / (full - lock), 0.0), 1.0)
         return round(p.quality_at_lock_pct + (100.0 - p.quality_at_lock_pct) * share)
 

@@ -37,6 +37,10 @@ class FrequencyConditioner:
 
     def __init__(self, config: ConditionerConfig) -> None:
         self.config = config
+        self._span = config.output_high - config.output_low  # y_1 - y_0
+        # the step dt [s] of the latest update and the lag's share of the step, -expm1(-dt / tau)
+        self._dt_s = math.nan
+        self._lag_share = math.nan
         self._output = config.output_low
         self._last_t_ns: int | None = None
         self._target = config.output_low
@@ -63,7 +67,7 @@ class FrequencyConditioner:
             raise ParameterError(f"conditioner: frequency_hz = {frequency_hz!r} (expected >= 0)")
         cfg = self.config
         fraction = min(frequency_hz / cfg.full_scale_hz, cfg.saturation)
-        return cfg.output_low + (cfg.output_high - cfg.output_low) * fraction
+        return cfg.output_low + self._span * fraction
 
     def update(self, t_ns: int, frequency_hz: float) -> None:
         """Advance to ``t_ns`` with the frequency held since the previous call, then hold ``frequency_hz``.
@@ -82,17 +86,20 @@ class FrequencyConditioner:
         model.errors.ParameterError
             If ``t_ns`` is before the previous call, or ``frequency_hz`` is negative or NaN.
         """
+        last_t_ns = self._last_t_ns
         dt_s = 0.0
-        if self._last_t_ns is not None:
-            dt_s = (t_ns - self._last_t_ns) * 1e-9
+        if last_t_ns is not None:
+            dt_s = (t_ns - last_t_ns) * 1e-9
             if dt_s < 0:
-                raise ParameterError(f"conditioner: t_ns = {t_ns} is before the previous {self._last_t_ns}")
+                raise ParameterError(f"conditioner: t_ns = {t_ns} is before the previous {last_t_ns}")
         target = self.static_output(frequency_hz)
         tau = self.config.time_constant_s
-        if self._last_t_ns is None or tau == 0.0:  # settled at once
+        if last_t_ns is None or tau == 0.0:  # settled at once
             self._output = target
         else:  # first-order lag towards the frequency held since the previous call
-            self._output += (self._target - self._output) * -math.expm1(-dt_s / tau)
+            if dt_s != self._dt_s:
+                self._dt_s, self._lag_share = dt_s, -math.expm1(-dt_s / tau)
+            self._output += (self._target - self._output) * self._lag_share
         self._last_t_ns = t_ns
         self._target = target
 

@@ -67,6 +67,8 @@ class K3GNMeter:
 
     def __init__(self, config: K3GNConfig) -> None:
         self.config = config
+        self._period_ns = config.sampling.period_ns
+        self._averaging_samples = config.sampling.averaging_samples
         self._faults: set[str] = set()
         self.initialise_settings()
         self.restart()
@@ -123,21 +125,22 @@ class K3GNMeter:
             raise ParameterError(f"k3gn meter: input_value = {input_value!r} (expected a finite number)")
         if "input_open" in self._faults:
             input_value = 0.0
-        if self._next_sample_ns is None:
-            self._next_sample_ns = t_ns
-        if t_ns < self._next_sample_ns - self.config.sampling.period_ns:
+        period_ns = self._period_ns
+        next_ns = t_ns if self._next_sample_ns is None else self._next_sample_ns
+        if t_ns < next_ns - period_ns:
             raise ParameterError(f"k3gn meter: t_ns = {t_ns} goes back in time")
-        while self._next_sample_ns <= t_ns:
-            sample = input_value if self._next_sample_ns == t_ns else self._last_input
+        while next_ns <= t_ns:
+            sample = input_value if next_ns == t_ns else self._last_input
             if not self.held:
                 self._sample(sample)
-            self._next_sample_ns += self.config.sampling.period_ns
+            next_ns += period_ns
+        self._next_sample_ns = next_ns
         self._last_input = input_value
 
     def _sample(self, x: float) -> None:
         self._sum += x
         self._count += 1
-        if self._count == self.config.sampling.averaging_samples:
+        if self._count == self._averaging_samples:
             self._refresh(self._sum / self._count)
             self._sum, self._count = 0.0, 0
 
