@@ -50,7 +50,7 @@ class PhaseEdges:
         self._period = len(self._offsets)
         self.phase = phase
         n = int(np.floor(phase))
-        while n + self._offsets[n % self._period] <= phase:
+        while self._edge_threshold(n) <= phase:
             n += 1
         self._next = n
         self._threshold = self._edge_threshold(n)
