@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from cantools.database.can import Database, Message, Signal
@@ -172,7 +172,7 @@ class MessageCodec:
         self.signals: tuple[SignalLayout, ...] = tuple(
             SignalLayout.from_signal(message, s) for s in message.signals
         )
-        self._names = frozenset(s.name for s in self.signals)
+        self._signal_names = tuple(s.name for s in self.signals)
         self._packers = tuple(
             (s.name, s.start, s.mask, s.scale, s.offset, s.raw_min, s.raw_max) for s in self.signals
         )
@@ -217,22 +217,49 @@ class MessageCodec:
             For a missing or unknown signal, a value that is not a finite number, or one outside
             the DBC range.
         """
-        word = 0
-        for name, start, mask, scale, offset, raw_min, raw_max in self._packers:
-            try:
-                raw = round((values[name] - offset) / scale)
-            except KeyError:
-                raise EncodeError(f"{self.name}: signal {name!r} is missing from the values") from None
-            except (TypeError, ValueError, OverflowError):
-                raise EncodeError(
-                    f"{self.name}.{name}: value {values[name]!r} is not a finite number"
-                ) from None
-            if raw < raw_min or raw > raw_max:
-                raise self._range_error(name, values[name])
-            word |= (raw & mask) << start
+        try:
+            ordered = [values[name] for name in self._signal_names]
+        except KeyError as missing:
+            raise EncodeError(f"{self.name}: signal {missing.args[0]!r} is missing from the values") from None
+        word = self.pack_values(ordered)
+        if len(values) != len(ordered):
+            unknown = sorted(set(values) - set(self._signal_names))
+            known = sorted(self._signal_names)
+            raise EncodeError(f"{self.name}: unknown signal(s) {unknown} (known: {known})")
+        return word
+
+    def pack_values(self, values: Sequence[float | int]) -> int:
+        """The frame's data for ``values`` given in signal order, as one little-endian integer.
+
+        Parameters
+        ----------
+        values : sequence of float or int
+            A physical value for every signal of the message, in the order of :attr:`signals`
+            [DBC units].
+
+        Returns
+        -------
+        int
+            The data bytes read as one little-endian integer, below ``2**(8 * length)``.
+
+        Raises
+        ------
+        EncodeError
+            For a number of values other than the signals', a value that is not a finite number,
+            or one outside the DBC range.
+        """
         if len(values) != len(self._packers):
-            unknown = sorted(set(values) - self._names)
-            raise EncodeError(f"{self.name}: unknown signal(s) {unknown} (known: {sorted(self._names)})")
+            raise EncodeError(f"{self.name}: {len(values)} values for {len(self._packers)} signals")
+        word = 0
+        for value, packer in zip(values, self._packers, strict=True):
+            name, start, mask, scale, offset, raw_min, raw_max = packer
+            try:
+                raw = round((value - offset) / scale)
+            except (TypeError, ValueError, OverflowError):
+                raise EncodeError(f"{self.name}.{name}: value {value!r} is not a finite number") from None
+            if raw < raw_min or raw > raw_max:
+                raise self._range_error(name, value)
+            word |= (raw & mask) << start
         return word
 
     def _range_error(self, name: str, value: float | int) -> EncodeError:

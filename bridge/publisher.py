@@ -11,14 +11,16 @@ frames go straight into its rows, without a ``can.Message`` each (the same frame
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Callable, Mapping
+from operator import attrgetter
 
 import can
 from cantools.database.can import Database
 
 from bridge.bus import bus_error
-from bridge.codec import Codec, default_codec
+from bridge.codec import Codec, MessageCodec, default_codec
 from bridge.counters import COUNTER_MODULUS, COUNTER_SIGNAL
 from bridge.dbc import cycle_time_ns, load_database
 from bridge.errors import EncodeError
@@ -85,6 +87,12 @@ class Publisher:
         #: worst lateness of a real-time send after its deadline [ns]
         self.max_late_ns = 0
         self._counters = dict.fromkeys(self.codec.messages, 0)
+        #: per message with a Counter: its packer, the getter of a reading's other signals, Counter's place
+        self._reading_layouts = {
+            name: _reading_layout(codec)
+            for name, codec in self.codec.messages.items()
+            if any(s.name == COUNTER_SIGNAL for s in codec.signals)
+        }
         #: in fast mode, an in-process hand-over bus takes the frames straight into its rows (no can.Message)
         self._hand_over = bus if isinstance(bus, HandOverBus) and not realtime else None
 
@@ -115,10 +123,52 @@ class Publisher:
         codec = self.codec[message_name]
         if COUNTER_SIGNAL in values:
             raise EncodeError(f"{message_name}: {COUNTER_SIGNAL} is added by the publisher, not the caller")
-        counter = self._counters[message_name]
-        data = codec.pack({**values, COUNTER_SIGNAL: counter})
+        return self._send(codec, codec.pack({**values, COUNTER_SIGNAL: self._counters[message_name]}), t_ns)
+
+    def send_reading(self, message_name: str, reading: object, t_ns: int) -> bool:
+        """Send ``message_name`` with the signals read from the fields of ``reading``, stamped at ``t_ns``.
+
+        The same frame as :meth:`send` with the values by signal name, without building them: the
+        fields are read in DBC signal order (worked out once per message).
+
+        Parameters
+        ----------
+        message_name : str
+            The DBC message name.
+        reading : object
+            Its signals but ``Counter`` as attributes, in snake_case (``BridgeCounts`` as
+            ``bridge_counts``) [DBC units].
+        t_ns : int
+            Simulated time of the frame [ns].
+
+        Returns
+        -------
+        bool
+            True when sent, False when the bus refused it (counted in :attr:`send_errors`).
+
+        Raises
+        ------
+        EncodeError
+            For a message not in the DBC or without ``Counter``, or bad values.
+        BusError
+            When the interface has gone away.
+        """
+        try:
+            codec, fields, counter_at = self._reading_layouts[message_name]
+        except KeyError:
+            raise EncodeError(
+                f"message={message_name!r} is not a DBC message with a {COUNTER_SIGNAL} "
+                f"(known: {', '.join(self._reading_layouts)})"
+            ) from None
+        values = fields(reading)
+        values = (*values[:counter_at], self._counters[message_name], *values[counter_at:])
+        return self._send(codec, codec.pack_values(values), t_ns)
+
+    def _send(self, codec: MessageCodec, data: int, t_ns: int) -> bool:
+        """Send the frame of ``codec`` with ``data`` (its Counter in it) and advance the counter."""
         # the counter advances even when the bus refuses the frame, so the receiver sees the gap
-        self._counters[message_name] = (counter + 1) % COUNTER_MODULUS
+        counters = self._counters
+        counters[codec.name] = (counters[codec.name] + 1) % COUNTER_MODULUS
         timestamp = (self.epoch_ns + t_ns) / 1e9
         if self._hand_over is not None:
             self._hand_over.put(timestamp, codec.frame_id, codec.length, data)
@@ -177,6 +227,20 @@ class Publisher:
     def _wait_until(self, deadline_ns: int) -> None:
         late = wait_until(deadline_ns, self._clock_ns)
         self.max_late_ns = max(self.max_late_ns, late or 0)
+
+
+def _reading_layout(codec: MessageCodec) -> tuple[MessageCodec, Callable[[object], tuple], int]:
+    """``codec``, the getter of a reading's signals but Counter (a tuple in DBC order), Counter's place."""
+    names = [s.name for s in codec.signals]
+    fields = [re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower() for name in names if name != COUNTER_SIGNAL]
+    if len(fields) > 1:
+        getter = attrgetter(*fields)
+    else:  # attrgetter gives a bare value, not a tuple, for one name
+
+        def getter(reading: object) -> tuple:
+            return tuple(getattr(reading, field) for field in fields)
+
+    return codec, getter, names.index(COUNTER_SIGNAL)
 
 
 class Schedule:

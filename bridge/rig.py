@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, fields
-from functools import cache
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,33 +34,6 @@ _STREAMS = ("torque", "radar", "pickup", "k3gn", "can")
 _CAN_FAULTS = ("error_frames", "bus_off")
 #: messages of the K3GN gateway (left to ``lgp30 gateway`` when the meter is served on a serial port)
 GATEWAY_MESSAGES = ("K3GNDisplay", "K3GNGatewayStats")
-
-
-def signal_values(reading: object) -> dict[str, float | int]:
-    """A reading dataclass as DBC signal values (snake_case field -> CamelCase signal).
-
-    Parameters
-    ----------
-    reading : object
-        A reading dataclass instance, its fields the message's signals in snake_case.
-
-    Returns
-    -------
-    dict of str to float or int
-        The values by DBC signal name; a bool becomes 0 or 1.
-    """
-    out = {}
-    for field_name, signal in _signal_names(type(reading)):
-        value = getattr(reading, field_name)
-        out[signal] = int(value) if isinstance(value, bool) else value
-    return out
-
-
-@cache
-def _signal_names(reading_type: type) -> tuple[tuple[str, str], ...]:
-    """(field, DBC signal) names of a reading dataclass, worked out once per type."""
-    names = (f.name for f in fields(reading_type))
-    return tuple((name, "".join(part.capitalize() for part in name.split("_"))) for name in names)
 
 
 _FORCE, _SLIP, _STEPS = range(3)  # columns of a TruthWindows row
@@ -226,7 +198,9 @@ class Rig:
         self._reader_of = self._readers()
         self.on_truth = on_truth
         self._instruments = {"torque": self.torque, "radar": self.radar, "pickup": self.pickup}
+        self._updates = tuple(instrument.update for instrument in self._instruments.values())
         self._faults = self._fault_timeline()
+        self._next_fault_ns = self._faults[0][0] if self._faults else math.inf
         self._can_faults: set[str] = set()
         self.t_ns = 0
 
@@ -259,6 +233,7 @@ class Rig:
                 (self.meter if fault in METER_FAULTS else self.k3gn_port).inject(fault, active)
             else:
                 self._instruments[target].inject(fault, active)
+        self._next_fault_ns = self._faults[0][0] if self._faults else math.inf
 
     @property
     def done(self) -> bool:
@@ -273,18 +248,22 @@ class Rig:
         model.plant.truth.Truth
             The plant's state after the step.
         """
-        display = self.meter.display if self.meter.online and math.isfinite(self.meter.display) else None
-        throttle = self.run.driver.command(self.t_ns, display)
+        meter, t = self.meter, self.t_ns
+        display = meter.display
+        throttle = self.run.driver.command(t, display if meter.online and math.isfinite(display) else None)
         truth = self.run.step(throttle)
         t = self.t_ns = truth.t_ns
-        self._apply_faults(t)
-        for instrument in self._instruments.values():
-            instrument.update(t, truth)
+        if t >= self._next_fault_ns:
+            self._apply_faults(t)
+        for update in self._updates:
+            update(t, truth)
         self.conditioner.update(t, self.radar.frequency_hz)
-        self.meter.update(t, self.conditioner.output)
+        meter.update(t, self.conditioner.output)
         if self.on_truth is not None:
             self.on_truth(truth)
-        self._publish(self.schedule.due(t), t)
+        names = self.schedule.due(t)
+        if names:
+            self._publish(names, t)
         return truth
 
     def _readers(self) -> dict[str, Callable[[int], object]]:
@@ -303,11 +282,12 @@ class Rig:
         return readers
 
     def _publish(self, names: tuple[str, ...], t_ns: int) -> None:
-        if not names or "bus_off" in self._can_faults:
+        can_faults = self._can_faults
+        if "bus_off" in can_faults:
             return
-        send, readers, can_faults = self.publisher.send, self._reader_of, self._can_faults
+        send, readers = self.publisher.send_reading, self._reader_of
         for name in names:
-            send(name, signal_values(readers[name](t_ns)), t_ns)
+            send(name, readers[name](t_ns), t_ns)
             if name == "RadarSpeed" and "error_frames" in can_faults:
                 self.publisher.send_error_frame(t_ns)
 

@@ -22,7 +22,6 @@ import serial
 from bridge.dbc import cycle_time_ns, message_by_name
 from bridge.k3gn_gateway import K3GNGateway
 from bridge.publisher import Publisher, Schedule
-from bridge.rig import signal_values
 from daq.cli._args import TIMEOUT_S, integer, number
 from daq.cli._bus import add_bus_arguments, bus_from_args
 from daq.live import stop_on_signals
@@ -159,7 +158,7 @@ def run(args: argparse.Namespace) -> int:
                     break
                 for name in schedule.due(t_ns):
                     reading = gateway.poll() if name == DISPLAY else gateway.stats
-                    publisher.send(name, signal_values(reading), t_ns)
+                    publisher.send_reading(name, reading, t_ns)
                 t_ns += schedule.step_ns
                 behind = (time.monotonic_ns() - start_ns - t_ns) // schedule.step_ns
                 if behind > 0:

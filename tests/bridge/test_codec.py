@@ -77,6 +77,14 @@ def test_missing_and_unknown_signals_raise(codec):
         codec["RadarSpeed"].encode(_radar(Speed=3.0))
 
 
+def test_values_in_signal_order_pack_as_by_name(codec):
+    values = _radar(Counter=5)
+    radar = codec["RadarSpeed"]
+    assert radar.pack_values([values[s.name] for s in radar.signals]) == radar.pack(values)
+    with pytest.raises(EncodeError, match=r"RadarSpeed: 5 values for 6 signals"):
+        radar.pack_values([1, 2.0, 0.001, 90, 1])
+
+
 @pytest.mark.parametrize("value", [math.nan, math.inf, "7", None])
 def test_non_numbers_raise(codec, value):
     with pytest.raises(EncodeError, match=r"PulseRate.*not a finite number"):

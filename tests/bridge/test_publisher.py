@@ -18,6 +18,7 @@ from bridge.frames import frames_from_messages
 from bridge.handover import HandOverBus
 from bridge.publisher import Publisher, Schedule
 from model.errors import ParameterError
+from sensors.torque import TorqueBridgeReading
 
 STEP_NS = 1_000_000  # 1 kHz physics
 
@@ -124,6 +125,37 @@ def test_counter_is_the_publishers_job(codec):
     with pytest.raises(EncodeError, match="Counter is added by the publisher"):
         publisher.send("RadarSpeed", _values(codec, "RadarSpeed") | {"Counter": 3}, 0)
     bus.shutdown()
+
+
+def test_a_reading_sends_the_frame_of_its_values_by_name(codec):
+    # TorqueBridge has its Counter in the middle (bits 28..31): the fields go round it, in DBC order
+    reading = TorqueBridgeReading(-2, True, False, False, 10.0, 28.5)
+    values = dict(
+        BridgeCounts=-2,
+        Overrange=1,
+        ShuntCalActive=0,
+        ExcitationFault=0,
+        ExcitationSense=10.0,
+        ExcitationCurrent=28.5,
+    )
+    bus = RecordingBus()
+    publisher = Publisher(bus, realtime=False, codec=codec, epoch_ns=0)
+    assert publisher.send_reading("TorqueBridge", reading, 0)
+    publisher.send("TorqueBridge", values, 1_000_000)
+    assert publisher.send_reading("TorqueBridge", reading, 2_000_000)
+    bus.shutdown()
+    frames = [bytes(m.data) for m in bus.sent]
+    assert frames == [codec.encode("TorqueBridge", values | {"Counter": k}) for k in range(3)]
+    assert frames[2] == bytes([0xFE, 0xFF, 0xFF, 0x21, 0x50, 0xC3, 0x22, 0x0B])
+
+
+def test_a_reading_of_an_unknown_message_is_refused(codec):
+    bus = RecordingBus()
+    publisher = Publisher(bus, realtime=False, codec=codec, epoch_ns=0)
+    with pytest.raises(EncodeError, match=r"message='Nope'.*TorqueBridge"):
+        publisher.send_reading("Nope", TorqueBridgeReading(0, False, False, False, 10.0, 28.5), 0)
+    bus.shutdown()
+    assert bus.sent == []
 
 
 def test_full_queue_is_counted_and_the_counter_still_advances(db, codec):
