@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -126,9 +126,11 @@ class WheelPickupParams:
         return self.amplitude_vpp_per_hz * frequency_hz * math.exp(-gap)
 
 
-@dataclass(frozen=True, slots=True)
-class WheelPickupReading:
+class WheelPickupReading(NamedTuple):
     """DBC message WheelPickup without Counter: count (wraps 2^16), rate [Hz], edge age [s], A [V p-p].
+
+    Immutable; a named tuple (like ``model.plant.Truth``) rather than a frozen dataclass, several
+    times cheaper to build: one is built at every read.
 
     Parameters
     ----------

@@ -9,7 +9,7 @@ zeros for the radar). The counter/timer input counts the edges, wraps the count 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -84,9 +84,11 @@ class PhaseEdges:
         return edges
 
 
-@dataclass(frozen=True, slots=True)
-class PulseSample:
+class PulseSample(NamedTuple):
     """What a counter/timer input reports at one instant (DBC units).
+
+    Immutable; a named tuple rather than a frozen dataclass, several times cheaper to build: one is
+    built at every read of the radar and the pickup.
 
     Parameters
     ----------

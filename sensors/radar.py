@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -110,9 +110,11 @@ class RadarParams:
         return (1.0 + self.calibration_error) * math.cos(theta + delta) / math.cos(theta)
 
 
-@dataclass(frozen=True, slots=True)
-class RadarSpeedReading:
+class RadarSpeedReading(NamedTuple):
     """DBC message RadarSpeed without Counter: count (wraps 2^16), rate [Hz], edge age [s], quality [%].
+
+    Immutable; a named tuple (like ``model.plant.Truth``) rather than a frozen dataclass, several
+    times cheaper to build: one is built at every read.
 
     Parameters
     ----------

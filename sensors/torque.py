@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -144,9 +144,11 @@ class TorqueTransducerParams:
         return load_params(cls, SECTION, path)
 
 
-@dataclass(frozen=True, slots=True)
-class TorqueBridgeReading:
+class TorqueBridgeReading(NamedTuple):
     """DBC message TorqueBridge without Counter: counts, flags, excitation sense [V] and current [mA].
+
+    Immutable; a named tuple (like ``model.plant.Truth``) rather than a frozen dataclass, several
+    times cheaper to build: one is built at every physics step.
 
     Parameters
     ----------
@@ -172,9 +174,11 @@ class TorqueBridgeReading:
     excitation_current: float
 
 
-@dataclass(frozen=True, slots=True)
-class TorqueAmpConfigReading:
+class TorqueAmpConfigReading(NamedTuple):
     """DBC message TorqueAmpConfig without Counter: gain, cut-off [Hz], hub temperature [degC], ADC FS [V].
+
+    Immutable; a named tuple (like ``model.plant.Truth``) rather than a frozen dataclass, several
+    times cheaper to build: one is built at every read.
 
     Parameters
     ----------

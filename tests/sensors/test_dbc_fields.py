@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import cantools
@@ -17,7 +16,7 @@ DBC = cantools.database.load_file(Path(__file__).parents[2] / "bridge" / "lgp30.
 
 
 def signal_names(reading: object) -> dict[str, object]:
-    values = dataclasses.asdict(reading)  # type: ignore[call-overload]
+    values = reading._asdict()  # type: ignore[attr-defined]
     return {"".join(word.capitalize() for word in key.split("_")): value for key, value in values.items()}
 
 
