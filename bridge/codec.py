@@ -251,7 +251,8 @@ class MessageCodec:
         if len(values) != len(self._packers):
             raise EncodeError(f"{self.name}: {len(values)} values for {len(self._packers)} signals")
         word = 0
-        for value, packer in zip(values, self._packers, strict=True):
+        # the lengths are equal (checked above); strict=True would add about 0.4 us a frame
+        for value, packer in zip(values, self._packers, strict=False):
             name, start, mask, scale, offset, raw_min, raw_max = packer
             try:
                 raw = round((value - offset) / scale)
