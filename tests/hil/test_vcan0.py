@@ -34,6 +34,12 @@ CHANNEL = "vcan0"
 SHM = Path("/dev/shm")
 
 
+#: how long a child may take to start, run and end before the test calls it hung: generous, since a
+#: fresh ``lgp30`` process imports its subcommand in a software-emulated guest (12-33 s idle, over
+#: 60 s with the host loaded); a working run ends long before
+HANG_GUARD_S = 240.0
+
+
 class Cli:
     """``lgp30 ARGV`` in a forked child process; stdout and stderr go to files under ``folder``."""
 
@@ -76,7 +82,7 @@ class Cli:
                 time.sleep(0.05)
         return self.status
 
-    def interrupt(self, timeout_s: float = 60.0) -> int:
+    def interrupt(self, timeout_s: float = HANG_GUARD_S) -> int:
         """SIGINT, then the exit status."""
         os.kill(self.pid, signal.SIGINT)
         return self.wait(timeout_s)
@@ -93,7 +99,9 @@ class Cli:
     def stderr(self) -> str:
         return self.err.read_text() if self.err.exists() else ""
 
-    def wait_for(self, pattern: str, stream: str = "stderr", timeout_s: float = 60.0) -> re.Match[str]:
+    def wait_for(
+        self, pattern: str, stream: str = "stderr", timeout_s: float = HANG_GUARD_S
+    ) -> re.Match[str]:
         """The first match of ``pattern`` in the child's ``stream`` once it appears."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
@@ -288,7 +296,7 @@ def test_no_such_interface_is_one_line_and_status_2(tmp_path, command):
     extra = {"log": ["--no-record"], "emulate": ["--duration", "1"], "gateway": ["--port", os.ttyname(slave)]}
     try:
         cli = Cli(tmp_path, command, command, "-i", "socketcan", "-c", "vcan9", *extra[command])
-        status = cli.wait(60)
+        status = cli.wait(HANG_GUARD_S)
     finally:
         os.close(master)
         os.close(slave)
@@ -305,7 +313,7 @@ def test_interface_down_is_one_line_and_status_2(tmp_path, command):
     _ip_link("down")
     try:
         cli = Cli(tmp_path, command, command, "-i", "socketcan", "-c", CHANNEL, *extra[command])
-        status = cli.wait(60)
+        status = cli.wait(HANG_GUARD_S)
     finally:
         _ip_link("up")
     lines = [line for line in cli.stderr().splitlines() if "logging socketcan" not in line]
