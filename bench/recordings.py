@@ -3,11 +3,14 @@
 The source is one ``lgp30 run --record`` of the default scenario (its frames, derived windows and
 metadata). A tiled copy repeats its frames and windows ``k`` times, tile ``k`` shifted by ``k`` spans
 of the source, written second by second through :class:`daq.mcapio.Recorder` in message time as a
-live run writes them. Files live under :data:`CACHE_DIR` (never in the tree) and are reused.
+live run writes them. Files live under :data:`CACHE_DIR` (never in the tree) and are reused while
+the code that wrote them is the same: the folder is named by a fingerprint of the package's sources
+(:func:`code_fingerprint`), so a recording of an older format is never read back.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import subprocess
 import sys
@@ -21,7 +24,21 @@ from daq.mcapio import Recorder, RecordingReader
 from daq.records import FrameBatch, WindowBatch
 from model.constants import NS_PER_S
 
-CACHE_DIR = Path(os.environ.get("LGP30_BENCH_DIR", "/tmp/lgp30-bench"))
+#: the package folders and the kinds of file in them that decide what a recording holds
+CODE = ("daq", "sensors", "bridge", "model")
+CODE_SUFFIXES = (".py", ".dbc", ".toml", ".msg")
+
+
+def code_fingerprint() -> str:
+    """SHA-256 (first 12 hex digits) of the package's sources and data files, paths included."""
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in sorted(p for name in CODE for p in (root / name).rglob("*") if p.suffix in CODE_SUFFIXES):
+        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()[:12]
+
+
+CACHE_DIR = Path(os.environ.get("LGP30_BENCH_DIR", "/tmp/lgp30-bench")) / code_fingerprint()
 LGP30 = Path(sys.executable).with_name("lgp30")
 
 
