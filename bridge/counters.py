@@ -334,23 +334,38 @@ class JumpFilter:
         return step <= limit.max_rate_hz * (np.abs(dt) + limit.cycle_ns) / 1e9 + 1
 
     def _accepted(self, name: str, t: np.ndarray, c: np.ndarray) -> np.ndarray:
-        """Which frames of one message to keep (updates the carried state)."""
+        """Which frames of one message to keep (updates the carried state).
+
+        Frame by frame, a frame is kept when it is plausible after the reference (the last kept frame),
+        or after the frame rejected just before it. While no frame is pending rejection the reference
+        is always the previous frame, so the run of frames that each follow their predecessor is kept
+        at once (one vectorised check); only a frame that breaks the run is judged alone.
+        """
         limit = self.limits[name]
-        reference = self._reference.get(name, (int(t[0]), int(c[0])))
-        previous = np.concatenate(([reference[0]], t[:-1])), np.concatenate(([reference[1]], c[:-1]))
-        if name not in self._rejected_last and self._plausible(limit, *previous, t, c).all():
-            self._reference[name] = (int(t[-1]), int(c[-1]))
-            return np.ones(t.size, bool)
         keep = np.zeros(t.size, bool)
+        reference = self._reference.get(name, (int(t[0]), int(c[0])))
         rejected_last = self._rejected_last.pop(name, None)
-        for i, (ti, ci) in enumerate(zip(t.tolist(), c.tolist(), strict=True)):
-            one_t, one_c = np.array([ti]), np.array([ci])
+        start = 0
+        while start < t.size:
+            if rejected_last is None:
+                before_t = np.concatenate(([reference[0]], t[start:-1]))
+                before_c = np.concatenate(([reference[1]], c[start:-1]))
+                plausible = self._plausible(limit, before_t, before_c, t[start:], c[start:])
+                run = plausible.size if plausible.all() else int(np.argmin(plausible))
+                keep[start : start + run] = True
+                if run:
+                    reference = (int(t[start + run - 1]), int(c[start + run - 1]))
+                start += run
+                if start == t.size:
+                    break
+            one_t, one_c = t[start : start + 1], c[start : start + 1]
             if self._plausible(limit, *reference, one_t, one_c)[0] or (
                 rejected_last is not None and self._plausible(limit, *rejected_last, one_t, one_c)[0]
             ):
-                keep[i], reference, rejected_last = True, (ti, ci), None
+                keep[start], reference, rejected_last = True, (int(one_t[0]), int(one_c[0])), None
             else:
-                rejected_last = (ti, ci)
+                rejected_last = (int(one_t[0]), int(one_c[0]))
+            start += 1
         self._reference[name] = reference
         if rejected_last is not None:
             self._rejected_last[name] = rejected_last

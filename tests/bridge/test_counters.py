@@ -246,3 +246,36 @@ def test_jump_rejection_does_not_depend_on_batching(codec, jumps, cuts):
     assert _kept_counts(JumpFilter.from_database(), frames, cuts) == _kept_counts(
         JumpFilter.from_database(), frames
     )
+
+
+def _one_by_one(counts: list[int], times: list[int]) -> list[int]:
+    """The rule of JumpFilter, frame by frame (the oracle): a frame is kept when its count can follow
+    the last kept frame's at the DBC's largest PulseRate, or the frame rejected just before it."""
+
+    def plausible(a: tuple[int, int], t: int, c: int) -> bool:
+        dt = t - a[0]
+        step = ((c - a[1]) if dt >= 0 else (a[1] - c)) % 65536
+        return step <= 6553.5 * (abs(dt) + CYCLE) / 1e9 + 1
+
+    kept, reference, rejected = [], (times[0], counts[0]), None
+    for t, c in zip(times, counts, strict=True):
+        if plausible(reference, t, c) or (rejected is not None and plausible(rejected, t, c)):
+            kept.append(c)
+            reference, rejected = (t, c), None
+        else:
+            rejected = (t, c)
+    return kept
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    jumps=st.dictionaries(st.integers(0, 199), st.integers(0, 65_535), max_size=20),
+    cuts=st.lists(st.integers(0, 200), max_size=4),
+)
+def test_jump_rejection_keeps_what_the_frame_by_frame_rule_keeps(codec, jumps, cuts):
+    """Runs of plausible frames are judged at once; the result is the sequential rule's, jumps in a
+    row, restarts and jumps at batch edges included."""
+    counts = [(4 * k + jumps.get(k, 0)) % 65536 for k in range(200)]
+    times = [k * CYCLE for k in range(200)]
+    kept, rejected, _ = _kept_counts(JumpFilter.from_database(), _radar_frames(counts, times, codec), cuts)
+    assert kept == _one_by_one(counts, times) and rejected == 200 - len(kept)
