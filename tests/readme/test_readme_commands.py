@@ -1,8 +1,9 @@
 """The README's commands, extracted from its code blocks: those that can run here are run as written.
 
 Every command line of the README's code blocks must match one rule below: either it is run (with
-``.venv/bin/lgp30`` and ``.venv/bin/python`` taken as this interpreter, in a scratch directory that
-sees the shipped ``recordings/``), or the rule says where it is checked instead. A new README
+the README's ``ENV/bin/lgp30`` and ``ENV/bin/python`` taken as this interpreter, wherever the package
+is installed, in a scratch directory that sees the shipped ``recordings/``), or the rule says where it
+is checked instead. ENV is the folder the README's own install command creates. A new README
 command without a rule fails the test, so none goes unchecked silently.
 """
 
@@ -18,16 +19,19 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 README = ROOT / "README.md"
-COMMAND_START = re.compile(r"^(\.venv/bin/|python3 |lgp30 |sudo |candump|cansend|canplayer|source )")
+#: the environment folder the README's install command creates (``python3 -m venv ENV``)
+ENV = re.search(r"^python3 -m venv (\S+) ", README.read_text(), re.MULTILINE)[1]
+BIN = re.escape(f"{ENV}/bin/")
+COMMAND_START = re.compile(rf"^({BIN}|python3 |lgp30 |sudo |candump|cansend|canplayer|source )")
 
 #: (pattern, None to run it here | the reason and the place it is checked instead)
 RULES: list[tuple[str, str | None]] = [
-    (r"^python3 -m venv \.venv && ", "the install from a fresh clone: .ci/run does exactly this"),
-    (r"^\.venv/bin/lgp30 view \S+\.mcap --save \S+\.rrd$", None),
-    (r"^\.venv/bin/lgp30 analyze \S+\.mcap --plot \S+\.png$", None),
-    (r"^\.venv/bin/lgp30 view \S+\.mcap --serve$", "serves until Ctrl-C: tests/dashboard/test_browser.py"),
-    (r"^\.venv/bin/lgp30 view \S+\.mcap$", "opens a native viewer window: needs a display"),
-    (r"^\.venv/bin/python -m can\.player -i virtual -c lgp30 \S+\.mcap$", None),
+    (rf"^python3 -m venv {re.escape(ENV)} && ", "the install from a fresh clone: .ci/run does exactly this"),
+    (rf"^{BIN}lgp30 view \S+\.mcap --save \S+\.rrd$", None),
+    (rf"^{BIN}lgp30 analyze \S+\.mcap --plot \S+\.png$", None),
+    (rf"^{BIN}lgp30 view \S+\.mcap --serve$", "serves until Ctrl-C: tests/dashboard/test_browser.py"),
+    (rf"^{BIN}lgp30 view \S+\.mcap$", "opens a native viewer window: needs a display"),
+    (rf"^{BIN}python -m can\.player -i virtual -c lgp30 \S+\.mcap$", None),
     (
         r"^lgp30 campaign ",
         "minutes of runs: tests/campaign/test_cli_campaign.py runs small campaigns, bench P7 this matrix",
@@ -59,7 +63,7 @@ def rule_of(command: str) -> tuple[str, str | None]:
 
 def _argv(command: str) -> list[str]:
     words = shlex.split(command)
-    head = {".venv/bin/lgp30": [sys.executable, "-m", "daq"], ".venv/bin/python": [sys.executable]}
+    head = {f"{ENV}/bin/lgp30": [sys.executable, "-m", "daq"], f"{ENV}/bin/python": [sys.executable]}
     return [*head[words[0]], *words[1:]]
 
 
