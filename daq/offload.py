@@ -1,0 +1,30 @@
+"""One worker process for work the live logger must not wait for (the dashboard, the refits).
+
+The worker is forked from a fork server (a clean process, without the logger's threads), ignores
+Ctrl-C (the logger handles it and then closes the worker) and runs its tasks one at a time in the
+order they were submitted: a chain of tasks (each refit warm-started from the one before) gives the
+results it would give in the calling process.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import signal
+from concurrent.futures import ProcessPoolExecutor
+
+
+def _ignore_interrupts() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def single_worker() -> ProcessPoolExecutor:
+    """A pool of one worker process, started before it is returned.
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor
+        The pool; ``shutdown()`` it when done.
+    """
+    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("forkserver"), initializer=_ignore_interrupts)
+    pool.submit(int).result()  # the worker is up before the caller goes on
+    return pool
