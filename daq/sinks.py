@@ -21,6 +21,7 @@ from model.identify import TractionFit
 
 if TYPE_CHECKING:
     from daq.dashboard import Dashboard
+    from daq.dashboard.viewer import DashboardError
     from daq.mcapio import Recorder
 
 _BITS_PER_DLC = np.array([frame_bits(d) for d in range(9)], np.int64)
@@ -41,6 +42,11 @@ class DashboardSink(Sink):
         The dashboard.
     signal_batch_ns : int, optional
         Least frame time per piece of the bridge signal [ns].
+
+    Attributes
+    ----------
+    failure : daq.dashboard.DashboardError or None
+        Why the dashboard's output could not all be written or sent, found when it closed.
     """
 
     def __init__(self, dashboard: Dashboard, signal_batch_ns: int = 100_000_000) -> None:
@@ -51,6 +57,7 @@ class DashboardSink(Sink):
         self._bits = 0
         self._last_stats_t: int | None = None
         self._bitrate = bitrate()
+        self.failure: DashboardError | None = None
 
     def _rel(self, t_ns: np.ndarray) -> np.ndarray:
         return t_ns - (self._t0 or 0)
@@ -141,9 +148,15 @@ class DashboardSink(Sink):
         self._send_signal()
 
     def close(self) -> None:
-        """Send the rest of the bridge signal and close the dashboard."""
+        """Send the rest of the bridge signal and close the dashboard; a failure to write it goes to
+        :attr:`failure` (the run still gets its summary)."""
+        from daq.dashboard.viewer import DashboardError  # rerun is loaded: there is a dashboard
+
         self._send_signal()
-        self.dashboard.close()
+        try:
+            self.dashboard.close()
+        except DashboardError as exc:
+            self.failure = exc
 
 
 class RecorderSink(Sink):

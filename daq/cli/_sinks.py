@@ -83,17 +83,20 @@ def open_sinks(
 
 
 def print_outcome(summary: dict, sinks: Sequence[Sink], as_json: bool) -> None:
-    """Print the summary, then raise the error that stopped a recording (disk full), if any.
+    """Print the summary, then raise the error that stopped an output (disk full), if any.
 
-    The summary says it too (``recording_error``); what was written before the failure stays
-    readable (:class:`~daq.sinks.RecorderSink`).
+    The summary says it too (``recording_error``, ``dashboard_error``); what was written before the
+    failure stays readable (:class:`~daq.sinks.RecorderSink`).
     """
-    failure = next((s.failure for s in sinks if isinstance(s, RecorderSink) and s.failure), None)
-    if failure is not None:
-        summary["recording_error"] = str(failure)
+    failures = {}
+    for key, kind in (("recording_error", RecorderSink), ("dashboard_error", DashboardSink)):
+        failure = next((s.failure for s in sinks if isinstance(s, kind) and s.failure), None)
+        if failure is not None:
+            summary[key] = str(failure)
+            failures[key] = failure
     print_summary(summary, as_json)
-    if failure is not None:
-        raise failure
+    if failures:
+        raise next(iter(failures.values()))
 
 
 def open_pipeline(

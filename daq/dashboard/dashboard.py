@@ -407,14 +407,28 @@ class Dashboard:
     # -- life cycle ---------------------------------------------------------------------------
 
     def close(self) -> None:
-        """Flush and disconnect (an .rrd file gets its footer), stop a server; idempotent."""
+        """Flush and disconnect (an .rrd file gets its footer), stop a server; idempotent.
+
+        Raises
+        ------
+        daq.dashboard.DashboardError
+            If what was logged could not all be written or sent (a full disk under ``save``).
+        """
         rec, self._rec = self._rec, None
-        if rec is not None:
-            rec.flush()
-            rec.disconnect()
-        if self._server is not None:
-            self._server.close()
-            self._server = None
+        try:
+            if rec is not None:
+                try:
+                    rec.flush()
+                finally:
+                    rec.disconnect()
+        except RuntimeError as exc:  # the SDK's word for a failed sink (its file writer stopped)
+            target = f"cannot write {self.path!r} to its end" if self.mode == "save" else "stopped"
+            why = f"{exc} (the SDK's log above says why)"
+            raise DashboardError(f"--rerun {self.mode}: {target}: {why}") from None
+        finally:
+            if self._server is not None:
+                self._server.close()
+                self._server = None
 
     def __enter__(self) -> Dashboard:
         return self

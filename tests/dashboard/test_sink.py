@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import json
+import shlex
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -59,3 +63,34 @@ def test_one_call_per_100_ms_of_frames_and_every_sample_sent(tmp_path, rig_frame
 def test_a_quiet_bus_sends_what_is_pending(tmp_path, rig_frames, monkeypatch):
     sent = _feed(tmp_path, rig_frames, monkeypatch, quiet_after=2)
     assert sum(len(t) for t, _ in sent[:1]) < 12  # the first piece went at the poll, after 3 batches
+
+
+def _on_a_full_disk(directory: Path, command: list[str]) -> list[str]:
+    """``command`` run with a 256 KiB tmpfs mounted on ``directory`` in a mount namespace of its own."""
+    mount = f"mount -t tmpfs -o size=256k lgp30-full {shlex.quote(str(directory))}"
+    return ["unshare", "--mount", "sh", "-c", f"{mount} && exec {shlex.join(command)}"]
+
+
+def test_an_rrd_that_cannot_be_written_to_the_end_is_one_line_after_the_summary(tmp_path):
+    """The disk under the .rrd fills mid-run (a small tmpfs): the run still prints its summary,
+    says so there, and ends with one line naming the file, not a traceback."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    probe = subprocess.run(_on_a_full_disk(disk, ["true"]), capture_output=True, text=True)
+    if probe.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs in a mount namespace here: {probe.stderr.strip()}")
+    rrd = disk / "run.rrd"
+    command = [sys.executable, "-m", "daq", "run", "--distance", "15", "--no-record", "--json"]
+    done = subprocess.run(
+        _on_a_full_disk(disk, [*command, "--rerun", "save", str(rrd)]),
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=600,
+    )
+    assert done.returncode == 2, done.stderr
+    ours = [line for line in done.stderr.splitlines() if line.startswith("lgp30")]
+    assert len(ours) == 1 and ours[0].startswith(f"lgp30 run: error: --rerun save: cannot write {str(rrd)!r}")
+    assert "Traceback" not in done.stderr
+    summary = json.loads(done.stdout)
+    assert summary["dashboard_error"] in ours[0] and summary["frames_received"] > 0
