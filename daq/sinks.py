@@ -264,7 +264,7 @@ class RecorderSink(Sink):
         if self.aligned:
             self._fits.append((t_ns, fit))
         else:
-            self.recorder.write_identification(t_ns, fit)
+            self._record(self.recorder.write_identification, t_ns, fit)
 
     def _write_group(self, boundary: int | None) -> None:
         """Frames before ``boundary``, windows ending at or before it, then the statistics (None: all)."""

@@ -7,6 +7,8 @@ are identical; aligned or live, their ``/decoded/*`` channels equal one decode o
 
 from __future__ import annotations
 
+import errno
+import io
 from pathlib import Path
 
 import cantools
@@ -24,6 +26,7 @@ from daq.mcapio.writer import LANES
 from daq.pipeline import Pipeline
 from daq.records import FrameBatch
 from daq.sinks import RecorderSink
+from model.identify import IDENTIFIED, TractionFit
 
 SOURCE = Path(__file__).parents[2] / "recordings" / "26kn-15pct-12kmh.mcap"
 FRAMES = 30_000
@@ -92,3 +95,29 @@ def test_aligned_chunks_hold_at_most_one_half_second_of_frame_time(tmp_path, sou
     assert period == 500_000_000 and len(chunks) > 3 * len(LANES)
     for chunk in chunks:  # windows are stamped at their end: 0.1 ... 0.5 s is the first half second's
         assert chunk.message_end_time - chunk.message_start_time <= period, chunk
+
+
+class _FillingDisk(io.BytesIO):
+    """A file that refuses every write once ``full`` is set (ENOSPC)."""
+
+    full = False
+
+    def write(self, data) -> int:
+        if self.full:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return super().write(data)
+
+
+def test_a_live_recording_that_failed_takes_refits_without_raising(source):
+    """After a full disk the live logger goes on (a refit lands later, and must not stop it)."""
+    frames = source[0].slice(0, 5_000)
+    disk = _FillingDisk()
+    sink = RecorderSink(Recorder(disk, clock=lambda: 0, chunk_size=1024), aligned=False)
+    disk.full = True
+    sink.write_frames(frames, BatchDecoder().decode(frames))  # small chunks: the first one fails
+    assert sink.failure is not None and "disk full" in str(sink.failure)
+    fit = TractionFit(
+        True, dict.fromkeys(IDENTIFIED, 1.0), dict.fromkeys(IDENTIFIED, (1.0, 1.0)), 20, 9.0, 1.0, 1.0, 1.0
+    )
+    sink.write_identification(int(frames.t_ns[-1]), fit)
+    sink.close()
