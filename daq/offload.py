@@ -25,6 +25,8 @@ def single_worker() -> ProcessPoolExecutor:
     concurrent.futures.ProcessPoolExecutor
         The pool; ``shutdown()`` it when done.
     """
-    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("forkserver"), initializer=_ignore_interrupts)
+    pool = ProcessPoolExecutor(
+        1, mp_context=multiprocessing.get_context("forkserver"), initializer=_ignore_interrupts
+    )
     pool.submit(int).result()  # the worker is up before the caller goes on
     return pool
