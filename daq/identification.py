@@ -1,10 +1,16 @@
 """Soil quantities identified from the logger's windows as they arrive, and how far the model follows.
 
 Each mobile window with a valid force and slip (true speed >= 0.3 m/s, slip in (0, 1)) joins the fit
-of ``model.identify.fit_traction``. The estimate is refitted, warm-started from the last one, when
-the windows used have grown by at least ``REFIT_MIN_WINDOWS`` and by ``REFIT_GROWTH`` (so the total
-work stays proportional to the windows, and the logger keeps its real-time budget). The schedule
-depends only on the windows, in their order, so ``lgp30 analyze`` ends with the live run's result.
+of ``model.identify.fit_traction``. The estimate is refitted, warm-started from the last refit
+(:func:`next_fit`), when the windows used have grown by at least ``REFIT_MIN_WINDOWS`` and by
+``REFIT_GROWTH`` (so the total work stays proportional to the windows, and the logger keeps its
+real-time budget). The schedule depends only on the windows, in their order, so ``lgp30 analyze``
+ends with the live run's result. Without a pool the refits are made in :meth:`LiveIdentification.add`;
+with one (the live logger's worker process, :func:`daq.offload.single_worker`) ``add`` only submits
+them, and each is returned once it has landed (by ``add``, :meth:`LiveIdentification.landed` or
+:meth:`LiveIdentification.wait`, in order); the worker keeps the chain of warm starts, so the refits
+are the same, bit for bit. Should the worker die or a refit fail there, the refits not landed and all
+later ones are made in this process (the windows are all here): none is lost.
 At the end: the final fit over all windows, one fit per survey station (the windows nearest to it
 along the path), and the adequacy of the model (the papers' variability with the surveyed and with
 the fitted quantities, over the same windows). The fit weights each window by its effective
@@ -16,6 +22,9 @@ from __future__ import annotations
 import importlib
 import math
 from array import array
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import Executor, Future
 
 import numpy as np
 
@@ -30,6 +39,9 @@ from model.tomlfile import read_packaged_toml
 
 REFIT_MIN_WINDOWS = 50
 REFIT_GROWTH = 2.0
+
+#: the last refit made in this process as a pool's worker (its tasks run one at a time, in order)
+_worker_fit: TractionFit | None = None
 
 
 def force_systematic() -> float:
@@ -73,6 +85,56 @@ def adequate_variability_pct() -> float:
     return float(model_constants()["identification"]["adequate_variability_pct"])
 
 
+def next_fit(
+    slip: np.ndarray,
+    force: np.ndarray,
+    warm: TractionFit | None,
+    law: str,
+    slip_sd: float,
+    force_systematic: float,
+) -> TractionFit:
+    """Fit, warm-started from the values and sigma_F of ``warm`` where it identified them.
+
+    Parameters
+    ----------
+    slip : numpy.ndarray
+        Slips of the windows [-].
+    force : numpy.ndarray
+        Tractive forces of the windows [N].
+    warm : model.identify.TractionFit or None
+        The fit to warm-start from (None, or not identified: a cold start).
+    law : str
+        The shear law of the fit.
+    slip_sd : float
+        Random error of a window's slip [-].
+    force_systematic : float
+        Relative standard uncertainty of the force's zero and scale [-].
+
+    Returns
+    -------
+    model.identify.TractionFit
+        The fit.
+    """
+    if warm is None or not warm.identified:
+        return fit_traction(slip, force, law, None, slip_sd, force_systematic)
+    start = (warm.values["traction_capacity_n"], warm.values["shear_slip_scale"])
+    return fit_traction(slip, force, law, start, slip_sd, force_systematic, warm.sigma_f_n)
+
+
+def _refit_in_worker(
+    slip: np.ndarray, force: np.ndarray, first: bool, law: str, slip_sd: float, force_systematic: float
+) -> TractionFit:
+    """A pool's task: the next refit of the chain, warm-started from the worker's last (``first``: cold)."""
+    global _worker_fit
+    _worker_fit = next_fit(slip, force, None if first else _worker_fit, law, slip_sd, force_systematic)
+    return _worker_fit
+
+
+def _import_optimiser() -> None:
+    """A pool's task: import the fit's optimiser before the first refit needs it."""
+    importlib.import_module("scipy.optimize")
+
+
 class LiveIdentification:
     """Windows in (:meth:`add`), refitted estimates out; :meth:`summary` for the run's JSON.
 
@@ -88,6 +150,10 @@ class LiveIdentification:
         Random error of a window's slip [-] (:func:`slip_sd`).
     force_systematic : float, optional
         Relative standard uncertainty of the force's zero and scale [-] (:func:`force_systematic`).
+    pool : concurrent.futures.Executor, optional
+        Where the refits are made (:func:`daq.offload.single_worker`: one worker, tasks in order),
+        serving this identification alone while its refits are pending; None: in :meth:`add`. The
+        caller shuts it down.
     """
 
     def __init__(
@@ -97,6 +163,7 @@ class LiveIdentification:
         reading: Reading,
         slip_sd: float = 0.0,
         force_systematic: float = 0.0,
+        pool: Executor | None = None,
     ) -> None:
         self.profile = profile
         self.law = reading.shear
@@ -109,10 +176,17 @@ class LiveIdentification:
         self._slip, self._force = array("d"), array("d")
         self._distance, self._model = array("d"), array("d")
         self._next = MIN_WINDOWS
+        #: the last refit landed
         self.fit: TractionFit | None = None
+        self._pool = pool
+        # refits due, in order: (end time [ns] of the last window, windows used, the pool's task or None)
+        self._due: deque[tuple[int, int, Future | None]] = deque()
+        self._landed: list[tuple[int, TractionFit]] = []  # landed, not yet returned
         # the fit's optimiser, imported now (set-up), not by the first refit: its ~1 s import would
-        # stall a live logger there and leave its windows that much late
+        # stall a live logger there and leave its windows that much late (here it makes the refits
+        # should the pool fail)
         importlib.import_module("scipy.optimize")
+        self._submit(_import_optimiser)  # the worker's, too
 
     def add(self, w: WindowBatch) -> list[tuple[int, TractionFit]]:
         """Fold in windows.
@@ -125,7 +199,8 @@ class LiveIdentification:
         Returns
         -------
         list of tuple of (int, model.identify.TractionFit)
-            The refits they triggered, each with the end time [ns] of its last window.
+            The refits landed by now (without a pool: those these windows triggered), in order, each
+            with the end time [ns] of its last window.
         """
         with np.errstate(invalid="ignore"):
             use = (
@@ -137,7 +212,6 @@ class LiveIdentification:
                 & np.isfinite(w.tractive_force_n)
                 & np.isfinite(w.distance_m)
             )
-        refits = []
         rows = np.flatnonzero(use)
         done = 0
         while done < rows.size:
@@ -153,31 +227,91 @@ class LiveIdentification:
                 column.frombytes(np.ascontiguousarray(values[part], dtype=np.float64).tobytes())
             done += take
             if len(self._slip) >= self._next:
-                refits.append((int(w.t_ns[part[-1]]), self._refit()))
-        return refits
+                self._schedule(int(w.t_ns[part[-1]]))
+        return self.landed()
 
-    def _refit(self) -> TractionFit:
+    def _schedule(self, t_ns: int) -> None:
+        """A refit over the windows so far is due: submitted to the pool, if any, else made on landing."""
         n = len(self._slip)
-        self.fit = self._fit(np.array(self._slip), np.array(self._force), self.fit)
         self._next = max(n + REFIT_MIN_WINDOWS, math.ceil(REFIT_GROWTH * n))
-        return self.fit
+        first = self.fit is None and not self._due  # no refit before this one: the worker's chain starts
+        task = self._submit(_refit_in_worker, *self._inputs(n), first, *self._fit_options())
+        self._due.append((t_ns, n, task))
+
+    def _submit(self, task: Callable[..., object], *args: object) -> Future | None:
+        """``task(*args)`` submitted to the pool; None without one (a failed pool is dropped)."""
+        if self._pool is None:
+            return None
+        try:
+            return self._pool.submit(task, *args)
+        except RuntimeError:  # the worker died (BrokenProcessPool) or the pool was shut down
+            self._pool = None
+            return None
+
+    def _inputs(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of the slips and forces of the first ``n`` windows."""
+        return np.array(self._slip[:n]), np.array(self._force[:n])
+
+    def _fit_options(self) -> tuple[str, float, float]:
+        return self.law, self.slip_sd, self.force_systematic
+
+    def _land(self, block: bool) -> None:
+        """Land the refits due, in order: the pool's as they are done (``block``: all, waiting), the
+        others made here; a failed task drops the pool, and it and every later refit are made here."""
+        while self._due:
+            t_ns, n, task = self._due[0]
+            if task is None or self._pool is None:  # no pool, or it failed: made here
+                fit = self._fit(*self._inputs(n), self.fit)
+            elif not (block or task.done()):
+                return
+            else:
+                try:
+                    fit = task.result()
+                except Exception:  # the worker died (BrokenProcessPool) or the fit raised there
+                    self._pool = None
+                    continue
+            self._due.popleft()
+            self.fit = fit
+            self._landed.append((t_ns, fit))
+
+    def landed(self) -> list[tuple[int, TractionFit]]:
+        """The refits landed since :meth:`add`, :meth:`wait` or the last call, without waiting.
+
+        Returns
+        -------
+        list of tuple of (int, model.identify.TractionFit)
+            The refits, in order, each with the end time [ns] of its last window.
+        """
+        return self._take(block=False)
+
+    def wait(self) -> list[tuple[int, TractionFit]]:
+        """Wait for every refit due; return those landed since :meth:`add`, :meth:`landed` or the last call.
+
+        Returns
+        -------
+        list of tuple of (int, model.identify.TractionFit)
+            The refits, in order, each with the end time [ns] of its last window.
+        """
+        return self._take(block=True)
+
+    def _take(self, block: bool) -> list[tuple[int, TractionFit]]:
+        self._land(block)
+        out, self._landed = self._landed, []
+        return out
 
     def final(self) -> TractionFit:
-        """The fit over all windows (warm-started from the last refit).
+        """The fit over all windows (warm-started from the last refit, waited for if pending).
 
         Returns
         -------
         model.identify.TractionFit
             The fit.
         """
+        self._land(block=True)
         return self._fit(np.array(self._slip), np.array(self._force), self.fit)
 
     def _fit(self, slip: np.ndarray, force: np.ndarray, warm: TractionFit | None) -> TractionFit:
-        """Fit, warm-started from the values and sigma_F of ``warm`` when it identified them."""
-        if warm is None or not warm.identified:
-            return fit_traction(slip, force, self.law, None, self.slip_sd, self.force_systematic)
-        start = (warm.values["traction_capacity_n"], warm.values["shear_slip_scale"])
-        return fit_traction(slip, force, self.law, start, self.slip_sd, self.force_systematic, warm.sigma_f_n)
+        return next_fit(slip, force, warm, *self._fit_options())
 
     def by_station(self, warm: TractionFit) -> list[dict]:
         """One fit per survey station over the windows nearest to it, beside the survey's values.

@@ -1,8 +1,14 @@
-"""daq.identification: refits as windows arrive, independent of batching; per station; adequacy."""
+"""daq.identification: refits as windows arrive, independent of batching; per station; adequacy;
+the same refits made in a worker process, none lost if it dies."""
 
 from __future__ import annotations
 
 import itertools
+import os
+import signal
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 import pytest
@@ -10,6 +16,7 @@ import pytest
 from daq import identification
 from daq.comparison import ModelComparison, SiteSetup
 from daq.identification import REFIT_MIN_WINDOWS, LiveIdentification, fitted_curve, statement
+from daq.offload import single_worker
 from daq.records import WindowBatch
 from model.identify import IDENTIFIED, MIN_WINDOWS, traction_model
 
@@ -41,9 +48,12 @@ def _windows(n: int, seed: int = 1) -> WindowBatch:
     return WindowBatch(**columns)
 
 
-def _identification() -> LiveIdentification:
+SPLITS = [7, 8, 333, 500, 899, 1500]
+
+
+def _identification(pool: ProcessPoolExecutor | None = None) -> LiveIdentification:
     c = ModelComparison(SITE)
-    return LiveIdentification(c.profile, c.contact, c.reading, slip_sd=0.0)
+    return LiveIdentification(c.profile, c.contact, c.reading, slip_sd=0.0, pool=pool)
 
 
 def _feed(ident: LiveIdentification, w: WindowBatch, splits: list[int]) -> list:
@@ -139,3 +149,64 @@ def test_windows_still_arrive_while_a_fit_holds_on_to_its_inputs(monkeypatch):
     _feed(ident, _windows(400), [50, 100, 200, 300])
     assert len(held) >= 2  # refits happened while earlier inputs were held, and windows kept coming
     assert ident.fit is not None and ident.fit.windows_used == len(held[-1][0])
+
+
+@pytest.fixture(scope="module")
+def pool() -> Iterator[ProcessPoolExecutor]:
+    pool = single_worker()
+    yield pool
+    pool.shutdown()
+
+
+@pytest.fixture(scope="module")
+def made_here() -> tuple[list, dict]:
+    """The refits and summary of 2000 windows made in this process."""
+    ident = _identification()
+    refits = _feed(ident, _windows(2000), SPLITS)
+    return refits, ident.summary()
+
+
+def test_refits_in_a_worker_are_those_made_here(pool, made_here):
+    refits, summary = made_here
+    assert len(refits) > 4 and all(fit.identified for _, fit in refits)  # every field a number: == exact
+    for _ in range(2):  # the second identification on the pool starts its own chain of warm starts
+        ident = _identification(pool)
+        in_worker = _feed(ident, _windows(2000), SPLITS) + ident.wait()
+        assert in_worker == refits  # end times and fits, bit for bit
+        assert ident.summary() == summary
+
+
+def test_landed_refits_come_without_new_windows(pool, made_here):
+    ident = _identification(pool)
+    returned = _feed(ident, _windows(2000), SPLITS)
+    pool.submit(int).result()  # the worker runs its tasks in order: every refit submitted has landed
+    assert returned + ident.landed() == made_here[0]
+    assert ident.landed() == [] and ident.wait() == []
+
+
+def test_a_worker_killed_mid_run_loses_no_refit(made_here):
+    pool = single_worker()
+    try:
+        ident = _identification(pool)
+        w = _windows(2000)
+        refits = ident.add(w.slice(0, 150))  # two refits submitted
+        pid = pool.submit(os.getpid).result()
+        pool.submit(os.kill, pid, signal.SIGKILL)  # the worker dies after them, before those below
+        refits += _feed(ident, w.slice(150, len(w)), [100, 500, 1000]) + ident.wait()
+        with pytest.raises(BrokenProcessPool):
+            pool.submit(int).result()
+    finally:
+        pool.shutdown()
+    assert refits == made_here[0]
+    assert ident.summary() == made_here[1]
+
+
+def test_a_pool_shut_down_with_refits_due_loses_none(made_here):
+    pool = single_worker()
+    ident = _identification(pool)
+    w = _windows(2000)
+    refits = ident.add(w.slice(0, 300))
+    pool.shutdown(wait=False, cancel_futures=True)
+    refits += _feed(ident, w.slice(300, len(w)), [100, 500, 1000]) + ident.wait()
+    assert refits == made_here[0]
+    assert ident.summary() == made_here[1]
