@@ -113,7 +113,7 @@ def logger_run(
     )
     probe = HandOffProbe()
     sinks = [*open_sinks(args, record, {}, None, channel="virtual", live=True), probe]
-    pipeline = Pipeline(calibration, ModelComparison(site), sinks)
+    pipeline = Pipeline(calibration, ModelComparison(site), sinks, offload_refits=True)  # as lgp30 log
     sent_ns: list[int] = []
     done: dict[str, int] = {}
 

@@ -2,8 +2,13 @@
 
 frames (columnar batches) -> DBC decode with reject counts (implausible pulse-count jumps included)
 -> rolling-counter loss -> windows of
-engineering values -> model comparison -> sinks (MCAP, Rerun) and the summary. The result depends only
-on the frames, not on how they were batched, so ``lgp30 analyze`` reproduces a live run exactly.
+engineering values -> model comparison and identification -> sinks (MCAP, Rerun) and the summary.
+The result depends only on the frames, not on how they were batched, so ``lgp30 analyze`` reproduces
+a live run exactly. The identification's refits are made as their windows arrive and handed to the
+sinks before those windows; with ``offload_refits`` (the live logger) they are made in a worker
+process (:func:`daq.offload.single_worker`) instead, and each is handed to the sinks once it has
+landed: with the next windows, while the bus is quiet (:meth:`Pipeline.poll`) or, at the latest, at
+:meth:`Pipeline.finish`. The refits and the summary are the same either way.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from daq.calibration import Calibration
 from daq.comparison import ModelComparison
 from daq.identification import LiveIdentification, force_systematic, slip_sd
 from daq.mobility import MeasuredMobility
+from daq.offload import single_worker
 from daq.records import FAULT_BITS, BusStatistics, FrameBatch, WindowBatch
 from daq.summary import SummaryAccumulator
 from daq.windows import WindowAccumulator
@@ -129,6 +135,9 @@ class Pipeline:
         Where the output goes.
     decoder : bridge.batch_decode.BatchDecoder, optional
         The DBC decoder (default: ``BatchDecoder()``).
+    offload_refits : bool, optional
+        Make the identification's refits in a worker process (the live logger: a refit's 10-70 ms
+        would delay the windows behind it); it is shut down by :meth:`finish`.
     """
 
     def __init__(
@@ -137,6 +146,7 @@ class Pipeline:
         comparison: ModelComparison,
         sinks: Sequence[Sink] = (),
         decoder: BatchDecoder | None = None,
+        offload_refits: bool = False,
     ) -> None:
         self.calibration = calibration
         self.comparison = comparison
@@ -148,12 +158,14 @@ class Pipeline:
         self.windows = WindowAccumulator(calibration)
         self.summary = SummaryAccumulator(calibration.period_s)
         self.mobility = MeasuredMobility(calibration.period_s, comparison.site.path_length_m)
+        self._pool = single_worker() if offload_refits else None
         self.identification = LiveIdentification(
             comparison.profile,
             comparison.contact,
             comparison.reading,
             slip_sd(calibration),
             force_systematic(),
+            self._pool,
         )
         self._events: dict[str, list[np.ndarray]] = {"error_frames": [], "frames_lost": []}
         self._snapshots = BusSnapshots()
@@ -206,13 +218,17 @@ class Pipeline:
         )
         self.summary.add(batch)
         t_last = int(batch.t_ns[-1])
-        for t_ns, fit in self.identification.add(batch):  # before the windows: an aligned recorder
-            for sink in self.sinks:  # writes each refit in the group of the window it follows
-                sink.write_identification(t_ns, fit)
+        # before the windows: an aligned recorder writes each refit in the group of the window it follows
+        self._write_refits(self.identification.add(batch))
         self._write_in_time_order(batch, self._snapshots.due(batch.t_ns))
         self._last_window_end = t_last
         self._events = {k: [v[v >= t_last]] for k, v in events.items()}
         return batch
+
+    def _write_refits(self, refits: list[tuple[int, TractionFit]]) -> None:
+        for t_ns, fit in refits:
+            for sink in self.sinks:
+                sink.write_identification(t_ns, fit)
 
     def _write_in_time_order(self, batch: WindowBatch, snapshots: list[tuple[int, BusStatistics]]) -> None:
         """Windows and the bus snapshots taken at their ends, interleaved in time order (so a
@@ -245,12 +261,16 @@ class Pipeline:
             sink.write_event(t_ns, level, text)
 
     def poll(self) -> None:
-        """Give time-based sinks a chance to flush while no frames arrive."""
+        """Hand the refits landed meanwhile to the sinks, and give time-based sinks a chance to flush.
+
+        Called while no frames arrive.
+        """
+        self._write_refits(self.identification.landed())
         for sink in self.sinks:
             sink.poll()
 
     def finish(self, recording: str | None = None) -> dict:
-        """Close the remaining windows and the sinks.
+        """Close the remaining windows, hand the refits still pending to the sinks, close them.
 
         Parameters
         ----------
@@ -266,12 +286,15 @@ class Pipeline:
             self._closed = True
             try:
                 self._finalise(self.windows.finish())
+                self._write_refits(self.identification.wait())
                 if self._last_window_end is not None:
                     final = self._snapshots.final()
                     final.queue_overflow = self.stats.queue_overflow
                     for sink in self.sinks:
                         sink.write_bus_stats(self._last_window_end, final)
-            finally:  # a failed sink (disk full) must not leave the others open
+            finally:  # a failed sink (disk full) must not leave the worker, or the other sinks, open
+                if self._pool is not None:
+                    self._pool.shutdown(cancel_futures=True)
                 for sink in self.sinks:
                     sink.close()
         summary = self.summary.as_dict(

@@ -101,7 +101,7 @@ def open_pipeline(
 ) -> Pipeline:
     """The logger of ``run`` and ``log``: the sinks of :func:`open_sinks` (the recording with the
     calibration, site and scenario), a terminal status line if ``status``, and the model
-    comparison for the scenario's site."""
+    comparison for the scenario's site; ``live`` (``log``) also makes the refits in a worker process."""
     metadata = recording_metadata(setup.calibration, setup.site, setup.scenario)
     sinks = open_sinks(
         args,
@@ -114,4 +114,4 @@ def open_pipeline(
     )
     if status:
         sinks.append(StatusSink())
-    return Pipeline(setup.calibration, comparison_for(setup.site), sinks)
+    return Pipeline(setup.calibration, comparison_for(setup.site), sinks, offload_refits=live)
