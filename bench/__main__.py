@@ -93,8 +93,8 @@ def _p2(r: dict) -> list[Row]:
             (
                 "P2",
                 f"frame-to-window latency, sender paced at {rate / 1e3:.1f} k frames/s",
-                f"p50 {p['latency_p50_ms']:.1f} ms, p99 {p['latency_p99_ms']:.1f} ms "
-                f"({p['achieved_per_s'] / 1e3:.1f} k/s achieved)",
+                f"p50 {p['latency_p50_ms']:.1f} ms, p99 {p['latency_p99_ms']:.1f} ms over {p['windows']} "
+                f"windows ({p['achieved_per_s'] / 1e3:.1f} k/s achieved)",
                 "p99 < 20 ms",
                 p["latency_p99_ms"] < 20,
             )

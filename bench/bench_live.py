@@ -4,7 +4,8 @@ A sender thread puts the frames of a real emulator run (:func:`bench.recordings.
 recorded timestamps kept: ``preserve_timestamps``) onto a python-can virtual bus; the logger is what
 ``lgp30 log --record X.mcap --rerun save X.rrd`` runs: :func:`daq.live.log_bus` feeding a
 :class:`daq.pipeline.Pipeline` whose sinks are the MCAP recorder (live clock) and the Rerun
-dashboard in save mode, all in this process (one GIL, as ``lgp30 run``).
+dashboard in save mode, all in this process (one GIL, as ``lgp30 run``), the identification's refits
+in the logger's worker process (``offload_refits``, as ``lgp30 log``).
 
 - logger alone: every frame is sent before the logger starts (the virtual bus queues them); frames/s
   = frames / (logger start to the last frame processed). This is what the logger sustains.
@@ -14,7 +15,8 @@ dashboard in save mode, all in this process (one GIL, as ``lgp30 run``).
 - latency: the sender paces the frames at each of :data:`LATENCY_RATES` (bursts each millisecond).
   A window closes when the first frame at or after its end arrives; its latency is from that
   frame's send to the moment the pipeline has handed the window to the MCAP and Rerun sinks (a
-  probe sink last in the list). p50/p99 over all windows.
+  probe sink last in the list). p50/p99 over all windows of a run of ``LATENCY_RUN_S``, and of at
+  least ``LATENCY_MIN_FRAMES`` frames.
 
 Every run reports the counts that show nothing was lost: received, decoded, counter gaps, queue
 overflow.
@@ -48,8 +50,17 @@ from daq.records import FrameBatch, WindowBatch
 
 #: paced rates of the latency runs [frames/s]: the rig's own (~1.2 k/s), 20 k/s, the P2 target
 LATENCY_RATES = (1_221, 20_000, 50_000)
-#: length of each paced run [s]
+#: length of each paced run [s], and its least number of frames (about 700 windows, for a p99 that
+#: is not just the slowest few)
 LATENCY_RUN_S = 10.0
+LATENCY_MIN_FRAMES = 60_000
+
+
+def paced_count(rate: float, available: int, quick: bool) -> int:
+    """Frames of a paced run at ``rate`` [frames/s]: ``LATENCY_RUN_S`` of them, at least
+    ``LATENCY_MIN_FRAMES``, at most ``available`` (half of each with ``quick``)."""
+    scale = 0.5 if quick else 1.0
+    return min(available, round(max(rate * LATENCY_RUN_S, LATENCY_MIN_FRAMES) * scale))
 
 
 class HandOffProbe(Sink):
@@ -179,7 +190,7 @@ def run(quick: bool = False) -> dict:
     concurrent = [logger_run(path, messages, None, "concurrent") for _ in range(repeats)]
     paced = {}
     for rate in LATENCY_RATES:
-        count = min(len(messages), round(rate * LATENCY_RUN_S * (0.5 if quick else 1)))
+        count = paced_count(rate, len(messages), quick)
         paced[rate] = logger_run(path, messages[:count], rate, f"paced-{rate}")
     runs = [*alone, *concurrent, *paced.values()]
     out = {
@@ -208,7 +219,7 @@ def latency_only(rates: list[float], repeat: int, quick: bool = False) -> dict:
     messages = _messages(load_source(path).frames)
     out = {}
     for rate in rates:
-        count = min(len(messages), round(rate * LATENCY_RUN_S * (0.5 if quick else 1)))
+        count = paced_count(rate, len(messages), quick)
         runs = [logger_run(path, messages[:count], rate, f"paced-{rate:g}") for _ in range(repeat)]
         latency = [percentiles_ms(r["latency_ns"]) for r in runs]
         out[f"paced_{rate:g}"] = {
