@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import reduce
+from operator import xor
 
 from sensors.k3gn.codes import LINE_ERRORS, EndCode, ResponseCode
 from sensors.k3gn.core import K3GNServices
@@ -67,7 +68,7 @@ def bcc(data: bytes) -> int:
     int
         The BCC byte, 0..255.
     """
-    return reduce(lambda acc, byte: acc ^ byte, data, 0)
+    return reduce(xor, data, 0)
 
 
 def _frame(text: str) -> bytes:
