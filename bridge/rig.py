@@ -201,7 +201,14 @@ class Rig:
         self._updates = tuple(instrument.update for instrument in self._instruments.values())
         self._faults = self._fault_timeline()
         self._next_fault_ns = self._faults[0][0] if self._faults else math.inf
-        self._can_faults: set[str] = set()
+        # the CAN faults (_CAN_FAULTS) on or off, as flags: tested at every step
+        self._bus_off = self._error_frames = False
+        # bound once: called at every step
+        self._command = self.run.driver.command
+        self._plant_step = self.run.step
+        self._conditioner_update = self.conditioner.update
+        self._meter_update = self.meter.update
+        self._due = self.schedule.due
         self.t_ns = 0
 
     def _fault_timeline(self) -> list[tuple[int, str, str, bool]]:
@@ -228,7 +235,10 @@ class Rig:
         while self._faults and self._faults[0][0] <= t_ns:
             _, target, fault, active = self._faults.pop(0)
             if target == "can":
-                (self._can_faults.add if active else self._can_faults.discard)(fault)
+                if fault == "bus_off":
+                    self._bus_off = active
+                else:  # "error_frames"
+                    self._error_frames = active
             elif target == "k3gn":
                 (self.meter if fault in METER_FAULTS else self.k3gn_port).inject(fault, active)
             else:
@@ -250,18 +260,18 @@ class Rig:
         """
         meter, t = self.meter, self.t_ns
         display = meter.display
-        throttle = self.run.driver.command(t, display if meter.online and math.isfinite(display) else None)
-        truth = self.run.step(throttle)
+        throttle = self._command(t, display if meter.online and math.isfinite(display) else None)
+        truth = self._plant_step(throttle)
         t = self.t_ns = truth.t_ns
         if t >= self._next_fault_ns:
             self._apply_faults(t)
         for update in self._updates:
             update(t, truth)
-        self.conditioner.update(t, self.radar.frequency_hz)
-        meter.update(t, self.conditioner.output)
+        self._conditioner_update(t, self.radar.frequency_hz)
+        self._meter_update(t, self.conditioner.output)
         if self.on_truth is not None:
             self.on_truth(truth)
-        names = self.schedule.due(t)
+        names = self._due(t)
         if names:
             self._publish(names, t)
         return truth
@@ -282,13 +292,12 @@ class Rig:
         return readers
 
     def _publish(self, names: tuple[str, ...], t_ns: int) -> None:
-        can_faults = self._can_faults
-        if "bus_off" in can_faults:
+        if self._bus_off:
             return
         send, readers = self.publisher.send_reading, self._reader_of
         for name in names:
             send(name, readers[name](t_ns), t_ns)
-            if name == "RadarSpeed" and "error_frames" in can_faults:
+            if self._error_frames and name == "RadarSpeed":
                 self.publisher.send_error_frame(t_ns)
 
     def run_to_end(self, max_steps: int | None = None) -> int:
