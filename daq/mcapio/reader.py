@@ -287,10 +287,15 @@ class RecordingReader:
         ------
         WindowBatch
             The windows of the next chunk.
+
+        Raises
+        ------
+        daq.mcapio.errors.RecordingError
+            If the windows lack some of today's columns (a recording of an older lgp30-daq).
         """
         wanted_types = {type_name: None for type_name in DERIVED_TOPICS.values()}
         for columns, _ in self._chunks(wanted_types, set(DERIVED_TOPICS)):
-            batch = _window_batch(columns)
+            batch = _window_batch(columns, self._name)
             if batch is not None:
                 yield batch
 
@@ -759,8 +764,10 @@ def _frame_batch(
     return batch, ([rest] if rest["log_time"].size else [])
 
 
-def _window_batch(columns: dict[str, list[dict[str, np.ndarray]]]) -> WindowBatch | None:
-    """Join the three derived channels of one chunk on their time into a :class:`WindowBatch`."""
+def _window_batch(columns: dict[str, list[dict[str, np.ndarray]]], name: str) -> WindowBatch | None:
+    """Join the three derived channels of one chunk (of file ``name``) on their time into a
+    :class:`WindowBatch`; a recording whose windows lack some of its columns (an older schema) is
+    a :class:`RecordingError` naming them."""
     tables = []
     for type_name in DERIVED_TOPICS.values():
         parts = columns.get(type_name, [])
@@ -778,12 +785,18 @@ def _window_batch(columns: dict[str, list[dict[str, np.ndarray]]]) -> WindowBatc
         for key, value in table.items():
             if key != "log_time" and not key.startswith("stamp."):
                 values[key] = value[rows]
-    for name in ("verdict", "measured_verdict"):
-        values[name] = np.array(
-            [VERDICTS.index(v) if v in VERDICTS else VERDICTS.index("unknown") for v in values[name]],
+    missing = [column for column in WindowBatch.column_names() if column not in values]
+    if missing:
+        raise RecordingError(
+            f"{name}: its windows lack {', '.join(missing)} (recorded by an older lgp30-daq); "
+            f"lgp30 analyze {name} works them out again from its frames"
+        )
+    for column in ("verdict", "measured_verdict"):
+        values[column] = np.array(
+            [VERDICTS.index(v) if v in VERDICTS else VERDICTS.index("unknown") for v in values[column]],
             np.uint8,
         )
-    for name in WindowBatch.column_names():
-        if name.endswith(("_ok", "_valid")):
-            values[name] = values[name].astype(bool)
-    return WindowBatch(**{name: values[name] for name in WindowBatch.column_names()})
+    for column in WindowBatch.column_names():
+        if column.endswith(("_ok", "_valid")):
+            values[column] = values[column].astype(bool)
+    return WindowBatch(**{column: values[column] for column in WindowBatch.column_names()})

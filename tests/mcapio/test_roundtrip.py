@@ -165,3 +165,30 @@ def test_bad_input_names_the_field(tmp_path, batches):
             recorder.add_metadata("x", {"k": 1})
     with pytest.raises(ParameterError, match="flush_interval_s"):
         Recorder(tmp_path / "bad2.mcap", flush_interval_s=0)
+
+
+def test_windows_of_an_older_schema_are_one_line_naming_what_they_lack(tmp_path, batches, monkeypatch):
+    """A recording made when the Verdict message had no measured_verdict (before the measured
+    mobility): the windows cannot be joined into today's columns, so the reader says so."""
+    from daq import msg
+    from daq.mcapio.errors import RecordingError
+
+    today = msg.definition_text
+
+    def older(type_name: str) -> str:
+        text = today(type_name)
+        if type_name.endswith("Verdict"):
+            text = "\n".join(line for line in text.splitlines() if "measured_verdict" not in line)
+        return text
+
+    monkeypatch.setattr(msg, "definition_text", older)
+    path = tmp_path / "older.mcap"
+    with Recorder(path) as recorder:
+        recorder.write_windows(batches.windows(10))
+    monkeypatch.setattr(msg, "definition_text", today)
+    with RecordingReader(path) as reader, pytest.raises(RecordingError) as info:
+        list(reader.iter_windows())
+    assert str(info.value) == (
+        f"{path}: its windows lack measured_verdict (recorded by an older lgp30-daq); "
+        f"lgp30 analyze {path} works them out again from its frames"
+    )
