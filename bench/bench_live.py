@@ -22,7 +22,8 @@ Every run reports the counts that show nothing was lost: received, decoded, coun
 overflow.
 
 Run: ``.venv/bin/python -m bench.bench_live [--quick]``; ``--latency RATE ... [--repeat N]`` runs only
-the paced latency runs at those rates (``N`` runs each, medians of their p50/p99).
+the paced latency runs at those rates (``N`` runs each, medians of their p50/p99); ``--refits both``
+runs each with the refits inline and in the worker, in turns.
 """
 
 from __future__ import annotations
@@ -105,11 +106,18 @@ def _send(bus: can.BusABC, messages: list[can.Message], rate: float | None, sent
 
 
 def logger_run(
-    source_path: Path, messages: list[can.Message], rate: float | None, tag: str, *, prefill: bool = False
+    source_path: Path,
+    messages: list[can.Message],
+    rate: float | None,
+    tag: str,
+    *,
+    prefill: bool = False,
+    offload_refits: bool = True,
 ) -> dict:
     """One run: sender thread -> virtual bus -> logger with MCAP + Rerun (save) sinks.
 
-    ``rate``: paced sender [frames/s], None as fast as possible; ``prefill``: send all, then log.
+    ``rate``: paced sender [frames/s], None as fast as possible; ``prefill``: send all, then log;
+    ``offload_refits``: the refits in the worker process (as ``lgp30 log``), else inline.
     """
     with RecordingReader(source_path) as reader:
         calibration, site = recorded_setup(reader)
@@ -124,7 +132,7 @@ def logger_run(
     )
     probe = HandOffProbe()
     sinks = [*open_sinks(args, record, {}, None, channel="virtual", live=True), probe]
-    pipeline = Pipeline(calibration, ModelComparison(site), sinks, offload_refits=True)  # as lgp30 log
+    pipeline = Pipeline(calibration, ModelComparison(site), sinks, offload_refits=offload_refits)
     sent_ns: list[int] = []
     done: dict[str, int] = {}
 
@@ -213,25 +221,37 @@ def run(quick: bool = False) -> dict:
     return out
 
 
-def latency_only(rates: list[float], repeat: int, quick: bool = False) -> dict:
-    """Only the paced runs: per rate, the p50/p99 of each of ``repeat`` runs and their medians [ms]."""
+def latency_only(
+    rates: list[float], repeat: int, quick: bool = False, refits: tuple[str, ...] = ("worker",)
+) -> dict:
+    """Only the paced runs: per rate and way of making the refits (``"worker"``, ``"inline"``, taken
+    in turns), the p50/p99/max of each of ``repeat`` runs and the medians of p50/p99 [ms]."""
     path = source_recording()
     messages = _messages(load_source(path).frames)
     out = {}
     for rate in rates:
         count = paced_count(rate, len(messages), quick)
-        runs = [logger_run(path, messages[:count], rate, f"paced-{rate:g}") for _ in range(repeat)]
-        latency = [percentiles_ms(r["latency_ns"]) for r in runs]
-        out[f"paced_{rate:g}"] = {
-            "frames": count,
-            "achieved_per_s": [round(r["received"] / r["elapsed_s"]) for r in runs],
-            "all_received": all(r["received"] == r["sent"] == r["decoded"] for r in runs),
-            **{f"latency_{k}": [round(lat[k], 2) for lat in latency] for k in ("p50_ms", "p99_ms")},
-            **{
-                f"median_latency_{k}": round(float(np.median([lat[k] for lat in latency])), 2)
-                for k in ("p50_ms", "p99_ms")
-            },
-        }
+        runs: dict[str, list[dict]] = {way: [] for way in refits}
+        for _ in range(repeat):
+            for way in refits:
+                result = logger_run(
+                    path, messages[:count], rate, f"paced-{rate:g}-{way}", offload_refits=way == "worker"
+                )
+                runs[way].append(result)
+        for way, done in runs.items():
+            latency = [percentiles_ms(r["latency_ns"]) for r in done]
+            key = f"paced_{rate:g}" if refits == ("worker",) else f"paced_{rate:g}_{way}"
+            out[key] = {
+                "frames": count,
+                "achieved_per_s": [round(r["received"] / r["elapsed_s"]) for r in done],
+                "all_received": all(r["received"] == r["sent"] == r["decoded"] for r in done),
+                **{f"latency_{k}": [round(lat[k], 2) for lat in latency] for k in ("p50_ms", "p99_ms")},
+                "latency_max_ms": [round(float(r["latency_ns"].max()) / 1e6, 2) for r in done],
+                **{
+                    f"median_latency_{k}": round(float(np.median([lat[k] for lat in latency])), 2)
+                    for k in ("p50_ms", "p99_ms")
+                },
+            }
     return out
 
 
@@ -248,12 +268,22 @@ def main() -> None:
         help="only the paced latency runs, at these rates [frames/s]",
     )
     parser.add_argument("--repeat", type=int, default=1, metavar="N", help="runs per rate of --latency")
+    parser.add_argument(
+        "--refits",
+        choices=("worker", "inline", "both"),
+        default="worker",
+        help="--latency: the refits in the worker process (as lgp30 log), inline, or both in turns",
+    )
     args = parser.parse_args()
     if args.repeat < 1:
         parser.error(f"--repeat: must be >= 1, got {args.repeat}")
     if args.latency is not None and not all(rate > 0 for rate in args.latency):
         parser.error(f"--latency: rates must be > 0 frames/s, got {args.latency}")
-    result = run(args.quick) if args.latency is None else latency_only(args.latency, args.repeat, args.quick)
+    if args.latency is None:
+        result = run(args.quick)
+    else:
+        ways = ("inline", "worker") if args.refits == "both" else (args.refits,)
+        result = latency_only(args.latency, args.repeat, args.quick, ways)
     print(json.dumps(result, indent=1))
 
 
