@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import multiprocessing
 import signal
+import sys
 from concurrent.futures import ProcessPoolExecutor
 
 
@@ -30,3 +31,28 @@ def single_worker() -> ProcessPoolExecutor:
     )
     pool.submit(int).result()  # the worker is up before the caller goes on
     return pool
+
+
+def single_worker_or_none(work: str) -> ProcessPoolExecutor | None:
+    """:func:`single_worker`, or None (said once on stderr) where no worker process can start.
+
+    The fork server needs a Unix socket in the temporary directory; where that cannot be made (a
+    file system without sockets, a path too long for one), ``work`` is done in this process.
+
+    Parameters
+    ----------
+    work : str
+        What the worker would do, for the message (e.g. ``"refits"``).
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor or None
+        The pool, or None.
+    """
+    try:
+        return single_worker()
+    except (OSError, RuntimeError) as exc:  # RuntimeError: BrokenProcessPool, the worker died at once
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        text = f"{work} made in this process, no worker could start ({reason})"
+        print(f"lgp30: warning: {text}", file=sys.stderr)
+        return None

@@ -24,7 +24,7 @@ from daq.calibration import Calibration
 from daq.comparison import ModelComparison
 from daq.identification import LiveIdentification, force_systematic, slip_sd
 from daq.mobility import MeasuredMobility
-from daq.offload import single_worker
+from daq.offload import single_worker_or_none
 from daq.records import FAULT_BITS, BusStatistics, FrameBatch, WindowBatch
 from daq.summary import SummaryAccumulator
 from daq.windows import WindowAccumulator
@@ -158,7 +158,7 @@ class Pipeline:
         self.windows = WindowAccumulator(calibration)
         self.summary = SummaryAccumulator(calibration.period_s)
         self.mobility = MeasuredMobility(calibration.period_s, comparison.site.path_length_m)
-        self._pool = single_worker() if offload_refits else None
+        self._pool = single_worker_or_none("refits") if offload_refits else None
         self.identification = LiveIdentification(
             comparison.profile,
             comparison.contact,

@@ -6,6 +6,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -117,3 +120,21 @@ def test_the_live_recording_with_late_refits_reads_back_and_analyses_the_same(ru
     assert offline["damage"]["complete"] and offline["damage"]["chunks_out_of_order"] == 0
     for key, value in summary.items():
         assert offline[key] == value, key
+
+
+def test_without_a_worker_the_logger_makes_its_refits_itself_and_says_so(tmp_path: Path) -> None:
+    """The fork server needs a Unix socket in the temporary directory; a path too long for one (as a
+    file system without sockets, e.g. the HIL VM's) leaves no worker: ``lgp30 log`` goes on with
+    the refits in its own process and says so on one line."""
+    long_tmp = tmp_path / ("d" * 60) / ("e" * 60)
+    long_tmp.mkdir(parents=True)
+    command = [sys.executable, "-m", "daq", "log", "-i", "virtual", "--duration", "1", "--json"]
+    environment = {**os.environ, "TMPDIR": str(long_tmp)}
+    done = subprocess.run(
+        [*command, "--no-record"], capture_output=True, text=True, cwd=tmp_path, env=environment
+    )
+    assert done.returncode == 0, done.stderr
+    said = [line for line in done.stderr.splitlines() if "no worker could start" in line]
+    want = "lgp30: warning: refits made in this process, no worker could start (AF_UNIX path too long)"
+    assert said == [want]
+    assert "Traceback" not in done.stderr and json.loads(done.stdout)["frames_received"] == 0
