@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -18,6 +19,13 @@ from model.scenario import load_scenario
 # lgp30_cli.py (the installed command) are
 # shared by the reliability and decoder tests and by bench/reliability_campaign.py
 sys.path.insert(0, str(Path(__file__).resolve().parent / "reliability"))
+
+# Run as a background job (nohup, ``cmd &`` in a script, some CI runners) this process starts with
+# SIGINT ignored, and every child would inherit that: the tests that stop a child with Ctrl-C's
+# signal (python -m can.logger, the rerun viewer) would wait on a child that cannot hear it. A
+# handler is not inherited across exec, so with one here each child starts with the default.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 #: simulated time zero of the captured runs (as ``lgp30 run`` in fast mode)
 EPOCH_NS = 1_230_768_000 * 10**9

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import os
+import select
 import signal
 import subprocess
 import sys
 import time
 from importlib.metadata import entry_points
 from pathlib import Path
+from typing import BinaryIO
 
 import can
 import can.io.logger
@@ -127,6 +129,37 @@ ENTRY_POINTS = """[can.io.message_reader]
 """
 
 
+def _line_starting(stream: BinaryIO, prefix: bytes, timeout_s: float) -> bytes | None:
+    """The first line of ``stream`` (a child's pipe) that starts with ``prefix``, or None when the
+    stream ends or ``timeout_s`` passes first."""
+    deadline = time.monotonic() + timeout_s
+    pending = b""
+    while (left := deadline - time.monotonic()) > 0:
+        if not select.select([stream], [], [], left)[0]:
+            return None
+        chunk = stream.read1()
+        if not chunk:
+            return None
+        pending += chunk
+        *lines, pending = pending.split(b"\n")
+        for line in lines:
+            if line.startswith(prefix):
+                return line
+    return None
+
+
+def _waits_on_a_lock(pid: int, timeout_s: float) -> bool:
+    """Whether process ``pid`` comes to sleep on a futex (a receive with a timeout: python-can's
+    virtual bus waits on a queue) twice in a row 50 ms apart, within ``timeout_s``."""
+    deadline, in_a_row = time.monotonic() + timeout_s, 0
+    while time.monotonic() < deadline and in_a_row < 2:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(") ", 1)[1].split()[0]
+        waiting = state == "S" and Path(f"/proc/{pid}/wchan").read_text().startswith("futex")
+        in_a_row = in_a_row + 1 if waiting else 0
+        time.sleep(0.05)
+    return in_a_row == 2
+
+
 def _python_m_can_round_trip(tmp_path, build, env=None) -> None:
     """``python -m can.player`` plays our file; ``python -m can.logger -f x.mcap`` closes one on Ctrl-C."""
     path = tmp_path / "run.mcap"
@@ -147,15 +180,12 @@ def _python_m_can_round_trip(tmp_path, build, env=None) -> None:
         [sys.executable, "-m", "can.logger", "-i", "virtual", "-f", str(logged)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
-        env=env,
+        env={**(os.environ if env is None else env), "PYTHONUNBUFFERED": "1"},  # its lines as printed
     )
-    deadline = time.monotonic() + 60  # ready: the logger has opened its file (a Recorder writes the header)
-    while (
-        not (logged.exists() and logged.stat().st_size)
-        and proc.poll() is None
-        and time.monotonic() < deadline
-    ):
-        time.sleep(0.05)
+    # ready: can.logger has made its writer (ours, which opens its file at the first frame, and none
+    # comes here) and waits for a frame; it prints "Started" before it loads the writer
+    assert _line_starting(proc.stdout, b"Can Logger (Started on", timeout_s=60), proc.stderr.read1()
+    assert _waits_on_a_lock(proc.pid, timeout_s=60), "python -m can.logger never waited for a frame"
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=10)
     assert proc.returncode == 0, err
