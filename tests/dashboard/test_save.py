@@ -187,6 +187,11 @@ def test_spawn_streams_to_the_viewer_listening_on_its_port(tmp_path: Path, monke
         tables = _received(path, 10)
     finally:
         viewer.send_signal(signal.SIGINT)
-        viewer.wait(30)
+        try:
+            viewer.wait(30)
+        except subprocess.TimeoutExpired:  # a failed test leaves no viewer behind
+            viewer.kill()
+            viewer.wait()
+            raise
     for series in WINDOW_SERIES:
         assert tables[series.entity].num_rows == 10, series.entity

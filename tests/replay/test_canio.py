@@ -184,10 +184,15 @@ def _python_m_can_round_trip(tmp_path, build, env=None) -> None:
     )
     # ready: can.logger has made its writer (ours, which opens its file at the first frame, and none
     # comes here) and waits for a frame; it prints "Started" before it loads the writer
-    assert _line_starting(proc.stdout, b"Can Logger (Started on", timeout_s=60), proc.stderr.read1()
-    assert _waits_on_a_lock(proc.pid, timeout_s=60), "python -m can.logger never waited for a frame"
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=10)
+    try:
+        assert _line_starting(proc.stdout, b"Can Logger (Started on", timeout_s=60), proc.stderr.read1()
+        assert _waits_on_a_lock(proc.pid, timeout_s=60), "python -m can.logger never waited for a frame"
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=10)
+    finally:
+        if proc.poll() is None:  # a failed test leaves no logger behind
+            proc.kill()
+            proc.wait()
     assert proc.returncode == 0, err
     with RecordingReader(logged) as reader:  # closed properly: summary written, no frames
         assert list(reader.iter_frames()) == [] and reader.report.complete
