@@ -1,4 +1,4 @@
-"""One worker process for work the live logger must not wait for (the dashboard, the refits).
+"""One worker process for work the live logger must not wait for (its identification's refits).
 
 The worker is forked from a fork server (a clean process, without the logger's threads), ignores
 Ctrl-C (the logger handles it and then closes the worker) and runs its tasks one at a time in the

@@ -88,15 +88,15 @@ def print_outcome(summary: dict, sinks: Sequence[Sink], as_json: bool) -> None:
     The summary says it too (``recording_error``, ``dashboard_error``); what was written before the
     failure stays readable (:class:`~daq.sinks.RecorderSink`).
     """
-    failures = {}
+    failures = []
     for key, kind in (("recording_error", RecorderSink), ("dashboard_error", DashboardSink)):
         failure = next((s.failure for s in sinks if isinstance(s, kind) and s.failure), None)
         if failure is not None:
             summary[key] = str(failure)
-            failures[key] = failure
+            failures.append(failure)
     print_summary(summary, as_json)
     if failures:
-        raise next(iter(failures.values()))
+        raise failures[0]
 
 
 def open_pipeline(
