@@ -350,7 +350,6 @@ class TorqueTransducer:
         self._dt_ns: int | None = None
         self._filtered_noise_v_per_v = math.nan
         self._faults: set[str] = set()
-        self._open_arm = self._short_arm = self._saturated = False
         self._shunt = False
         self._t0_ns = 0
         self._last_ns: int | None = None
@@ -373,10 +372,6 @@ class TorqueTransducer:
             If ``fault`` is not one of :data:`FAULTS`.
         """
         switch_fault(self._faults, fault, active, FAULTS, "torque")
-        # looked up here, at the switch, rather than in the set at every step
-        self._open_arm = "open_arm" in self._faults
-        self._short_arm = "short_arm" in self._faults
-        self._saturated = "saturation" in self._faults
 
     def shunt_cal(self, active: bool) -> None:
         """Switch the shunt-calibration resistor across one bridge arm (Vout/Vex += R / (2R + 4Rs)).
@@ -428,25 +423,22 @@ class TorqueTransducer:
                 self._set_step(dt_ns)
             noise = self._filtered_noise_v_per_v * self._noise.draw()
             y = self._filter.step((ratio + noise) * p.excitation_v * gain)
-        rail = p.amplifier_rail_v
-        if self._saturated or y > rail:
-            y = rail
-        elif y < -rail:
-            y = -rail
+        if "saturation" in self._faults:
+            y = p.amplifier_rail_v
+        y = min(max(y, -p.amplifier_rail_v), p.amplifier_rail_v)
         raw = round(y / p.adc_full_scale_v * ADC_HALF_RANGE)
-        if raw >= ADC_HALF_RANGE:
-            counts = ADC_HALF_RANGE - 1
-        else:
-            counts = raw if raw > -ADC_HALF_RANGE else -ADC_HALF_RANGE
+        counts = min(max(raw, -ADC_HALF_RANGE), ADC_HALF_RANGE - 1)
         current_a = p.excitation_v / r_bridge
         current_ratio = current_a * p.gauge_resistance_ohm / p.excitation_v
-        self._reading = TorqueBridgeReading(  # positional, in field order (cheaper than keywords)
-            counts,
-            counts != raw,
-            self._shunt,
-            not (p.excitation_current_min_ratio <= current_ratio <= p.excitation_current_max_ratio),
-            p.excitation_v,
-            1e3 * current_a,
+        self._reading = TorqueBridgeReading(
+            bridge_counts=counts,
+            overrange=counts != raw,
+            shunt_cal_active=self._shunt,
+            excitation_fault=not (
+                p.excitation_current_min_ratio <= current_ratio <= p.excitation_current_max_ratio
+            ),
+            excitation_sense=p.excitation_v,
+            excitation_current=1e3 * current_a,
         )
 
     def _set_step(self, dt_ns: int) -> None:
@@ -516,9 +508,9 @@ class TorqueTransducer:
         b_top, b_bottom = a_bottom, a_top  # the opposite arms
         if self._shunt:
             a_top = _parallel(a_top, p.shunt_resistance_ohm)
-        if self._open_arm:
+        if "open_arm" in self._faults:
             a_top = _OPEN_OHM
-        if self._short_arm:
+        if "short_arm" in self._faults:
             a_top = 0.0
         ratio = _half_bridge(a_top, a_bottom) - _half_bridge(b_top, b_bottom)
         return ratio, _parallel(a_top + a_bottom, b_top + b_bottom)
