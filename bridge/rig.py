@@ -203,12 +203,6 @@ class Rig:
         self._next_fault_ns = self._faults[0][0] if self._faults else math.inf
         # the CAN faults (_CAN_FAULTS) on or off, as flags: tested at every step
         self._bus_off = self._error_frames = False
-        # bound once: called at every step
-        self._command = self.run.driver.command
-        self._plant_step = self.run.step
-        self._conditioner_update = self.conditioner.update
-        self._meter_update = self.meter.update
-        self._due = self.schedule.due
         self.t_ns = 0
 
     def _fault_timeline(self) -> list[tuple[int, str, str, bool]]:
@@ -260,18 +254,18 @@ class Rig:
         """
         meter, t = self.meter, self.t_ns
         display = meter.display
-        throttle = self._command(t, display if meter.online and math.isfinite(display) else None)
-        truth = self._plant_step(throttle)
+        throttle = self.run.driver.command(t, display if meter.online and math.isfinite(display) else None)
+        truth = self.run.step(throttle)
         t = self.t_ns = truth.t_ns
         if t >= self._next_fault_ns:
             self._apply_faults(t)
         for update in self._updates:
             update(t, truth)
-        self._conditioner_update(t, self.radar.frequency_hz)
-        self._meter_update(t, self.conditioner.output)
+        self.conditioner.update(t, self.radar.frequency_hz)
+        meter.update(t, self.conditioner.output)
         if self.on_truth is not None:
             self.on_truth(truth)
-        names = self._due(t)
+        names = self.schedule.due(t)
         if names:
             self._publish(names, t)
         return truth
