@@ -16,6 +16,7 @@ import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from cantools.database.can import Database, Message, Signal
 
@@ -198,7 +199,7 @@ class MessageCodec:
         """
         return self.pack(values).to_bytes(self.length, "little")
 
-    def pack(self, values: Mapping[str, float | int]) -> int:
+    def pack(self, values: Mapping[str, Any]) -> int:
         """The frame's data for ``values`` as one little-endian integer (:meth:`encode` without the bytes).
 
         Parameters
@@ -228,7 +229,7 @@ class MessageCodec:
             raise EncodeError(f"{self.name}: unknown signal(s) {unknown} (known: {known})")
         return word
 
-    def pack_values(self, values: Sequence[float | int]) -> int:
+    def pack_values(self, values: Sequence[Any]) -> int:
         """The frame's data for ``values`` given in signal order, as one little-endian integer.
 
         Parameters
@@ -248,6 +249,8 @@ class MessageCodec:
             For a number of values other than the signals', a value that is not a finite number,
             or one outside the DBC range.
         """
+        # the values are typed Any because they are checked here: compiled (daq.native), a typed
+        # parameter would turn a value that is not a number into a TypeError instead
         if len(values) != len(self._packers):
             raise EncodeError(f"{self.name}: {len(values)} values for {len(self._packers)} signals")
         word = 0
@@ -263,7 +266,7 @@ class MessageCodec:
             word |= (raw & mask) << start
         return word
 
-    def _range_error(self, name: str, value: float | int) -> EncodeError:
+    def _range_error(self, name: str, value: object) -> EncodeError:
         layout = next(s for s in self.signals if s.name == name)
         return EncodeError(
             f"{self.name}.{name}: value {value!r} is outside the DBC range "

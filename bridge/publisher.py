@@ -233,6 +233,7 @@ def _reading_layout(codec: MessageCodec) -> tuple[MessageCodec, Callable[[object
     """``codec``, the getter of a reading's signals but Counter (a tuple in DBC order), Counter's place."""
     names = [s.name for s in codec.signals]
     fields = [re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower() for name in names if name != COUNTER_SIGNAL]
+    getter: Callable[[object], tuple]
     if len(fields) > 1:
         getter = attrgetter(*fields)
     else:  # attrgetter gives a bare value, not a tuple, for one name

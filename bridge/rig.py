@@ -10,7 +10,7 @@ scenario are switched on and off at their times. Same scenario and seed: the sam
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,7 +50,8 @@ class TruthWindows:
     epoch_ns : int
         Wall-clock time [ns since 1970] of simulated t = 0.
     sums : dict of int to list of float
-        Per window end [ns since 1970]: sums of tractive force [N] and slip, and the step count.
+        Per window end [ns since 1970]: sums of tractive force [N] and slip, and the step count
+        (a float, exact to 2**53).
     """
 
     period_ns: int
@@ -66,17 +67,17 @@ class TruthWindows:
             The plant's state after the step (a non-finite slip counts as 0).
         """
         end = ((self.epoch_ns + truth.t_ns) // self.period_ns + 1) * self.period_ns
-        row = self.sums.setdefault(end, [0.0, 0.0, 0])
+        row = self.sums.setdefault(end, [0.0, 0.0, 0.0])
         row[_FORCE] += truth.tractive_force_n
         row[_SLIP] += truth.slip if math.isfinite(truth.slip) else 0.0
-        row[_STEPS] += 1
+        row[_STEPS] += 1.0
 
-    def mean_force_n(self, window_ends: list[int], gate: int) -> float:
+    def mean_force_n(self, window_ends: Sequence[int], gate: int) -> float:
         """Mean truth tractive force [N] over the gates ending at ``window_ends``.
 
         Parameters
         ----------
-        window_ends : list of int
+        window_ends : sequence of int
             End times of the gates [ns since 1970], logger window ends.
         gate : int
             Logger windows per gate, the last ending at each of ``window_ends``.
@@ -88,12 +89,12 @@ class TruthWindows:
         """
         return self._mean(window_ends, gate, _FORCE)
 
-    def mean_slip(self, window_ends: list[int], gate: int) -> float:
+    def mean_slip(self, window_ends: Sequence[int], gate: int) -> float:
         """Mean truth slip [-] over the gates ending at ``window_ends``.
 
         Parameters
         ----------
-        window_ends : list of int
+        window_ends : sequence of int
             End times of the gates [ns since 1970], logger window ends.
         gate : int
             Logger windows per gate, the last ending at each of ``window_ends``.
@@ -105,14 +106,13 @@ class TruthWindows:
         """
         return self._mean(window_ends, gate, _SLIP)
 
-    def _mean(self, window_ends: list[int], gate: int, column: int) -> float:
+    def _mean(self, window_ends: Sequence[int], gate: int, column: int) -> float:
         if not window_ends:
             return float("nan")
         means = []
         for end in window_ends:
-            rows = [self.sums.get(end - j * self.period_ns) for j in range(gate)]
-            rows = [r for r in rows if r]
-            means.append(sum(r[column] for r in rows) / sum(r[_STEPS] for r in rows))
+            rows = [row for j in range(gate) if (row := self.sums.get(end - j * self.period_ns))]
+            means.append(sum((r[column] for r in rows), 0.0) / sum((r[_STEPS] for r in rows), 0.0))
         return float(np.mean(means))
 
 
@@ -197,7 +197,11 @@ class Rig:
         self.schedule = schedule
         self._reader_of = self._readers()
         self.on_truth = on_truth
-        self._instruments = {"torque": self.torque, "radar": self.radar, "pickup": self.pickup}
+        self._instruments: dict[str, TorqueTransducer | DopplerRadar | WheelPickup] = {
+            "torque": self.torque,
+            "radar": self.radar,
+            "pickup": self.pickup,
+        }
         self._updates = tuple(instrument.update for instrument in self._instruments.values())
         self._faults = self._fault_timeline()
         self._next_fault_ns = self._faults[0][0] if self._faults else math.inf

@@ -213,7 +213,7 @@ class DopplerRadar:
         p = self.params
         last_ns = self._last_ns
         if last_ns is None:
-            self._dropout_end_ns = t_ns
+            self._dropout_end_ns = float(t_ns)
             step_start_ns = t_ns
             dphase = 0.0
             factor = self._scale * (1.0 + self._speed_error.value)

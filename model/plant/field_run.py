@@ -62,7 +62,8 @@ class FieldRun:
         self.contact: TyreContact = tyre_contact(
             scenario.inflation_reduction, self.load_per_tyre_n, self.tyre
         )
-        self.pressure_pa = self.load_per_tyre_n / (self.contact.width_m * self.contact.contact_length_m)
+        contact_area_m2 = self.contact.width_m * self.contact.contact_length_m
+        self.pressure_pa = float(self.load_per_tyre_n / contact_area_m2)
         self.peak_pressure_pa = soil.peak_pressure(
             self.pressure_pa, float(tyre_pressure(scenario.inflation_reduction)), spec.soil
         )

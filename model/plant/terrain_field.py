@@ -147,15 +147,16 @@ class TerrainField:
         n = math.ceil((length_m + 2.0 * f.margin_m) / f.cell_m) + 1
         x = self.x0_m + f.cell_m * np.arange(n)
         props = profile.at(x)
+        c, k_p, m_m, phi = (np.asarray(v, dtype=float) for v in (props.c, props.k_p, props.m_m, props.phi))
         strength = fine_strength(n, spec, seed)
         c_ref = float(terrain_statistics("undrained").mean.c)
-        rupture = soil.mat_rupture_weight(peak_pressure_pa, props.c, c_ref, spec.soil)
-        cohesion = props.c * strength * (1.0 - rupture * (1.0 - spec.soil.rupture_traction_factor))
+        rupture = soil.mat_rupture_weight(peak_pressure_pa, c, c_ref, spec.soil)
+        cohesion = c * strength * (1.0 - rupture * (1.0 - spec.soil.rupture_traction_factor))
         self.rupture: list[float] = rupture.tolist()
         self.z_static: list[float] = soil.static_sinkage(
-            pressure_pa, props.k_p, props.m_m, rupture, strength, spec.soil
+            pressure_pa, k_p, m_m, rupture, strength, spec.soil
         ).tolist()
-        self.mu: list[float] = soil.traction_coefficient(props.phi, rupture, strength, spec.soil).tolist()
+        self.mu: list[float] = soil.traction_coefficient(phi, rupture, strength, spec.soil).tolist()
         self.cohesion: list[float] = cohesion.tolist()
         self.k_w: list[float] = np.asarray(props.K_w, dtype=float).tolist()
         self.rut: list[float] = [0.0] * n

@@ -153,12 +153,12 @@ class K3GNMeter:
         self._value = sc.display_1 + (x - sc.input_1) * (sc.display_2 - sc.display_1) / (
             sc.input_2 - sc.input_1
         )
-        self._render()
+        self._render(self._value)
         self._compare()
 
-    def _render(self) -> None:
+    def _render(self, value: float) -> None:
         disp = self.config.display
-        raw = self._to_integer(self._value)
+        raw = self._to_integer(value)
         self._outside_display = not disp.minimum <= raw <= disp.maximum
         self._pv = min(max(raw, disp.minimum), disp.maximum)
         self._max = self._pv if self._max is None else max(self._max, self._pv)
@@ -320,4 +320,4 @@ class K3GNMeter:
         self._decimal_point = value
         if self._value is not None:
             self._max = self._min = None
-            self._render()
+            self._render(self._value)

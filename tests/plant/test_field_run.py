@@ -33,7 +33,8 @@ def drive(run: FieldRun, max_steps: int | None = None) -> list[Truth]:
 def test_same_scenario_and_seed_give_the_same_truth() -> None:
     sc = load_scenario("26kn-0pct-12kmh", distance_m=30.0)
     a, b = drive(FieldRun(sc), 20_000), drive(FieldRun(sc), 20_000)
-    assert a == b  # every field of every step (Truth is a named tuple)
+    # every field of every step, bit for bit: repr round-trips floats and tells NaN from NaN alike
+    assert [repr(t) for t in a] == [repr(t) for t in b]
     c = drive(FieldRun(replace(sc, seed=sc.seed + 1)), 20_000)
     assert [t.position_m for t in a] != [t.position_m for t in c]
 
