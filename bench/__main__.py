@@ -104,6 +104,8 @@ def _p2(r: dict) -> list[Row]:
 
 def _p3(r: dict) -> list[Row]:
     j, v, n, b = r["jitter"], r["fast_virtual"], r["fast_null"], r["bounds"]
+    builds = r["builds"]
+    c, s = builds["compiled"], builds["source"]
     return [
         (
             "P3",
@@ -141,6 +143,16 @@ def _p3(r: dict) -> list[Row]:
             f"{r['frames_per_step']:.2f} frames a step)",
             "(why 200 k is out of reach)",
             None,
+        ),
+        (
+            "P3",
+            "compiled rig (mypyc, the install's default) vs pure Python, a process each in turns",
+            f"{c['step_us_cpu']:.0f} us vs {s['step_us_cpu']:.0f} us CPU a step: "
+            f"**{builds['step_ratio']:.2f}x**; "
+            f"whole chain {c['chain_frames_per_s'] / 1e3:.1f} k vs {s['chain_frames_per_s'] / 1e3:.1f} k "
+            f"frames/s: **{builds['chain_ratio']:.2f}x**",
+            "same summary",
+            builds["same_summary"],
         ),
     ]
 

@@ -14,6 +14,10 @@
 - bounds of fast mode: python-can's ``VirtualBus.send`` alone per frame (a prepared message onto a
   bus with a listener), and the plant with its driver alone per physics step (no instruments, no
   frames); each caps the frames/s whatever the rest costs.
+- compiled against pure Python: the rig's step (null bus) and the whole chain (hand-over) in a
+  process of each build, in turns (:mod:`daq.native`: the source build imports the compiled
+  modules from their source), and the step profile, in the source build (cProfile cannot see into
+  compiled functions). Everything above runs in the build installed.
 
 Run: ``.venv/bin/python -m bench.bench_emulator [--quick]``.
 """
@@ -22,7 +26,10 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import json
 import pstats
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -36,6 +43,7 @@ from bridge.dbc import load_database
 from bridge.publisher import Publisher
 from bridge.rig import Rig
 from daq.cli import run as run_command
+from daq.native import build_status
 from model.plant import FieldRun
 from model.scenario import load_scenario
 
@@ -211,8 +219,65 @@ def whole_chain(distance_m: float, repeats: int) -> dict:
     }
 
 
+#: a process of one build (argv: 'compiled' or 'source', steps, distance [m]) printing build_figures()
+BUILD_CHILD = """
+import json, sys
+from daq.native import prefer_source
+if sys.argv[1] == "source":
+    prefer_source()
+from bench.bench_emulator import build_figures
+print(json.dumps(build_figures(int(sys.argv[2]), float(sys.argv[3]), sys.argv[1] == "source")))
+"""
+
+
+def build_figures(steps: int, distance_m: float, profile: bool) -> dict:
+    """In this process's build: CPU of a rig step (null bus) and the whole chain's frames/s; the profile."""
+    parser = argparse.ArgumentParser()
+    run_command.add_arguments(parser)
+    args = parser.parse_args(["--distance", repr(distance_m), "--no-record"])
+    run_command.run_chain(args, stop=threading.Event())  # warm-up: imports and the model's set-up
+    frames = []
+    chain = timed(lambda: frames.append(run_command.run_chain(args, stop=threading.Event())[0]), 1)
+    null = fast_rate(steps, 1, virtual=False)
+    return {
+        "build": build_status(),
+        "step_us_cpu": 1e6 / null["steps_per_cpu_s"],
+        "chain_frames": frames[0]["frames_received"],
+        "chain_force_kn": frames[0]["tractive_force_kn_mean"],
+        "chain_frames_per_s": frames[0]["frames_received"] / chain.wall_s,
+        "profile_share": step_profile(steps // 2) if profile else None,
+    }
+
+
+def builds(steps: int, distance_m: float, repeats: int) -> dict:
+    """The compiled build against the source, one process of each in turns; medians of ``repeats``."""
+    runs: dict[str, list[dict]] = {"compiled": [], "source": []}
+    for _ in range(repeats):
+        for build, results in runs.items():
+            done = subprocess.run(
+                [sys.executable, "-c", BUILD_CHILD, build, str(steps), repr(distance_m)],
+                capture_output=True,
+                text=True,
+                check=True,
+            )
+            results.append(json.loads(done.stdout))
+    out: dict = {}
+    for build, results in runs.items():
+        out[build] = {
+            "build": results[0]["build"],
+            "step_us_cpu": float(np.median([r["step_us_cpu"] for r in results])),
+            "chain_frames_per_s": float(np.median([r["chain_frames_per_s"] for r in results])),
+        }
+    summaries = {(r["chain_frames"], r["chain_force_kn"]) for rs in runs.values() for r in rs}
+    out["same_summary"] = len(summaries) == 1
+    out["step_ratio"] = out["source"]["step_us_cpu"] / out["compiled"]["step_us_cpu"]
+    out["chain_ratio"] = out["compiled"]["chain_frames_per_s"] / out["source"]["chain_frames_per_s"]
+    out["profile_share"] = runs["source"][0]["profile_share"]
+    return out
+
+
 def run(quick: bool = False) -> dict:
-    """Jitter of a few real-time seconds; fast-mode rates (median of runs); the step profile."""
+    """Jitter of a few real-time seconds; fast-mode rates (median of runs); compiled against source."""
     steps = 5_000 if quick else 20_000
     repeats = 3
     virtual = fast_rate(steps, repeats, virtual=True)
@@ -224,8 +289,8 @@ def run(quick: bool = False) -> dict:
         "step_us_null_cpu": 1e6 / null["steps_per_cpu_s"],
         "frames_per_step": null["frames"] / steps,
         "bounds": bounds(50_000 if quick else 200_000, steps),
-        "profile_share": step_profile(steps // 2),
         "chain": whole_chain(20.0 if quick else 60.0, 3),
+        "builds": builds(steps, 20.0 if quick else 60.0, 1 if quick else 3),
     }
 
 

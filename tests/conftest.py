@@ -13,6 +13,7 @@ import pytest
 
 from bridge.publisher import Publisher
 from bridge.rig import Rig
+from daq.native import stale_modules
 from model.scenario import load_scenario
 
 # tests/reliability/reliability_harness.py (fuzzers and the cantools reference classification) and
@@ -26,6 +27,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "reliability"))
 # handler is not inherited across exec, so with one here each child starts with the default.
 if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
     signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Refuse to test compiled modules built from an older source (an edit since ``pip install -e .``)."""
+    stale = stale_modules()
+    if stale:
+        pytest.exit(
+            f"compiled modules older than their source: {', '.join(stale)}; rebuild them with"
+            " `pip install -e .` (or install with LGP30_PURE_PYTHON=1 to work on them uncompiled)",
+            returncode=4,
+        )
+
 
 #: simulated time zero of the captured runs (as ``lgp30 run`` in fast mode)
 EPOCH_NS = 1_230_768_000 * 10**9

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NoReturn
 
+from daq.native import apply_environment
 from model.errors import Lgp30Error
 
 
@@ -108,8 +109,9 @@ def _subcommands() -> list[Subcommand]:
 
 def _version() -> str:
     from daq import __version__
+    from daq.native import build_status
 
-    return f"lgp30 {__version__}"
+    return f"lgp30 {__version__} (rig: {build_status()})"
 
 
 class _VersionAction(argparse.Action):
@@ -119,7 +121,8 @@ class _VersionAction(argparse.Action):
         super().__init__(option_strings, dest, nargs=0, help="show program's version number and exit")
 
     def __call__(self, parser: argparse.ArgumentParser, *args: object) -> None:
-        parser.exit(message=_version() + "\n")
+        print(_version())  # on stdout, as argparse's own version action
+        parser.exit()
 
 
 def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentParser:
@@ -168,6 +171,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         The exit status: the subcommand's; an :class:`~model.errors.Lgp30Error`'s own; 2 for a usage
         error or a file that cannot be opened; 130 on an interrupt; 0 on a broken pipe.
     """
+    apply_environment()
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(_chosen(argv))
     try:

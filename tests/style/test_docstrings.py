@@ -8,6 +8,9 @@ models are documented by their ``Field(description=...)``, so their classes are 
 only, and so are enumerations, protocol classes and classes that inherit their constructor. Functions wrapped
 by a decorator (``functools.cache``) are checked as the function they wrap.
 
+The check reads the source: compiled modules (:mod:`daq.native`) keep no docstrings, so each
+package is checked in a process of its own that imports them from their source.
+
 Run ``python tests/style/test_docstrings.py [PACKAGE ...]`` to list what is missing, one line each.
 """
 
@@ -18,6 +21,7 @@ import enum
 import importlib
 import inspect
 import pkgutil
+import subprocess
 import sys
 import typing
 from collections.abc import Iterator
@@ -92,7 +96,9 @@ def violations(package: str) -> list[str]:
 
 @pytest.mark.parametrize("package", PACKAGES)
 def test_public_api_has_numpydoc_docstrings(package: str) -> None:
-    found = violations(package)
+    result = subprocess.run([sys.executable, __file__, package], capture_output=True, text=True, check=False)
+    assert result.returncode == 0, result.stderr
+    found = [line for line in result.stdout.splitlines() if line]
     assert not found, f"{len(found)} docstring problems in {package}:\n" + "\n".join(found)
 
 
@@ -110,6 +116,9 @@ def test_the_check_finds_a_missing_parameter(tmp_path, monkeypatch) -> None:
 
 
 if __name__ == "__main__":
+    from daq.native import prefer_source
+
+    prefer_source()
     problems = [line for package in (sys.argv[1:] or PACKAGES) for line in violations(package)]
     print("\n".join(problems))
     print(f"{len(problems)} docstring problems", file=sys.stderr)
