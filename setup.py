@@ -32,7 +32,8 @@ def compiled_extensions() -> list[Extension]:
 
     paths = [module.replace(".", "/") + ".py" for module in compiled_modules()]
     extensions = mypycify(
-        ["--ignore-missing-imports", "--follow-imports=silent", *paths],
+        # no mypy cache: a cache left by a run that saw the third-party packages would change the code
+        ["--ignore-missing-imports", "--follow-imports=silent", "--cache-dir=/dev/null", *paths],
         group_name="lgp30_native",
         multi_file=True,  # one C file per module, compiled in parallel (build_ext's parallel below)
     )

@@ -174,9 +174,7 @@ class MessageCodec:
             SignalLayout.from_signal(message, s) for s in message.signals
         )
         self._signal_names = tuple(s.name for s in self.signals)
-        self._packers = tuple(
-            (s.name, s.start, s.mask, s.scale, s.offset, s.raw_min, s.raw_max) for s in self.signals
-        )
+        self._masks = [s.mask for s in self.signals]
 
     def encode(self, values: Mapping[str, float | int]) -> bytes:
         """The frame's data bytes for ``values`` (every signal, physical units); EncodeError if not.
@@ -251,19 +249,23 @@ class MessageCodec:
         """
         # the values are typed Any because they are checked here: compiled (daq.native), a typed
         # parameter would turn a value that is not a number into a TypeError instead
-        if len(values) != len(self._packers):
-            raise EncodeError(f"{self.name}: {len(values)} values for {len(self._packers)} signals")
+        signals, masks = self.signals, self._masks
+        if len(values) != len(signals):
+            raise EncodeError(f"{self.name}: {len(values)} values for {len(signals)} signals")
         word = 0
-        # the lengths are equal (checked above); strict=True would add about 0.4 us a frame
-        for value, packer in zip(values, self._packers, strict=False):
-            name, start, mask, scale, offset, raw_min, raw_max = packer
+        for i in range(len(signals)):
+            value, s = values[i], signals[i]
             try:
-                raw = round((value - offset) / scale)
+                if type(value) is float:  # the instruments' readings: float arithmetic, unboxed when compiled
+                    number: float = value
+                    raw = round((number - s.offset) / s.scale)
+                else:  # int, bool, numpy scalars (anything else is a TypeError here)
+                    raw = round((value - s.offset) / s.scale)
             except (TypeError, ValueError, OverflowError):
-                raise EncodeError(f"{self.name}.{name}: value {value!r} is not a finite number") from None
-            if raw < raw_min or raw > raw_max:
-                raise self._range_error(name, value)
-            word |= (raw & mask) << start
+                raise EncodeError(f"{self.name}.{s.name}: value {value!r} is not a finite number") from None
+            if raw < s.raw_min or raw > s.raw_max:
+                raise self._range_error(s.name, value)
+            word |= (raw & masks[i]) << s.start
         return word
 
     def _range_error(self, name: str, value: object) -> EncodeError:

@@ -18,10 +18,11 @@ import os
 import sys
 from pathlib import Path
 
-#: the modules compiled at install, by import name (``setup.py`` reads this literal)
+#: the modules compiled at install, by import name (``setup.py`` reads this literal). The build sees
+#: no third-party package (pip's isolated build), so their types are Any to mypyc: a class of these
+#: modules must not inherit from one (``bridge.handover.HandOverBus``, a ``can.BusABC``, stays Python)
 COMPILED_MODULES = (
     "bridge.codec",
-    "bridge.handover",
     "bridge.publisher",
     "bridge.rig",
     "model.plant.driver",
