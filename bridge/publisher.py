@@ -160,8 +160,8 @@ class Publisher:
                 f"message={message_name!r} is not a DBC message with a {COUNTER_SIGNAL} "
                 f"(known: {', '.join(self._reading_layouts)})"
             ) from None
-        values = fields(reading)
-        values = (*values[:counter_at], self._counters[message_name], *values[counter_at:])
+        values = list(fields(reading))
+        values.insert(counter_at, self._counters[message_name])
         return self._send(codec, codec.pack_values(values), t_ns)
 
     def _send(self, codec: MessageCodec, data: int, t_ns: int) -> bool:

@@ -202,7 +202,6 @@ class Rig:
             "radar": self.radar,
             "pickup": self.pickup,
         }
-        self._updates = tuple(instrument.update for instrument in self._instruments.values())
         self._faults = self._fault_timeline()
         self._next_fault_ns = self._faults[0][0] if self._faults else math.inf
         # the CAN faults (_CAN_FAULTS) on or off, as flags: tested at every step
@@ -263,8 +262,9 @@ class Rig:
         t = self.t_ns = truth.t_ns
         if t >= self._next_fault_ns:
             self._apply_faults(t)
-        for update in self._updates:
-            update(t, truth)
+        self.torque.update(t, truth)
+        self.radar.update(t, truth)
+        self.pickup.update(t, truth)
         self.conditioner.update(t, self.radar.frequency_hz)
         meter.update(t, self.conditioner.output)
         if self.on_truth is not None:
@@ -292,9 +292,9 @@ class Rig:
     def _publish(self, names: tuple[str, ...], t_ns: int) -> None:
         if self._bus_off:
             return
-        send, readers = self.publisher.send_reading, self._reader_of
+        publisher, readers = self.publisher, self._reader_of
         for name in names:
-            send(name, readers[name](t_ns), t_ns)
+            publisher.send_reading(name, readers[name](t_ns), t_ns)
             if self._error_frames and name == "RadarSpeed":
                 self.publisher.send_error_frame(t_ns)
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 
 import numpy as np
 
@@ -20,11 +19,12 @@ class NormalStream:
         The seeded source of the blocks.
     """
 
-    __slots__ = ("_block", "_rng")
+    __slots__ = ("_block", "_next", "_rng")
 
     def __init__(self, rng: np.random.Generator) -> None:
         self._rng = rng
-        self._block: Iterator[float] = iter(())
+        self._block: list[float] = []
+        self._next = 0  # index of the next draw in the block
 
     def draw(self) -> float:
         """The next standard normal number.
@@ -34,11 +34,11 @@ class NormalStream:
         float
             A draw from N(0, 1).
         """
-        try:
-            return next(self._block)
-        except StopIteration:  # the block is used up: the next one, as Python floats
-            self._block = iter(self._rng.standard_normal(_BLOCK).tolist())
-            return next(self._block)
+        if self._next == len(self._block):  # the block is used up: the next one, as Python floats
+            self._block = self._rng.standard_normal(_BLOCK).tolist()
+            self._next = 0
+        self._next += 1
+        return self._block[self._next - 1]
 
 
 class OrnsteinUhlenbeck:
@@ -62,16 +62,16 @@ class OrnsteinUhlenbeck:
         The current x.
     """
 
-    __slots__ = ("_a", "_draw", "_dt_s", "_sigma", "_sigma_sqrt_1_a2", "_tau_s", "value")
+    __slots__ = ("_a", "_dt_s", "_normals", "_sigma", "_sigma_sqrt_1_a2", "_tau_s", "value")
 
     def __init__(self, sigma: float, tau_s: float, normals: NormalStream) -> None:
         self._sigma = sigma
         self._tau_s = tau_s
-        self._draw = normals.draw
+        self._normals = normals
         # the step dt [s] that a and sigma sqrt(1 - a^2) were worked out for (the physics step, fixed)
         self._dt_s = math.nan
         self._a = self._sigma_sqrt_1_a2 = math.nan
-        self.value = sigma * self._draw()
+        self.value = sigma * normals.draw()
 
     def step(self, dt_s: float) -> float:
         """Advance by ``dt_s`` [s] and return the new value.
@@ -89,5 +89,5 @@ class OrnsteinUhlenbeck:
         if dt_s != self._dt_s:  # a new step: its factors, once
             a = math.exp(-dt_s / self._tau_s)
             self._dt_s, self._a, self._sigma_sqrt_1_a2 = dt_s, a, self._sigma * math.sqrt(1.0 - a * a)
-        self.value = self.value * self._a + self._sigma_sqrt_1_a2 * self._draw()
+        self.value = self.value * self._a + self._sigma_sqrt_1_a2 * self._normals.draw()
         return self.value

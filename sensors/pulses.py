@@ -119,11 +119,11 @@ class PulseInput:
         Its random source.
     """
 
-    __slots__ = ("_count", "_draw", "_jitter_ns", "_last_ns", "_period_ns")
+    __slots__ = ("_count", "_jitter_ns", "_last_ns", "_normals", "_period_ns")
 
     def __init__(self, jitter_s: float, normals: NormalStream) -> None:
         self._jitter_ns = jitter_s * 1e9
-        self._draw = normals.draw
+        self._normals = normals
         self._count = 0
         self._last_ns: int | None = None
         self._period_ns: int | None = None
@@ -140,7 +140,7 @@ class PulseInput:
         step_end_ns : int
             End of that step [ns].
         """
-        jittered = t_ns + round(self._jitter_ns * self._draw())
+        jittered = t_ns + round(self._jitter_ns * self._normals.draw())
         last_ns = self._last_ns
         earliest = step_start_ns if last_ns is None else max(step_start_ns, last_ns)
         jittered = min(max(jittered, earliest), step_end_ns)
