@@ -298,6 +298,21 @@ class Rig:
             if self._error_frames and name == "RadarSpeed":
                 self.publisher.send_error_frame(t_ns)
 
+    def step_until_sent(self, frames: int) -> None:
+        """Step until ``frames`` more frames (data and error frames) have been sent, or the run is over.
+
+        One call for a batch of frames, so that a caller's loop does not run at every step.
+
+        Parameters
+        ----------
+        frames : int
+            Frames to send; none is stepped for ``frames <= 0``.
+        """
+        publisher, run = self.publisher, self.run
+        target = publisher.frames_sent + publisher.error_frames_sent + frames
+        while not run.done and publisher.frames_sent + publisher.error_frames_sent < target:
+            self.step()
+
     def run_to_end(self, max_steps: int | None = None) -> int:
         """Step until the plant is done; returns the number of steps.
 
