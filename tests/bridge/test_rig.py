@@ -11,6 +11,7 @@ import pytest
 from bridge.batch_decode import BatchDecoder
 from bridge.dbc import cycle_time_ns, load_database
 from bridge.frames import frames_from_messages
+from bridge.handover import HandOverBus
 from bridge.publisher import Publisher
 from bridge.rig import Rig
 from model.errors import ParameterError
@@ -95,3 +96,24 @@ def test_unknown_faults_are_refused_before_the_run(fault, message):
     scenario = dataclasses.replace(load_scenario("26kn-15pct-12kmh"), faults=(fault,))
     with can.Bus(interface="virtual", channel="refused") as bus, pytest.raises(ParameterError, match=message):
         Rig(scenario, Publisher(bus, realtime=False))
+
+
+def test_step_until_sent_stops_once_the_frames_are_sent_error_frames_included() -> None:
+    faults = (FaultSpec("can", "error_frames", 0.0, 1.0),)
+    scenario = dataclasses.replace(load_scenario("26kn-15pct-12kmh", distance_m=3.0), faults=faults)
+    bus = HandOverBus("step-until-sent")
+    rig = Rig(scenario, Publisher(bus, realtime=False, epoch_ns=0))
+    rig.step_until_sent(0)
+    assert rig.t_ns == 0 and len(bus) == 0
+    rig.step_until_sent(500)
+    sent, t_ns = len(bus), rig.t_ns
+    assert sent >= 500 and bus.take().is_error.sum() > 0
+    # one step fewer had sent fewer than 500: the step that reached them was the last one
+    again = HandOverBus("again")
+    replay = Rig(scenario, Publisher(again, realtime=False, epoch_ns=0))
+    replay.run_to_end(max_steps=t_ns // replay.run.dt_ns - 1)
+    assert len(again) < 500
+    rig.step_until_sent(10**9)
+    assert rig.done
+    for b in (bus, again):
+        b.shutdown()
