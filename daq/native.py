@@ -1,7 +1,7 @@
 """Which modules of the rig's physics step run compiled (mypyc, built by ``setup.py``), and running without.
 
 The compiled modules are built from the same source, so compiled or not the rig makes the same
-frames bit for bit (``tests/test_native.py``); compiled, it takes about half the CPU. A module is
+frames bit for bit (``tests/daq/test_native.py``); compiled, it takes about a third of the CPU. A module is
 compiled when its extension module lies beside its source, as Python's import then loads it. In a
 source tree installed with ``pip install -e .`` the extension modules are built into the tree; after
 an edit of one of these modules they are stale until the next ``pip install -e .``
