@@ -35,7 +35,7 @@ def compiled_extensions() -> list[Extension]:
         # no mypy cache: a cache left by a run that saw the third-party packages would change the code
         ["--ignore-missing-imports", "--follow-imports=silent", "--cache-dir=/dev/null", *paths],
         group_name="lgp30_native",
-        multi_file=True,  # one C file per module, compiled in parallel (build_ext's parallel below)
+        multi_file=True,  # one C file per module rather than one for the whole group
     )
     for extension in extensions:
         extension.optional = True  # no C compiler: the build warns and the package stays pure Python
@@ -57,5 +57,5 @@ else:
         # a stand-in, so that the build knows it has extensions; BuildCompiled puts mypyc's in its place
         ext_modules=[Extension("lgp30_native__mypyc", sources=[])],
         cmdclass={"build_ext": BuildCompiled},
-        options={"build_ext": {"parallel": os.cpu_count() or 1}},
+        options={"build_ext": {"parallel": os.cpu_count() or 1}},  # the extensions side by side
     )

@@ -296,7 +296,7 @@ class Rig:
         for name in names:
             publisher.send_reading(name, readers[name](t_ns), t_ns)
             if self._error_frames and name == "RadarSpeed":
-                self.publisher.send_error_frame(t_ns)
+                publisher.send_error_frame(t_ns)
 
     def step_until_sent(self, frames: int) -> None:
         """Step until ``frames`` more frames (data and error frames) have been sent, or the run is over.

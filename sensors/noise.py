@@ -37,8 +37,9 @@ class NormalStream:
         if self._next == len(self._block):  # the block is used up: the next one, as Python floats
             self._block = self._rng.standard_normal(_BLOCK).tolist()
             self._next = 0
+        value = self._block[self._next]
         self._next += 1
-        return self._block[self._next - 1]
+        return value
 
 
 class OrnsteinUhlenbeck:

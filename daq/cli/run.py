@@ -232,7 +232,7 @@ def run_chain(args: argparse.Namespace, stop: threading.Event | None = None) -> 
 
 def _hand_over(rig: Rig, bus: HandOverBus, pipeline: Pipeline, stop: threading.Event) -> None:
     """Step the rig and hand the logger its frames every :data:`HAND_OVER_FRAMES`, in this thread
-    (``stop`` is looked at between batches: every 30 ms or so)."""
+    (``stop`` is looked at between batches)."""
     while not rig.done and not stop.is_set():
         rig.step_until_sent(HAND_OVER_FRAMES - len(bus))  # the hand-over bus keeps every frame sent
         if len(bus) >= HAND_OVER_FRAMES:
