@@ -4,10 +4,14 @@ Records are packed with numpy, a whole batch per channel at once (:mod:`daq.mcap
 frames, DBC-decoded and derived channels go into chunks of their own (:data:`LANES`), so that a
 reader of one kind skips the others' chunks by the summary's chunk index without decompressing
 them. A chunk's records region is compressed with zstandard and written with its Message Index
-records and flushed to the OS as soon as the chunk closes: when its first message is
+records and flushed to the OS as soon as the chunk closes and is compressed: when its first message is
 ``flush_interval_s`` (0.5 s) old (in message time, or by ``clock`` in live mode), when its records
 reach ``chunk_size``, or when :meth:`Recorder.write_chunks` says so (the aligned sink does at the end
 of each half second of frame time). A crash so loses at most about one interval of each kind.
+The compression runs in a thread of the recorder's own (zstandard and zlib release the GIL, so it
+takes another core, not the caller's time); the chunks are written by the caller's thread, in the
+order they closed, as their compression ends (at the latest before any other record and at close),
+so the file's bytes are the same as compressing in line.
 :meth:`Recorder.close` writes the summary (schemas, channels, statistics, chunk/attachment/metadata
 indexes, summary offsets) and the footer; the file layout is described in ``docs/recording-format.md``.
 """
@@ -17,7 +21,9 @@ from __future__ import annotations
 import errno
 import os
 import zlib
+from collections import deque
 from collections.abc import Callable, Iterator, Mapping
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
@@ -74,6 +80,10 @@ class _Stream:
     strings: tuple[bytes, ...]
     stride: int
     lane: int
+
+
+#: closed chunks left to compress at most (a caller faster than zstd then waits, so memory stays bounded)
+MAX_COMPRESSING = 4
 
 
 @dataclass
@@ -157,6 +167,9 @@ class Recorder:
         self._attachment_indexes: list[bytes] = []
         self._metadata_indexes: list[bytes] = []
         self._open = [_OpenChunk() for _ in LANES]
+        #: closed chunks in the order they closed, with their records and their compression's future
+        self._compressing: deque[tuple[_OpenChunk, bytes, Future[tuple[bytes, int]]]] = deque()
+        self._compression: ThreadPoolExecutor | None = None
         self._closed = False
         self._failure: str | None = None
         self._decoded: tuple[DecodedType, ...] = ()
@@ -354,8 +367,7 @@ class Recorder:
             Its log time [ns].
         """
         record = rec.attachment(log_time_ns, 0, name, media_type, data)
-        offset = self._offset
-        self._write(record)
+        offset = self._write_record(record)
         self._attachment_indexes.append(
             rec.attachment_index(offset, len(record), log_time_ns, name, media_type, len(data))
         )
@@ -378,8 +390,7 @@ class Recorder:
         if integrity.CHECKSUM_KEY in values:
             raise ParameterError(f"metadata {name!r}: key {integrity.CHECKSUM_KEY!r} is the checksum's")
         record = rec.metadata(name, integrity.sealed(name, values))
-        offset = self._offset
-        self._write(record)
+        offset = self._write_record(record)
         self._metadata_indexes.append(rec.metadata_index(offset, len(record), name))
         self._stats.metadata_count += 1
 
@@ -399,11 +410,14 @@ class Recorder:
         try:
             if self._failure is None:
                 self.write_chunks()
+                self._write_compressed(wait=True)
                 self._write(rec.data_end())
                 self._write_summary()
                 self._flush()
         finally:
             self._closed = True
+            if self._compression is not None:
+                self._compression.shutdown(cancel_futures=True)
             if self._owns_file:
                 self._file.close()
 
@@ -438,14 +452,14 @@ class Recorder:
             self._schemas[type_name] = schema_id
             self._schema_records.append(record)
             self._stats.schema_count += 1
-            self._write(record)
+            self._write_record(record)
         if topic not in self._channel_ids:
             channel_id = len(self._channel_ids) + 1
             record = rec.channel(channel_id, self._schemas[type_name], topic, "cdr", {})
             self._channel_ids[topic] = channel_id
             self._channel_records.append(record)
             self._stats.channel_count += 1
-            self._write(record)
+            self._write_record(record)
 
     def _append(self, stream: _Stream, columns: dict[str, object], t_ns: np.ndarray) -> None:
         n = len(t_ns)
@@ -528,6 +542,7 @@ class Recorder:
                 start = stop
 
     def _close_if_due(self) -> None:
+        self._write_compressed(wait=False)
         for lane, chunk in enumerate(self._open):
             if not chunk.blocks:
                 continue
@@ -539,15 +554,31 @@ class Recorder:
                 self._close_chunk(lane)
 
     def _close_chunk(self, lane: int) -> None:
-        """Compress a lane's open chunk, write it with its Message Index records, flush to the OS."""
+        """Hand a lane's open chunk to the compression thread; write the chunks compressed so far."""
         open_chunk = self._open[lane]
         if not open_chunk.blocks:
             return
         self._open[lane] = _OpenChunk()
         records = b"".join(memoryview(block) for block in open_chunk.blocks)
-        compressed = self._compressor.compress(records)
+        if self._compression is None:
+            self._compression = ThreadPoolExecutor(max_workers=1, thread_name_prefix="lgp30-mcap-zstd")
+        future = self._compression.submit(_compressed, self._compressor, records)
+        self._compressing.append((open_chunk, records, future))
+        self._write_compressed(wait=False)
+
+    def _write_compressed(self, wait: bool) -> None:
+        """Write the closed chunks whose compression has ended, in the order they closed (all of them,
+        waiting, with ``wait``; the oldest, waiting, while more than :data:`MAX_COMPRESSING` are left):
+        each with its Message Index records, flushed to the OS."""
+        pending = self._compressing
+        while pending and (wait or len(pending) > MAX_COMPRESSING or pending[0][2].done()):
+            open_chunk, records, future = pending.popleft()
+            compressed, crc = future.result()
+            self._write_chunk(open_chunk, records, compressed, crc)
+
+    def _write_chunk(self, open_chunk: _OpenChunk, records: bytes, compressed: bytes, crc: int) -> None:
         start, end = open_chunk.start, open_chunk.end
-        chunk = rec.chunk(start, end, len(records), zlib.crc32(records), "zstd", compressed)
+        chunk = rec.chunk(start, end, len(records), crc, "zstd", compressed)
         chunk_offset = self._offset
         index_offsets = {}
         indexes = []
@@ -627,6 +658,14 @@ class Recorder:
         if self._closed:
             raise RecordingError(f"recording {self._name} is closed")
 
+    def _write_record(self, record: bytes) -> int:
+        """Write a record after the chunks still compressing (so the file keeps the order of the
+        calls); returns its offset."""
+        self._write_compressed(wait=True)
+        offset = self._offset
+        self._write(record)
+        return offset
+
     def _write(self, data: bytes) -> None:
         self._check_open()
         try:
@@ -656,3 +695,8 @@ class Recorder:
         except (OSError, ValueError, AttributeError):
             pass  # the reader reports whatever partial record is left
         raise RecordingError(self._failure) from exc
+
+
+def _compressed(compressor: zstandard.ZstdCompressor, records: bytes) -> tuple[bytes, int]:
+    """``records`` compressed, and their CRC-32 (in the compression thread: both release the GIL)."""
+    return compressor.compress(records), zlib.crc32(records)
