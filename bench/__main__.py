@@ -99,6 +99,18 @@ def _p2(r: dict) -> list[Row]:
                 p["latency_p99_ms"] < 20,
             )
         )
+    stages = r["stages"]
+    top = ", ".join(f"{label} {ms:.2f}" for label, ms in list(stages["stages_ms"].items())[:6])
+    rows.append(
+        (
+            "P2",
+            f"CPU of one batch as at 20 k frames/s ({stages['batch_frames']} frames, "
+            f"{stages['windows_per_batch']:.2f} windows), by stage [ms]",
+            f"{stages['process_ms']:.1f} ms in all: {top}",
+            "(why 20 k/s misses)",
+            None,
+        )
+    )
     return rows
 
 

@@ -21,6 +21,12 @@ in the logger's worker process (``offload_refits``, as ``lgp30 log``).
 Every run reports the counts that show nothing was lost: received, decoded, counter gaps, queue
 overflow.
 
+- where a batch's time goes: the same pipeline and sinks fed, in this thread and without a bus, the
+  batches a paced run at 20 k frames/s hands it (:data:`STAGE_BATCH_FRAMES` frames, two to three
+  windows: the paced runs play the rig's simulated time 16 times faster than it ran, so a 100 ms
+  window closes every 6 ms); CPU per batch of each stage (each method timed with
+  ``time.thread_time``; a batch's whole CPU beside their sum).
+
 Run: ``.venv/bin/python -m bench.bench_live [--quick]``; ``--latency RATE ... [--repeat N]`` runs only
 the paced latency runs at those rates (``N`` runs each, medians of their p50/p99); ``--refits both``
 runs each with the refits inline and in the worker, in turns.
@@ -32,6 +38,7 @@ import argparse
 import json
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import can
@@ -40,6 +47,7 @@ import numpy as np
 from bench.measure import percentiles_ms
 from bench.recordings import CACHE_DIR, load_source, source_recording
 from bridge.bus import open_bus
+from bridge.frames import frames_from_messages
 from daq.analyze import recorded_setup
 from daq.cli._sinks import open_sinks
 from daq.comparison import ModelComparison
@@ -55,6 +63,26 @@ LATENCY_RATES = (1_221, 20_000, 50_000)
 #: is not just the slowest few)
 LATENCY_RUN_S = 10.0
 LATENCY_MIN_FRAMES = 60_000
+#: frames per batch of the stage breakdown: what the logger takes at once at 20 k frames/s (median
+#: of a paced run here: 260 to 300 frames, two or three windows)
+STAGE_BATCH_FRAMES = 300
+#: the stages of the breakdown: label -> (path of the object from the pipeline, method)
+STAGES = {
+    "dashboard windows": ("sinks.DashboardSink", "write_windows"),
+    "dashboard frames": ("sinks.DashboardSink", "write_frames"),
+    "dashboard bus stats": ("sinks.DashboardSink", "write_bus_stats"),
+    "MCAP frames": ("sinks.RecorderSink", "write_frames"),
+    "MCAP windows": ("sinks.RecorderSink", "write_windows"),
+    "MCAP bus stats": ("sinks.RecorderSink", "write_bus_stats"),
+    "window close": ("windows", "emit"),
+    "window add": ("windows", "add"),
+    "model comparison": ("comparison", "compare"),
+    "measured mobility": ("mobility", "classify"),
+    "decode": ("decoder", "decode"),
+    "counter gaps": ("counters", "gaps"),
+    "identification": ("identification", "add"),
+    "summary": ("summary", "add"),
+}
 
 
 def paced_count(rate: float, available: int, quick: bool) -> int:
@@ -105,6 +133,21 @@ def _send(bus: can.BusABC, messages: list[can.Message], rate: float | None, sent
         sent_ns.append(clock())
 
 
+def _logger(source_path: Path, record: Path, *extra: Sink, offload_refits: bool = True) -> Pipeline:
+    """The pipeline of ``lgp30 log --record RECORD --rerun save RECORD.rrd`` for the recording's
+    setup, with the sinks ``extra`` last; each run (and each repeat) overwrites its files."""
+    with RecordingReader(source_path) as reader:
+        calibration, site = recorded_setup(reader)
+    args = argparse.Namespace(
+        rerun=["save", str(record.with_suffix(".rrd"))],
+        rerun_bind="127.0.0.1",
+        rerun_window=DEFAULT_WINDOW_S,
+        force=True,
+    )
+    sinks = [*open_sinks(args, record, {}, None, channel="virtual", live=True), *extra]
+    return Pipeline(calibration, ModelComparison(site), sinks, offload_refits=offload_refits)
+
+
 def logger_run(
     source_path: Path,
     messages: list[can.Message],
@@ -119,20 +162,11 @@ def logger_run(
     ``rate``: paced sender [frames/s], None as fast as possible; ``prefill``: send all, then log;
     ``offload_refits``: the refits in the worker process (as ``lgp30 log``), else inline.
     """
-    with RecordingReader(source_path) as reader:
-        calibration, site = recorded_setup(reader)
     channel = f"bench-live-{tag}-{time.monotonic_ns()}"
     sender, receiver = open_bus("virtual", channel), open_bus("virtual", channel)
     record = CACHE_DIR / f"live-{tag}.mcap"
-    args = argparse.Namespace(
-        rerun=["save", str(record.with_suffix(".rrd"))],
-        rerun_bind="127.0.0.1",
-        rerun_window=DEFAULT_WINDOW_S,
-        force=True,  # each run (and each repeat) overwrites its files of the run before
-    )
     probe = HandOffProbe()
-    sinks = [*open_sinks(args, record, {}, None, channel="virtual", live=True), probe]
-    pipeline = Pipeline(calibration, ModelComparison(site), sinks, offload_refits=offload_refits)
+    pipeline = _logger(source_path, record, probe, offload_refits=offload_refits)
     sent_ns: list[int] = []
     done: dict[str, int] = {}
 
@@ -180,6 +214,55 @@ def _latencies(
     return np.concatenate(out) if out else np.zeros(0, np.int64)
 
 
+def _stage_targets(pipeline: Pipeline, path: str) -> list[object]:
+    """The objects a :data:`STAGES` path names: a pipeline attribute, or its sinks of a class."""
+    if path.startswith("sinks."):
+        return [sink for sink in pipeline.sinks if type(sink).__name__ == path.removeprefix("sinks.")]
+    return [getattr(pipeline, path)]
+
+
+def stage_costs(
+    source_path: Path, messages: list[can.Message], batch_frames: int = STAGE_BATCH_FRAMES
+) -> dict:
+    """CPU per batch [ms] of each of :data:`STAGES`, and of the whole ``Pipeline.process``, over the
+    frames of ``messages`` in batches of ``batch_frames`` (sinks as :func:`logger_run`'s)."""
+    record = CACHE_DIR / "live-stages.mcap"
+    pipeline = _logger(source_path, record)
+    spent_ns = dict.fromkeys(STAGES, 0)
+
+    def timed_method(label: str, method: Callable) -> Callable:
+        def call(*args: object, **kwargs: object) -> object:
+            start = time.thread_time_ns()
+            try:
+                return method(*args, **kwargs)
+            finally:
+                spent_ns[label] += time.thread_time_ns() - start
+
+        return call
+
+    for label, (path, name) in STAGES.items():
+        for target in _stage_targets(pipeline, path):
+            setattr(target, name, timed_method(label, getattr(target, name)))
+    batches = [
+        frames_from_messages(messages[i : i + batch_frames]) for i in range(0, len(messages), batch_frames)
+    ]
+    windows = 0
+    start = time.thread_time_ns()
+    for batch in batches:
+        closed = pipeline.process(batch)
+        windows += 0 if closed is None else len(closed)
+    total_ns = time.thread_time_ns() - start
+    pipeline.finish(str(record))
+    per_batch = {label: spent / len(batches) / 1e6 for label, spent in spent_ns.items()}
+    return {
+        "batch_frames": batch_frames,
+        "batches": len(batches),
+        "windows_per_batch": windows / len(batches),
+        "process_ms": total_ns / len(batches) / 1e6,
+        "stages_ms": dict(sorted(per_batch.items(), key=lambda item: -item[1])),
+    }
+
+
 def _rate(runs: list[dict]) -> float:
     return float(np.median([r["received"] / r["elapsed_s"] for r in runs]))
 
@@ -201,6 +284,7 @@ def run(quick: bool = False) -> dict:
         count = paced_count(rate, len(messages), quick)
         paced[rate] = logger_run(path, messages[:count], rate, f"paced-{rate}")
     runs = [*alone, *concurrent, *paced.values()]
+    stages = stage_costs(path, messages[: paced_count(20_000, len(messages), quick)])
     out = {
         "frames": len(messages),
         "alone_frames_per_s": _rate(alone),
@@ -209,6 +293,7 @@ def run(quick: bool = False) -> dict:
         "lost": max(r["lost"] for r in runs),
         "queue_overflow": max(r["queue_overflow"] for r in runs),
         "all_received": all(r["received"] == r["sent"] == r["decoded"] for r in runs),
+        "stages": stages,
     }
     for rate, result in paced.items():
         latency = percentiles_ms(result["latency_ns"])
