@@ -115,7 +115,7 @@ def _p2(r: dict) -> list[Row]:
 
 
 def _p3(r: dict) -> list[Row]:
-    j, v, n, b = r["jitter"], r["fast_virtual"], r["fast_null"], r["bounds"]
+    j, v, n, b, sp = r["jitter"], r["fast_virtual"], r["fast_null"], r["bounds"], r["step_split"]
     builds = r["builds"]
     c, s = builds["compiled"], builds["source"]
     return [
@@ -154,6 +154,16 @@ def _p3(r: dict) -> list[Row]:
             f"{r['frames_per_step'] * 1e3 / b['plant_step_us']:.0f} k frames/s at "
             f"{r['frames_per_step']:.2f} frames a step)",
             "(why 200 k is out of reach)",
+            None,
+        ),
+        (
+            "P3",
+            "where a fast-mode rig step goes (hand-over bus, in turns): plant + driver; + instruments "
+            "and K3GN, sending nothing; + every message; a frame of TorqueBridge, of K3GNDisplay (its poll)",
+            f"{sp['plant_driver_us']:.1f} us; {sp['no_messages_us']:.1f} us; {sp['all_messages_us']:.1f} us "
+            f"({sp['frames_per_step']:.2f} frames); "
+            + ", ".join(f"{name} {us:.1f} us" for name, us in sp["us_a_frame"].items()),
+            "(what a step costs)",
             None,
         ),
         (

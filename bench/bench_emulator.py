@@ -14,6 +14,10 @@
 - bounds of fast mode: python-can's ``VirtualBus.send`` alone per frame (a prepared message onto a
   bus with a listener), and the plant with its driver alone per physics step (no instruments, no
   frames); each caps the frames/s whatever the rest costs.
+- where a step goes: the rig onto a hand-over bus (as ``lgp30 run``) sending nothing, sending
+  every message, and sending TorqueBridge or K3GNDisplay alone, beside the plant and driver alone,
+  in turns; a message's cost a frame is its step's CPU over the rig's sending nothing (K3GNDisplay's
+  holds the gateway's poll of the meter, the protocol bytes both ways).
 - compiled against pure Python: the rig's step (null bus) and the whole chain (hand-over) in a
   process of each build, in turns (:mod:`daq.native`: the source build imports the compiled
   modules from their source), and the step profile, in the source build (cProfile cannot see into
@@ -40,7 +44,8 @@ import numpy as np
 from bench.measure import interleaved, json_main, timed
 from bridge.bus import open_bus
 from bridge.dbc import load_database
-from bridge.publisher import Publisher
+from bridge.handover import HandOverBus
+from bridge.publisher import Publisher, Schedule
 from bridge.rig import Rig
 from daq.cli import run as run_command
 from daq.native import build_status
@@ -52,6 +57,9 @@ NS_PER_MS = 1_000_000
 #: 0x100 frames left out at the start of a real-time run: the publisher's clock starts when it is
 #: built, before the rig's set-up, so the first frames leave late and catch up
 WARMUP_FRAMES = 100
+#: messages timed alone by :func:`step_split`: the 1 kHz frame (82 % of them) and the K3GN display,
+#: which holds the gateway's poll of the meter (the others' steps differ from none by less than the noise)
+SPLIT_MESSAGES = ("TorqueBridge", "K3GNDisplay")
 #: parts of a rig step for the profile: label -> (file suffix, function name)
 STEP_PARTS = {
     "plant (FieldRun.step)": ("field_run.py", "step"),
@@ -169,6 +177,43 @@ def bounds(frames: int, steps: int) -> dict[str, float]:
             run.step(run.driver.command(run.t_ns, 3.6 * run.speed_mps))  # display = true speed
         plant_s.append(time.process_time() - start)
     return {"send_us": 1e6 * min(send_s) / frames, "plant_step_us": 1e6 * min(plant_s) / steps}
+
+
+def step_split(steps: int, repeats: int) -> dict:
+    """CPU [us] of a fast-mode rig step onto a hand-over bus (as ``lgp30 run``): the plant and driver
+    alone, the rig sending nothing (plant, driver, instruments, K3GN), and the rig with all its
+    messages; and each of :data:`SPLIT_MESSAGES` sent alone, its cost a frame over the rig's sending
+    nothing. Set-up untimed, in turns, medians of ``repeats``."""
+    scenario = load_scenario(SCENARIO)
+    full = Schedule.from_database(FieldRun(scenario).dt_ns)
+    schedules = {"none": Schedule({}, full.step_ns), "all": full}
+    schedules |= {name: Schedule({name: full.cycle_ns[name]}, full.step_ns) for name in SPLIT_MESSAGES}
+    cpu_s: dict[str, list[float]] = {name: [] for name in ["plant + driver", *schedules]}
+    frames_per_step: dict[str, float] = {}
+    for _ in range(repeats):
+        run = FieldRun(scenario)
+        start = time.process_time()
+        for _ in range(steps):
+            run.step(run.driver.command(run.t_ns, 3.6 * run.speed_mps))  # display = true speed
+        cpu_s["plant + driver"].append(time.process_time() - start)
+        for name, schedule in schedules.items():
+            bus = HandOverBus(f"bench-split-{name}")
+            rig = Rig(scenario, Publisher(bus, realtime=False))
+            rig.schedule = schedule
+            start = time.process_time()
+            done = rig.run_to_end(max_steps=steps)
+            cpu_s[name].append(time.process_time() - start)
+            frames_per_step[name] = rig.publisher.frames_sent / done
+            bus.shutdown()
+    step_us = {name: 1e6 * float(np.median(times)) / steps for name, times in cpu_s.items()}
+    base = step_us["none"]
+    return {
+        "plant_driver_us": step_us["plant + driver"],
+        "no_messages_us": base,
+        "all_messages_us": step_us["all"],
+        "frames_per_step": frames_per_step["all"],
+        "us_a_frame": {name: (step_us[name] - base) / frames_per_step[name] for name in SPLIT_MESSAGES},
+    }
 
 
 def step_profile(steps: int) -> dict[str, float]:
@@ -289,6 +334,7 @@ def run(quick: bool = False) -> dict:
         "step_us_null_cpu": 1e6 / null["steps_per_cpu_s"],
         "frames_per_step": null["frames"] / steps,
         "bounds": bounds(50_000 if quick else 200_000, steps),
+        "step_split": step_split(steps, repeats),
         "chain": whole_chain(20.0 if quick else 60.0, 3),
         "builds": builds(steps, 20.0 if quick else 60.0, 1 if quick else 3),
     }
