@@ -159,10 +159,12 @@ def _p3(r: dict) -> list[Row]:
         (
             "P3",
             "where a fast-mode rig step goes (hand-over bus, in turns): plant + driver; + instruments "
-            "and K3GN, sending nothing; + every message; a frame of TorqueBridge, of K3GNDisplay (its poll)",
+            "and K3GN, sending nothing; + every message; a TorqueBridge frame; the K3GN poll (one a "
+            "K3GNDisplay frame)",
             f"{sp['plant_driver_us']:.1f} us; {sp['no_messages_us']:.1f} us; {sp['all_messages_us']:.1f} us "
             f"({sp['frames_per_step']:.2f} frames); "
-            + ", ".join(f"{name} {us:.1f} us" for name, us in sp["us_a_frame"].items()),
+            + "".join(f"{name} {us:.1f} us a frame; " for name, us in sp["frame_us"].items())
+            + f"K3GN poll {sp['k3gn_poll_us']:.0f} us",
             "(what a step costs)",
             None,
         ),

@@ -57,9 +57,12 @@ NS_PER_MS = 1_000_000
 #: 0x100 frames left out at the start of a real-time run: the publisher's clock starts when it is
 #: built, before the rig's set-up, so the first frames leave late and catch up
 WARMUP_FRAMES = 100
-#: messages timed alone by :func:`step_split`: the 1 kHz frame (82 % of them) and the K3GN display,
-#: which holds the gateway's poll of the meter (the others' steps differ from none by less than the noise)
-SPLIT_MESSAGES = ("TorqueBridge", "K3GNDisplay")
+#: the message timed alone by :func:`step_split`: the 1 kHz frame (82 % of them; the others' steps
+#: differ from none by less than the noise)
+SPLIT_MESSAGE = "TorqueBridge"
+#: polls of the K3GN meter timed by :func:`step_split`, at the rate the rig makes them (one a
+#: K3GNDisplay frame, every 100 steps: a difference of steps would be 1 % of them, within the noise)
+POLLS = 200
 #: parts of a rig step for the profile: label -> (file suffix, function name)
 STEP_PARTS = {
     "plant (FieldRun.step)": ("field_run.py", "step"),
@@ -182,13 +185,18 @@ def bounds(frames: int, steps: int) -> dict[str, float]:
 def step_split(steps: int, repeats: int) -> dict:
     """CPU [us] of a fast-mode rig step onto a hand-over bus (as ``lgp30 run``): the plant and driver
     alone, the rig sending nothing (plant, driver, instruments, K3GN), and the rig with all its
-    messages; and each of :data:`SPLIT_MESSAGES` sent alone, its cost a frame over the rig's sending
-    nothing. Set-up untimed, in turns, medians of ``repeats``."""
+    messages; a frame of :data:`SPLIT_MESSAGE` sent alone, over the rig's sending nothing; and the
+    gateway's poll of the meter (what a K3GNDisplay frame holds), :data:`POLLS` of them timed
+    directly after the run. Set-up untimed, in turns, medians of ``repeats``."""
     scenario = load_scenario(SCENARIO)
     full = Schedule.from_database(FieldRun(scenario).dt_ns)
-    schedules = {"none": Schedule({}, full.step_ns), "all": full}
-    schedules |= {name: Schedule({name: full.cycle_ns[name]}, full.step_ns) for name in SPLIT_MESSAGES}
+    schedules = {
+        "none": Schedule({}, full.step_ns),
+        "all": full,
+        SPLIT_MESSAGE: Schedule({SPLIT_MESSAGE: full.cycle_ns[SPLIT_MESSAGE]}, full.step_ns),
+    }
     cpu_s: dict[str, list[float]] = {name: [] for name in ["plant + driver", *schedules]}
+    poll_s: list[float] = []
     frames_per_step: dict[str, float] = {}
     for _ in range(repeats):
         run = FieldRun(scenario)
@@ -204,15 +212,22 @@ def step_split(steps: int, repeats: int) -> dict:
             done = rig.run_to_end(max_steps=steps)
             cpu_s[name].append(time.process_time() - start)
             frames_per_step[name] = rig.publisher.frames_sent / done
+            if name == "none":
+                start = time.process_time()
+                for _ in range(POLLS):
+                    rig.gateway.poll()
+                poll_s.append((time.process_time() - start) / POLLS)
             bus.shutdown()
     step_us = {name: 1e6 * float(np.median(times)) / steps for name, times in cpu_s.items()}
-    base = step_us["none"]
     return {
         "plant_driver_us": step_us["plant + driver"],
-        "no_messages_us": base,
+        "no_messages_us": step_us["none"],
         "all_messages_us": step_us["all"],
         "frames_per_step": frames_per_step["all"],
-        "us_a_frame": {name: (step_us[name] - base) / frames_per_step[name] for name in SPLIT_MESSAGES},
+        "frame_us": {
+            SPLIT_MESSAGE: (step_us[SPLIT_MESSAGE] - step_us["none"]) / frames_per_step[SPLIT_MESSAGE]
+        },
+        "k3gn_poll_us": 1e6 * float(np.median(poll_s)),
     }
 
 
