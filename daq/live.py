@@ -165,7 +165,7 @@ def log_bus(
                 break
             if expected_frames is not None:
                 target = expected_frames()
-                if target is not None and receiver.received >= target and receiver.queue.empty():
+                if target is not None and receiver.received >= target and not receiver.queue:
                     break
             if receiver.error is not None and not batch:
                 break

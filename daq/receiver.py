@@ -1,7 +1,7 @@
 """The live receive path: a thread that only reads the bus and enqueues, never blocked by sinks.
 
-Frames go into a bounded queue; when it is full the frame is counted in ``overflow`` (never silently
-dropped). The processing side drains the queue in batches with :meth:`Receiver.drain`.
+Frames go into a bounded :class:`FrameQueue`; when it is full the frame is counted in ``overflow``
+(never silently dropped). The processing side drains the queue in batches with :meth:`Receiver.drain`.
 
 When the bus fails (interface down, adapter unplugged) and a ``reopen`` function is given, the
 thread closes the bus and reopens it with exponential :class:`Backoff` until it succeeds; each such
@@ -16,9 +16,9 @@ salvages them (reads without waiting) before it closes the bus, and likewise whe
 from __future__ import annotations
 
 import contextlib
-import queue
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -28,6 +28,73 @@ from model.errors import Lgp30Error, ParameterError
 
 #: what a failing bus raises from ``recv`` (python-can wraps OSError in CanOperationError)
 BUS_FAILURES = (can.CanError, OSError, ValueError)
+
+
+class FrameQueue:
+    """A bounded FIFO of frames from one producer thread to one consumer thread, no lock per frame.
+
+    ``queue.Queue`` takes its lock and notifies a condition on every put and get: at 20 k frames/s
+    that was about a fifth of a core in the logger's process. Here a put is a ``deque.append``
+    (atomic in CPython) and the consumer waits on an event, set by the put that finds the queue empty.
+
+    Parameters
+    ----------
+    capacity : int
+        Most frames held.
+    """
+
+    def __init__(self, capacity: int) -> None:
+        self.capacity = capacity
+        self._items: deque[can.Message] = deque()
+        self._ready = threading.Event()
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def put(self, item: can.Message) -> bool:
+        """Append ``item`` unless the queue is full (the producer thread only).
+
+        Parameters
+        ----------
+        item : can.Message
+            The frame.
+
+        Returns
+        -------
+        bool
+            Whether it was appended.
+        """
+        items = self._items
+        if len(items) >= self.capacity:
+            return False
+        items.append(item)
+        if len(items) == 1:  # it was empty: the consumer may be waiting
+            self._ready.set()
+        return True
+
+    def take(self, max_items: int, wait_s: float) -> list[can.Message]:
+        """Up to ``max_items`` frames, oldest first, waiting at most ``wait_s`` for one (the consumer
+        thread only).
+
+        Parameters
+        ----------
+        max_items : int
+            Most frames to take.
+        wait_s : float
+            Longest wait while the queue is empty [s].
+
+        Returns
+        -------
+        list of can.Message
+            The frames (empty if none came).
+        """
+        items = self._items
+        if not items:
+            self._ready.clear()
+            if not items and not self._ready.wait(wait_s):  # a put after the clear sets it again
+                return []
+        popleft = items.popleft
+        return [popleft() for _ in range(min(len(items), max_items))]
 
 
 @dataclass(frozen=True)
@@ -160,7 +227,7 @@ class Receiver:
         if not salvage_s >= 0:
             raise ParameterError(f"receiver: salvage_s = {salvage_s} (expected >= 0 s)")
         self.bus = bus
-        self.queue: queue.Queue[can.Message] = queue.Queue(maxsize=capacity)
+        self.queue = FrameQueue(capacity)
         self.overflow = 0
         self.received = 0
         self.error: BaseException | None = None
@@ -204,9 +271,7 @@ class Receiver:
 
     def _enqueue(self, msg: can.Message) -> None:
         self.received += 1
-        try:
-            self.queue.put_nowait(msg)
-        except queue.Full:
+        if not self.queue.put(msg):
             self.overflow += 1
 
     def _salvage(self) -> None:
@@ -264,18 +329,7 @@ class Receiver:
         list of can.Message
             The frames, in the order received (empty if none came).
         """
-        out: list[can.Message] = []
-        try:
-            out.append(self.queue.get(timeout=wait_s))
-        except queue.Empty:
-            return out
-        get = self.queue.get_nowait
-        try:
-            while len(out) < max_frames:
-                out.append(get())
-        except queue.Empty:
-            pass
-        return out
+        return self.queue.take(max_frames, wait_s)
 
     @property
     def alive(self) -> bool:

@@ -287,7 +287,7 @@ def test_frames_queued_before_the_interface_went_down_are_salvaged():
     finally:
         bus.shutdown()
     assert "Network is down" in str(receiver.error)
-    assert receiver.received == receiver.queue.qsize() == 20
+    assert receiver.received == len(receiver.queue) == 20
 
 
 @pytest.mark.parametrize("command", ["log", "emulate", "gateway"])
