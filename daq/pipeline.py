@@ -39,6 +39,11 @@ class Sink:
     here does nothing: a sink overrides those it uses.
     """
 
+    #: whether the sink takes windows and bus snapshots interleaved in time order (a recording: its
+    #: bytes then do not depend on how the frames were batched); if not, each batch's windows come in
+    #: one call, then its snapshots (a sink that indexes by time itself, as Rerun does)
+    interleaved: bool = True
+
     def write_frames(self, frames: FrameBatch, decoded: DecodedBatch) -> None:
         """Take a batch of frames.
 
@@ -231,17 +236,24 @@ class Pipeline:
                 sink.write_identification(t_ns, fit)
 
     def _write_in_time_order(self, batch: WindowBatch, snapshots: list[tuple[int, BusStatistics]]) -> None:
-        """Windows and the bus snapshots taken at their ends, interleaved in time order (so a
-        recording's bytes do not depend on how the frames were batched)."""
+        """Windows and the bus snapshots taken at their ends: interleaved in time order for the
+        :attr:`Sink.interleaved` sinks (so a recording's bytes do not depend on how the frames were
+        batched), all the windows in one call and then the snapshots for the others."""
+        interleaved = [sink for sink in self.sinks if sink.interleaved]
+        for sink in self.sinks:
+            if not sink.interleaved:
+                sink.write_windows(batch)
+                for t_ns, stats in snapshots:
+                    sink.write_bus_stats(t_ns, stats)
         start = 0
         for t_ns, stats in [*snapshots, (None, None)]:
             stop = len(batch) if t_ns is None else int(np.searchsorted(batch.t_ns, t_ns, side="right"))
             if stop > start:
                 part = batch.slice(start, stop)
-                for sink in self.sinks:
+                for sink in interleaved:
                     sink.write_windows(part)
             if t_ns is not None:
-                for sink in self.sinks:
+                for sink in interleaved:
                     sink.write_bus_stats(t_ns, stats)
             start = stop
 

@@ -49,6 +49,10 @@ class DashboardSink(Sink):
         Why the dashboard's output could not all be written or sent, found when it closed.
     """
 
+    #: Rerun indexes by time itself: a batch's windows go in one call (one send per entity, not one
+    #: per second of frame time between bus snapshots)
+    interleaved = False
+
     def __init__(self, dashboard: Dashboard, signal_batch_ns: int = 100_000_000) -> None:
         self.dashboard = dashboard
         self.signal_batch_ns = signal_batch_ns

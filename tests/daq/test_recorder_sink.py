@@ -23,8 +23,8 @@ from daq.comparison import ModelComparison
 from daq.mcapio import Recorder, RecordingReader
 from daq.mcapio.dbc_channels import decoded_types
 from daq.mcapio.writer import LANES
-from daq.pipeline import Pipeline
-from daq.records import FrameBatch
+from daq.pipeline import Pipeline, Sink
+from daq.records import BusStatistics, FrameBatch, WindowBatch
 from daq.sinks import RecorderSink
 from model.identify import IDENTIFIED, TractionFit
 
@@ -121,3 +121,34 @@ def test_a_live_recording_that_failed_takes_refits_without_raising(source):
     )
     sink.write_identification(int(frames.t_ns[-1]), fit)
     sink.close()
+
+
+class CallLog(Sink):
+    """Logs each call: ("windows", their ends) or ("stats", instant, frames received)."""
+
+    def __init__(self, interleaved: bool) -> None:
+        self.interleaved = interleaved
+        self.calls: list[tuple] = []
+
+    def write_windows(self, windows: WindowBatch) -> None:
+        self.calls.append(("windows", windows.t_ns.tolist()))
+
+    def write_bus_stats(self, t_ns: int, stats: BusStatistics) -> None:
+        self.calls.append(("stats", t_ns, stats.received))
+
+
+def test_a_sink_that_indexes_by_time_takes_a_batch_of_windows_in_one_call(source):
+    """Both sinks get the same windows and snapshots; the interleaved one split at each snapshot
+    (a whole second of frame time), the other in one call per batch, its snapshots after."""
+    frames, calibration, site = source
+    ordered, by_time = CallLog(interleaved=True), CallLog(interleaved=False)
+    pipeline = Pipeline(calibration, ModelComparison(site), [ordered, by_time])
+    batch = pipeline.process(frames)
+    assert batch is not None and len(batch) > 20
+    snapshots = [call for call in ordered.calls if call[0] == "stats"]
+    assert len(snapshots) >= 2 and all(t % 1_000_000_000 == 0 for _, t, _ in snapshots)
+    assert by_time.calls == [("windows", batch.t_ns.tolist()), *snapshots]
+    parts = [call[1] for call in ordered.calls if call[0] == "windows"]
+    assert len(parts) == len(snapshots) + 1 and [t for part in parts for t in part] == batch.t_ns.tolist()
+    for k, (_, t_ns, _) in enumerate(snapshots):  # each snapshot right after the window ending on it
+        assert ordered.calls[2 * k + 1] == snapshots[k] and parts[k][-1] == t_ns
