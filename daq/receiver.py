@@ -34,7 +34,7 @@ class FrameQueue:
     """A bounded FIFO of frames from one producer thread to one consumer thread, no lock per frame.
 
     ``queue.Queue`` takes its lock and notifies a condition on every put and get: at 20 k frames/s
-    that was about a fifth of a core in the logger's process. Here a put is a ``deque.append``
+    that was about a sixth of a core in the logger's process (py-spy). Here a put is a ``deque.append``
     (atomic in CPython) and the consumer waits on an event, set by the put that finds the queue empty.
 
     Parameters
