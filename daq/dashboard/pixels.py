@@ -19,6 +19,9 @@ CHROMA_MIN = 60
 TOP_BAR = 0.04
 #: Fraction of coloured pixels from which a picture counts as showing data.
 DATA_FRACTION = 0.002
+#: Width of the viewer's sources panel as a fraction of the picture: shown on its welcome screen (while
+#: it has no recording yet), with the selected source as a blue pill; the dashboard's layout hides it.
+SOURCES_PANEL = 0.13
 
 #: A region of a picture as fractions of its width and height: (left, top, right, bottom).
 Box = tuple[float, float, float, float]
@@ -72,7 +75,8 @@ def coloured_fraction(rgb: np.ndarray, box: Box) -> float:
 
 
 def shows_data(png: bytes) -> bool:
-    """Whether the picture below the viewer's top bar has data in it (not the loading screen).
+    """Whether the picture below the viewer's top bar, right of its sources panel, has data in it
+    (not the loading screen, nor the welcome screen it shows before the recording arrives).
 
     Parameters
     ----------
@@ -84,4 +88,4 @@ def shows_data(png: bytes) -> bool:
     bool
         True when at least :data:`DATA_FRACTION` of its pixels are coloured.
     """
-    return coloured_fraction(load_rgb(png), (0.0, TOP_BAR, 1.0, 1.0)) >= DATA_FRACTION
+    return coloured_fraction(load_rgb(png), (SOURCES_PANEL, TOP_BAR, 1.0, 1.0)) >= DATA_FRACTION

@@ -8,6 +8,7 @@ is drawn in colour, the viewer's frame, grids and text in greys. Needs Chromium 
 
 from __future__ import annotations
 
+import io
 import os
 import re
 import signal
@@ -18,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from daq.dashboard.browser import chromium_executable, screenshot
 from daq.dashboard.pixels import Box, coloured_fraction, load_rgb, shows_data
@@ -126,3 +128,22 @@ def test_the_pixel_check_tells_a_blank_view_from_one_with_data() -> None:
     whole: Box = (0.0, 0.0, 1.0, 1.0)
     assert coloured_fraction(blank, whole) == 0.0
     assert coloured_fraction(drawn, whole) >= MIN_COLOURED
+
+
+def test_the_viewers_welcome_screen_is_not_taken_for_data() -> None:
+    """Seen under load: the viewer showed its welcome screen (light, with the selected source as a
+    blue pill in its sources panel) long enough to settle; the picture must not count as ready."""
+    welcome = np.full((1000, 1600, 3), 248, np.uint8)
+    welcome[:40, 95:200] = (255, 140, 0)  # the top bar's "Software rasterizer" badge
+    welcome[65:85, 8:190] = (30, 110, 230)  # the selected "Welcome to rerun" source
+    welcome[130:160, 480:1050] = 20  # its headline, in black
+    assert not shows_data(_png(welcome))
+    drawn = welcome.copy()
+    drawn[600:603, 300:1500] = (31, 119, 180)  # a blue series across a plot
+    assert shows_data(_png(drawn))
+
+
+def _png(rgb: np.ndarray) -> bytes:
+    out = io.BytesIO()
+    Image.fromarray(rgb).save(out, format="PNG")
+    return out.getvalue()
