@@ -18,6 +18,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from cantools.database.can import Database, Message, Signal
 
 from bridge.dbc import load_database, signal_range
@@ -27,6 +28,8 @@ from bridge.errors import DbcError, EncodeError
 _GRID_TOLERANCE = 1e-6
 #: longest field the vectorised decoder holds in an int64
 _MAX_SIGNAL_BITS = 63
+#: longest field :meth:`MessageCodec.pack_columns` packs (its raw values exact in a float64)
+_MAX_COLUMN_BITS = 53
 
 
 @dataclass(frozen=True)
@@ -175,6 +178,8 @@ class MessageCodec:
         )
         self._signal_names = tuple(s.name for s in self.signals)
         self._masks = [s.mask for s in self.signals]
+        #: whether :meth:`pack_columns` packs this message (every raw value exact in a float64)
+        self.packs_columns: bool = all(s.length <= _MAX_COLUMN_BITS for s in self.signals)
 
     def encode(self, values: Mapping[str, float | int]) -> bytes:
         """The frame's data bytes for ``values`` (every signal, physical units); EncodeError if not.
@@ -267,6 +272,39 @@ class MessageCodec:
                 raise self._range_error(s.name, value)
             word |= (raw & masks[i]) << s.start
         return word
+
+    def pack_columns(self, values: Any) -> tuple[Any, int]:
+        """The data of many frames at once: row ``i`` as :meth:`pack_values` packs ``values[i]``.
+
+        The same arithmetic on the same doubles (``np.rint`` rounds half to even, as ``round``), so
+        the same words, for a message whose signals are at most 53 bits (:attr:`packs_columns`).
+
+        Parameters
+        ----------
+        values : numpy.ndarray
+            float64, shape (frames, signals): a physical value per signal in :attr:`signals` order
+            [DBC units].
+
+        Returns
+        -------
+        words : numpy.ndarray
+            uint64 per frame: its data bytes read as one little-endian integer; 0 for a refused row.
+        first_refused : int
+            The first row :meth:`pack_values` refuses (a value not finite or outside the DBC range), or
+            -1 for none.
+        """
+        packed = np.ones(values.shape[0], dtype=bool)
+        words = np.zeros(values.shape[0], dtype=np.uint64)
+        for i in range(len(self.signals)):
+            s = self.signals[i]
+            raw = np.rint((values[:, i] - s.offset) / s.scale)
+            inside = (raw >= s.raw_min) & (raw <= s.raw_max)  # False for NaN
+            packed &= inside
+            field = np.where(inside, raw, 0.0).astype(np.int64) & self._masks[i]
+            words |= field.astype(np.uint64) << np.uint64(s.start)
+        refused = np.flatnonzero(~packed)
+        words[refused] = 0
+        return words, int(refused[0]) if refused.size else -1
 
     def _range_error(self, name: str, value: object) -> EncodeError:
         layout = next(s for s in self.signals if s.name == name)

@@ -5,7 +5,8 @@ In real-time mode a frame stamped ``t_ns`` (simulated time) leaves at the absolu
 until about 1 ms before it and spins the rest, so errors never accumulate. In fast mode it never
 waits. Either way the frame's timestamp is ``(epoch_ns + t_ns) / 1e9`` [s], with ``epoch_ns``
 fixed when the publisher starts. In fast mode onto a :class:`~bridge.handover.HandOverBus` the
-frames go straight into its rows, without a ``can.Message`` each (the same frames).
+frames go straight into its store, without a ``can.Message`` each, a reading as its values (packed
+with its message's others when the logger takes them: the same frames).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from bridge.codec import Codec, MessageCodec, default_codec
 from bridge.counters import COUNTER_MODULUS, COUNTER_SIGNAL
 from bridge.dbc import cycle_time_ns, load_database
 from bridge.errors import EncodeError
+from bridge.frame_store import FrameStore
 from bridge.handover import HandOverBus
 from bridge.pacing import interface_gone, wait_until
 from model.errors import ParameterError
@@ -93,8 +95,8 @@ class Publisher:
             for name, codec in self.codec.messages.items()
             if any(s.name == COUNTER_SIGNAL for s in codec.signals)
         }
-        #: in fast mode, an in-process hand-over bus takes the frames straight into its rows (no can.Message)
-        self._hand_over = bus if isinstance(bus, HandOverBus) and not realtime else None
+        #: in fast mode, an in-process hand-over bus's store takes the frames straight in (no can.Message)
+        self._store: FrameStore | None = bus.frames if isinstance(bus, HandOverBus) and not realtime else None
 
     def send(self, message_name: str, values: Mapping[str, float | int], t_ns: int) -> bool:
         """Send ``message_name`` with ``values`` (physical, without ``Counter``) stamped at ``t_ns``.
@@ -149,7 +151,8 @@ class Publisher:
         Raises
         ------
         EncodeError
-            For a message not in the DBC or without ``Counter``, or bad values.
+            For a message not in the DBC or without ``Counter``, or bad values (onto a hand-over
+            bus in fast mode, bad values are found when the frames are taken: ``HandOverBus.refused``).
         BusError
             When the interface has gone away.
         """
@@ -160,6 +163,13 @@ class Publisher:
                 f"message={message_name!r} is not a DBC message with a {COUNTER_SIGNAL} "
                 f"(known: {', '.join(self._reading_layouts)})"
             ) from None
+        if self._store is not None:
+            counters = self._counters
+            counter = counters[message_name]
+            counters[message_name] = (counter + 1) % COUNTER_MODULUS
+            self._store.add_reading(codec, counter_at, fields(reading), counter, (self.epoch_ns + t_ns) / 1e9)
+            self.frames_sent += 1
+            return True
         values = list(fields(reading))
         values.insert(counter_at, self._counters[message_name])
         return self._send(codec, codec.pack_values(values), t_ns)
@@ -170,8 +180,8 @@ class Publisher:
         counters = self._counters
         counters[codec.name] = (counters[codec.name] + 1) % COUNTER_MODULUS
         timestamp = (self.epoch_ns + t_ns) / 1e9
-        if self._hand_over is not None:
-            self._hand_over.put(timestamp, codec.frame_id, codec.length, data)
+        if self._store is not None:
+            self._store.add_row((timestamp, codec.frame_id, False, False, False, codec.length, data))
             self.frames_sent += 1
             return True
         message = can.Message(

@@ -23,6 +23,7 @@ from pathlib import Path
 #: modules must not inherit from one (``bridge.handover.HandOverBus``, a ``can.BusABC``, stays Python)
 COMPILED_MODULES = (
     "bridge.codec",
+    "bridge.frame_store",
     "bridge.publisher",
     "bridge.rig",
     "model.plant.driver",

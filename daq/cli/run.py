@@ -232,14 +232,22 @@ def run_chain(args: argparse.Namespace, stop: threading.Event | None = None) -> 
 
 def _hand_over(rig: Rig, bus: HandOverBus, pipeline: Pipeline, stop: threading.Event) -> None:
     """Step the rig and hand the logger its frames every :data:`HAND_OVER_FRAMES`, in this thread
-    (``stop`` is looked at between batches)."""
+    (``stop`` is looked at between batches). A frame that cannot be encoded ends the run with its
+    EncodeError, the frames before it handed on."""
     while not rig.done and not stop.is_set():
         rig.step_until_sent(HAND_OVER_FRAMES - len(bus))  # the hand-over bus keeps every frame sent
         if len(bus) >= HAND_OVER_FRAMES:
-            pipeline.process(bus.take())
-    rest = bus.take()
-    if len(rest):
-        pipeline.process(rest)
+            _hand_on(bus, pipeline)
+    _hand_on(bus, pipeline)
+
+
+def _hand_on(bus: HandOverBus, pipeline: Pipeline) -> None:
+    """The frames kept by ``bus`` to ``pipeline``; then the error of one that could not be encoded."""
+    frames = bus.take()
+    if len(frames):
+        pipeline.process(frames)
+    if bus.refused is not None:
+        raise bus.refused
 
 
 def _over_bus(

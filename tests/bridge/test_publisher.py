@@ -283,6 +283,47 @@ def test_fast_publisher_hands_over_the_columns_of_its_python_can_messages(codec)
         bus.shutdown()
 
 
+def _send_readings(publisher: Publisher, counts: list[int]) -> None:
+    """TorqueBridge readings of ``counts``, a frame sent by values and an error frame among them."""
+    for k, count in enumerate(counts):
+        publisher.send_reading(
+            "TorqueBridge", TorqueBridgeReading(count, k % 2 == 0, False, False, 10.0, 28.5), k * STEP_NS
+        )
+        if k == 2:
+            publisher.send("RadarSpeed", _values(publisher.codec, "RadarSpeed"), k * STEP_NS)
+            publisher.send_error_frame(k * STEP_NS)
+
+
+def test_fast_readings_onto_the_hand_over_bus_are_the_frames_python_can_gets(codec):
+    hand_over, recording = HandOverBus("test"), RecordingBus()
+    for bus in (hand_over, recording):
+        _send_readings(
+            Publisher(bus, realtime=False, codec=codec, epoch_ns=1_700_000_000_123_456_789),
+            [-2, 0, 5, 8_388_607, -8_388_608],
+        )
+    batch = hand_over.take()
+    assert len(batch) == len(recording.sent) == 7 and hand_over.refused is None
+    _assert_same(batch, frames_from_messages(recording.sent))
+    for bus in (hand_over, recording):
+        bus.shutdown()
+
+
+def test_a_fast_reading_that_cannot_be_encoded_ends_the_batch_it_is_in(codec):
+    counts = [0, 1, 2, 8_388_608, 4]  # BridgeCounts is 24 bits signed: 8_388_608 is out of range
+    recording = RecordingBus()
+    with pytest.raises(EncodeError) as by_python_can:
+        _send_readings(Publisher(recording, realtime=False, codec=codec, epoch_ns=0), counts)
+    hand_over = HandOverBus("test")
+    _send_readings(Publisher(hand_over, realtime=False, codec=codec, epoch_ns=0), counts)
+    batch = hand_over.take()
+    assert len(batch) == len(recording.sent) == 5  # three readings, the RadarSpeed and the error frame
+    _assert_same(batch, frames_from_messages(recording.sent))
+    assert str(hand_over.refused) == str(by_python_can.value)
+    assert "TorqueBridge.BridgeCounts" in str(hand_over.refused)
+    for bus in (hand_over, recording):
+        bus.shutdown()
+
+
 def test_realtime_publisher_sends_python_can_messages_to_it(codec):
     bus = HandOverBus("test")
     publisher = Publisher(bus, realtime=True, codec=codec, epoch_ns=0)
@@ -303,7 +344,7 @@ def test_hand_built_messages_keep_their_flags_and_short_data_is_zero_padded():
     ]
     for message in messages:
         bus.send(message)
-    bus.put(2.5, 0x101, 4, 0x04030201)
+    bus.frames.add_row((2.5, 0x101, False, False, False, 4, 0x04030201))
     batch = bus.take()
     assert batch.t_ns.tolist() == [1_500_000_000, 2_000_000_000, 2_250_000_000, 2_500_000_000]
     assert batch.arbitration_id.tolist() == [0x1ABCDEF, 0x7FF, 0x100, 0x101]

@@ -1,0 +1,159 @@
+"""Frames kept as columns until the logger takes them, packed then, all of a message at once.
+
+Fast mode's hand-over (:class:`bridge.handover.HandOverBus`) keeps its frames here. A reading
+sent by the :class:`~bridge.publisher.Publisher` is kept as its signal values; :meth:`FrameStore.take`
+packs each message's frames with :meth:`~bridge.codec.MessageCodec.pack_columns`, the same words
+:meth:`~bridge.codec.MessageCodec.pack_values` makes one by one. Frames that arrive whole (python-can
+messages, frames packed by the sender) are kept as rows. Either way the frames come out in the
+order they were sent, as the columns :func:`bridge.frames.frames_from_rows` builds.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from bridge.codec import MessageCodec
+from bridge.errors import EncodeError
+from bridge.frames import MAX_CLASSIC_DLC, FrameBatch, FrameRow, frames_from_rows
+
+
+class _Readings:
+    """The frames of one message kept as readings: where each goes, its timestamp, values and Counter."""
+
+    def __init__(self, codec: MessageCodec, counter_at: int) -> None:
+        self.codec = codec
+        self.counter_at = counter_at
+        self.places: list[int] = []
+        self.timestamps: list[float] = []
+        self.values: list[tuple[Any, ...]] = []
+        self.counters: list[int] = []
+
+    def words(self) -> tuple[Any, int, EncodeError | None]:
+        """Each frame's data word, the first frame that cannot be packed (-1 for none) and why."""
+        codec = self.codec
+        values = np.array(self.values)
+        if codec.packs_columns and values.ndim == 2 and values.dtype.kind in "biuf":
+            table = np.insert(values.astype(np.float64), self.counter_at, self.counters, axis=1)
+            words, refused = codec.pack_columns(table)
+            if refused < 0:
+                return words, -1, None
+        return self._words_one_by_one()
+
+    def _words_one_by_one(self) -> tuple[Any, int, EncodeError | None]:
+        """As :meth:`words`, each frame through ``pack_values``: its exact error for the first refused."""
+        words: list[int] = []
+        for i in range(len(self.values)):
+            row = list(self.values[i])
+            row.insert(self.counter_at, self.counters[i])
+            try:
+                words.append(self.codec.pack_values(row))
+            except EncodeError as exc:
+                return np.array(words + [0] * (len(self.values) - i), dtype=np.uint64), i, exc
+        return np.array(words, dtype=np.uint64), -1, None
+
+
+class FrameStore:
+    """The frames sent since the last :meth:`take`, in order.
+
+    Attributes
+    ----------
+    count : int
+        Frames kept.
+    refused : EncodeError or None
+        Why the last :meth:`take` stopped before a frame (its values cannot be encoded); None if it
+        did not. The frames from that one on are dropped.
+    """
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.refused: EncodeError | None = None
+        self._readings: dict[str, _Readings] = {}
+        self._rows: list[FrameRow] = []
+        self._row_places: list[int] = []
+
+    def add_reading(
+        self, codec: MessageCodec, counter_at: int, values: tuple[Any, ...], counter: int, timestamp: float
+    ) -> None:
+        """Keep a frame of ``codec`` by its values, to be packed at :meth:`take`.
+
+        Parameters
+        ----------
+        codec : MessageCodec
+            Its message (a classic 11-bit data frame).
+        counter_at : int
+            Where its ``Counter`` signal lies among the signals.
+        values : tuple
+            A physical value for every signal but ``Counter``, in signal order [DBC units].
+        counter : int
+            The ``Counter`` value.
+        timestamp : float
+            The frame's timestamp [s since 1970].
+        """
+        readings = self._readings.get(codec.name)
+        if readings is None:
+            readings = self._readings[codec.name] = _Readings(codec, counter_at)
+        readings.places.append(self.count)
+        readings.timestamps.append(timestamp)
+        readings.values.append(values)
+        readings.counters.append(counter)
+        self.count += 1
+
+    def add_row(self, row: FrameRow) -> None:
+        """Keep a frame given whole.
+
+        Parameters
+        ----------
+        row : FrameRow
+            The frame.
+        """
+        self._row_places.append(self.count)
+        self._rows.append(row)
+        self.count += 1
+
+    def take(self) -> FrameBatch:
+        """The frames kept, oldest first, up to the first that cannot be encoded (see :attr:`refused`).
+
+        Returns
+        -------
+        FrameBatch
+            Their columns (``t_ns = round(timestamp * 1e9)``).
+        """
+        n, readings, rows, row_places = self.count, self._readings, self._rows, self._row_places
+        self.count, self._readings, self._rows, self._row_places = 0, {}, [], []
+        self.refused = None
+        if not readings:
+            return frames_from_rows(rows)
+        timestamp = np.empty(n, dtype=np.float64)
+        arbitration_id = np.empty(n, dtype=np.uint32)
+        dlc = np.empty(n, dtype=np.uint8)
+        words = np.empty(n, dtype="<u8")
+        flags = np.zeros((3, n), dtype=bool)  # extended, remote, error
+        end = n
+        for group in readings.values():
+            places = np.array(group.places, dtype=np.intp)
+            group_words, refused, error = group.words()
+            if refused >= 0 and group.places[refused] < end:
+                end, self.refused = group.places[refused], error
+            timestamp[places] = group.timestamps
+            arbitration_id[places] = group.codec.frame_id
+            dlc[places] = group.codec.length
+            words[places] = group_words
+        if rows:
+            places = np.array(row_places, dtype=np.intp)
+            whole = frames_from_rows(rows)
+            timestamp[places] = [row[0] for row in rows]
+            arbitration_id[places] = whole.arbitration_id
+            dlc[places] = whole.dlc
+            words[places] = whole.data.view("<u8").ravel()
+            flags[:, places] = (whole.is_extended, whole.is_remote, whole.is_error)
+        return FrameBatch(
+            t_ns=np.rint(timestamp[:end] * 1e9).astype(np.int64),
+            arbitration_id=arbitration_id[:end],
+            is_extended=flags[0, :end],
+            is_remote=flags[1, :end],
+            is_error=flags[2, :end],
+            dlc=dlc[:end],
+            data=words[:end].view(np.uint8).reshape(end, MAX_CLASSIC_DLC),
+        )
