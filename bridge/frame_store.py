@@ -25,18 +25,25 @@ class _Readings:
     def __init__(self, codec: MessageCodec, counter_at: int) -> None:
         self.codec = codec
         self.counter_at = counter_at
+        #: values per reading: every signal but Counter
+        self.width = len(codec.signals) - 1
         self.places: list[int] = []
         self.timestamps: list[float] = []
-        self.values: list[tuple[Any, ...]] = []
+        #: the readings' values, one after the other
+        self.values: list[Any] = []
         self.counters: list[int] = []
+        #: whether every value is a Python float, int or bool (what numpy reads as pack_values does)
+        self.plain = True
 
     def words(self) -> tuple[Any, int, EncodeError | None]:
         """Each frame's data word, the first frame that cannot be packed (-1 for none) and why."""
         codec = self.codec
-        values = np.array(self.values)
-        if codec.packs_columns and values.ndim == 2 and values.dtype.kind in "biuf":
-            table = np.insert(values.astype(np.float64), self.counter_at, self.counters, axis=1)
-            words, refused = codec.pack_columns(table)
+        if codec.packs_columns and self.plain:
+            try:
+                values = np.array(self.values, dtype=np.float64).reshape(len(self.counters), self.width)
+            except OverflowError:  # an int past a double's range: pack_values says which
+                return self._words_one_by_one()
+            words, refused = codec.pack_columns(np.insert(values, self.counter_at, self.counters, axis=1))
             if refused < 0:
                 return words, -1, None
         return self._words_one_by_one()
@@ -44,13 +51,14 @@ class _Readings:
     def _words_one_by_one(self) -> tuple[Any, int, EncodeError | None]:
         """As :meth:`words`, each frame through ``pack_values``: its exact error for the first refused."""
         words: list[int] = []
-        for i in range(len(self.values)):
-            row = list(self.values[i])
+        width, n = self.width, len(self.counters)
+        for i in range(n):
+            row = self.values[i * width : (i + 1) * width]
             row.insert(self.counter_at, self.counters[i])
             try:
                 words.append(self.codec.pack_values(row))
             except EncodeError as exc:
-                return np.array(words + [0] * (len(self.values) - i), dtype=np.uint64), i, exc
+                return np.array(words + [0] * (n - i), dtype=np.uint64), i, exc
         return np.array(words, dtype=np.uint64), -1, None
 
 
@@ -90,13 +98,24 @@ class FrameStore:
             The ``Counter`` value.
         timestamp : float
             The frame's timestamp [s since 1970].
+
+        Raises
+        ------
+        EncodeError
+            For a number of values other than the message's signals but ``Counter``.
         """
         readings = self._readings.get(codec.name)
         if readings is None:
             readings = self._readings[codec.name] = _Readings(codec, counter_at)
+        if len(values) != readings.width:
+            raise EncodeError(f"{codec.name}: {len(values) + 1} values for {len(codec.signals)} signals")
+        for value in values:
+            kind = type(value)
+            if kind is not float and kind is not int and kind is not bool:
+                readings.plain = False
         readings.places.append(self.count)
         readings.timestamps.append(timestamp)
-        readings.values.append(values)
+        readings.values.extend(values)
         readings.counters.append(counter)
         self.count += 1
 

@@ -136,3 +136,29 @@ def test_a_value_that_is_not_a_number_is_refused_as_pack_values_refuses_it(codec
     store.add_reading(radar, _counter_at(radar), values, counter, 2.0)
     assert len(store.take()) == 1
     assert "not a finite number" in str(store.refused)
+
+
+def test_values_numpy_would_read_differently_are_packed_one_by_one_with_the_same_result(codec):
+    radar = codec["RadarSpeed"]
+    plain = _mid_row(radar, 5)
+    numpy_scalars = [np.float32(v) if isinstance(v, float) else np.int64(v) for v in plain]
+    store = FrameStore()
+    for row in (plain, numpy_scalars):
+        store.add_reading(radar, _counter_at(radar), *_reading(radar, row), 1.0)
+    assert store.take().data.tolist() == [list(radar.pack_values(plain).to_bytes(8, "little"))] * 2
+    huge = _mid_row(radar, 6)
+    huge[0] = 10**400  # an int past a double's range
+    store.add_reading(radar, _counter_at(radar), *_reading(radar, huge), 2.0)
+    with pytest.raises(EncodeError) as expected:
+        radar.pack_values(huge)
+    assert len(store.take()) == 0 and str(store.refused) == str(expected.value)
+
+
+def test_a_reading_with_too_few_values_is_refused_when_it_is_sent(codec):
+    store, radar = FrameStore(), codec["RadarSpeed"]
+    values, counter = _reading(radar, _mid_row(radar, 0))
+    with pytest.raises(EncodeError) as expected:
+        radar.pack_values([*values[1:], counter])
+    with pytest.raises(EncodeError) as refused:
+        store.add_reading(radar, _counter_at(radar), values[1:], counter, 1.0)
+    assert str(refused.value) == str(expected.value) and store.count == 0
