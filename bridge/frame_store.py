@@ -16,7 +16,7 @@ import numpy as np
 
 from bridge.codec import MessageCodec
 from bridge.errors import EncodeError
-from bridge.frames import MAX_CLASSIC_DLC, FrameBatch, FrameRow, frames_from_rows
+from bridge.frames import MAX_CLASSIC_DLC, FrameBatch, FrameRow, frames_from_rows, timestamps_ns
 
 
 class _Readings:
@@ -144,7 +144,7 @@ class FrameStore:
         self.refused = None
         if not readings:
             return frames_from_rows(rows)
-        timestamp = np.empty(n, dtype=np.float64)
+        t_ns = np.empty(n, dtype=np.int64)
         arbitration_id = np.empty(n, dtype=np.uint32)
         dlc = np.empty(n, dtype=np.uint8)
         words = np.empty(n, dtype="<u8")
@@ -155,20 +155,20 @@ class FrameStore:
             group_words, refused, error = group.words()
             if refused >= 0 and group.places[refused] < end:
                 end, self.refused = group.places[refused], error
-            timestamp[places] = group.timestamps
+            t_ns[places] = timestamps_ns(group.timestamps)
             arbitration_id[places] = group.codec.frame_id
             dlc[places] = group.codec.length
             words[places] = group_words
         if rows:
             places = np.array(row_places, dtype=np.intp)
             whole = frames_from_rows(rows)
-            timestamp[places] = [row[0] for row in rows]
+            t_ns[places] = whole.t_ns
             arbitration_id[places] = whole.arbitration_id
             dlc[places] = whole.dlc
             words[places] = whole.data.view("<u8").ravel()
             flags[:, places] = (whole.is_extended, whole.is_remote, whole.is_error)
         return FrameBatch(
-            t_ns=np.rint(timestamp[:end] * 1e9).astype(np.int64),
+            t_ns=t_ns[:end],
             arbitration_id=arbitration_id[:end],
             is_extended=flags[0, :end],
             is_remote=flags[1, :end],

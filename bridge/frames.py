@@ -173,6 +173,23 @@ class BusStatistics:
 FrameRow = tuple[float, int, bool, bool, bool, int, int]
 
 
+def timestamps_ns(seconds: Sequence[float]) -> np.ndarray:
+    """``round(t * 1e9)`` of each timestamp, as a frame's ``t_ns`` (``np.rint`` rounds half to even,
+    as ``round`` does, so the same integers).
+
+    Parameters
+    ----------
+    seconds : sequence of float
+        Timestamps [s since 1970].
+
+    Returns
+    -------
+    numpy.ndarray
+        The times [ns since 1970], int64.
+    """
+    return np.rint(np.asarray(seconds, dtype=np.float64) * 1e9).astype(np.int64)
+
+
 def frames_from_rows(rows: Sequence[FrameRow]) -> FrameBatch:
     """Frames given as :data:`FrameRow` tuples as a :class:`FrameBatch`; ``t_ns = round(timestamp * 1e9)``.
 
@@ -190,7 +207,7 @@ def frames_from_rows(rows: Sequence[FrameRow]) -> FrameBatch:
         return FrameBatch.empty()
     timestamp, arbitration_id, is_extended, is_remote, is_error, dlc, data = zip(*rows, strict=True)
     return FrameBatch(
-        t_ns=np.array([round(t * 1e9) for t in timestamp], dtype=np.int64),
+        t_ns=timestamps_ns(timestamp),
         arbitration_id=np.array(arbitration_id, dtype=np.uint32),
         is_extended=np.array(is_extended, dtype=bool),
         is_remote=np.array(is_remote, dtype=bool),

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from bridge.codec import MessageCodec, SignalLayout
 from bridge.errors import EncodeError
 from bridge.frame_store import FrameStore
-from bridge.frames import frames_from_rows
+from bridge.frames import frames_from_rows, timestamps_ns
 
 MESSAGES = ("TorqueBridge", "TorqueAmpConfig", "RadarSpeed", "WheelPickup", "K3GNDisplay", "K3GNGatewayStats")
 
@@ -162,3 +162,9 @@ def test_a_reading_with_too_few_values_is_refused_when_it_is_sent(codec):
     with pytest.raises(EncodeError) as refused:
         store.add_reading(radar, _counter_at(radar), values[1:], counter, 1.0)
     assert str(refused.value) == str(expected.value) and store.count == 0
+
+
+@settings(max_examples=500, deadline=None)
+@given(st.lists(st.floats(0.0, 4.0e9, allow_nan=False), max_size=30))
+def test_timestamps_become_the_nanoseconds_round_gives(seconds):
+    assert timestamps_ns(seconds).tolist() == [round(t * 1e9) for t in seconds]
