@@ -164,10 +164,8 @@ class Publisher:
                 f"(known: {', '.join(self._reading_layouts)})"
             ) from None
         if self._store is not None:
-            counters = self._counters
-            counter = counters[message_name]
-            counters[message_name] = (counter + 1) % COUNTER_MODULUS
-            self._store.add_reading(codec, counter_at, fields(reading), counter, (self.epoch_ns + t_ns) / 1e9)
+            counter = self._advance_counter(message_name)
+            self._store.add_reading(codec, counter_at, fields(reading), counter, self._timestamp(t_ns))
             self.frames_sent += 1
             return True
         values = list(fields(reading))
@@ -177,9 +175,8 @@ class Publisher:
     def _send(self, codec: MessageCodec, data: int, t_ns: int) -> bool:
         """Send the frame of ``codec`` with ``data`` (its Counter in it) and advance the counter."""
         # the counter advances even when the bus refuses the frame, so the receiver sees the gap
-        counters = self._counters
-        counters[codec.name] = (counters[codec.name] + 1) % COUNTER_MODULUS
-        timestamp = (self.epoch_ns + t_ns) / 1e9
+        self._advance_counter(codec.name)
+        timestamp = self._timestamp(t_ns)
         if self._store is not None:
             self._store.add_row((timestamp, codec.frame_id, False, False, False, codec.length, data))
             self.frames_sent += 1
@@ -206,6 +203,16 @@ class Publisher:
         self.frames_sent += 1
         return True
 
+    def _advance_counter(self, message_name: str) -> int:
+        """The Counter of ``message_name``'s next frame; the one after it is kept for the frame after."""
+        counter = self._counters[message_name]
+        self._counters[message_name] = (counter + 1) % COUNTER_MODULUS
+        return counter
+
+    def _timestamp(self, t_ns: int) -> float:
+        """The timestamp [s since 1970] of a frame stamped ``t_ns`` (simulated time [ns])."""
+        return (self.epoch_ns + t_ns) / 1e9
+
     def send_error_frame(self, t_ns: int) -> bool:
         """Send a CAN error frame stamped at ``t_ns`` (fault injection), counted in ``error_frames_sent``.
 
@@ -220,7 +227,7 @@ class Publisher:
             True when sent, False when the bus refused it (counted in :attr:`send_errors`).
         """
         message = can.Message(
-            timestamp=(self.epoch_ns + t_ns) / 1e9,
+            timestamp=self._timestamp(t_ns),
             is_error_frame=True,
             arbitration_id=0,
             dlc=8,
