@@ -37,20 +37,27 @@ def _frames(path) -> tuple[np.ndarray, object]:
         return t_ns, reader.report
 
 
-def _size_changes(path, child: subprocess.Popen, count: int, limit_s: float = 120) -> list[int]:
-    """Wall times [ns] of the first ``count`` changes of ``path``'s size (header, then each chunk).
+def _size_changes(
+    path, child: subprocess.Popen, frames: int, then_s: float, limit_s: float = 120
+) -> list[int]:
+    """Wall times [ns] of the changes of ``path``'s size until it holds more than ``frames`` frames,
+    and for ``then_s`` after.
 
-    A readiness check, not a timing assertion: ``limit_s`` only stops a run that never gets there.
+    A readiness check, not a timing assertion: ``then_s`` places the caller's next step within a
+    flush interval, and ``limit_s`` only stops a run that never gets there.
     """
-    changes, size, deadline = [], 0, time.monotonic() + limit_s
-    while len(changes) < count and time.monotonic() < deadline and child.poll() is None:
+    changes, size, deadline, ready_at = [], 0, time.monotonic() + limit_s, None
+    while time.monotonic() < deadline and child.poll() is None:
         new = path.stat().st_size if path.exists() else 0
         if new != size:
             changes.append(time.time_ns())
             size = new
+            if ready_at is None and _frames(path)[0].size > frames:
+                ready_at = time.monotonic()
+        if ready_at is not None and time.monotonic() - ready_at >= then_s:
+            return changes
         time.sleep(0.01)
-    assert len(changes) == count, f"{path}: {len(changes)} writes before the run ended or stalled"
-    return changes
+    raise AssertionError(f"{path}: not {frames} frames recorded before the run ended or stalled")
 
 
 def _wait_for_frames(path, child: subprocess.Popen, limit_s: float = 120) -> None:
@@ -69,8 +76,7 @@ def _wait_for_frames(path, child: subprocess.Popen, limit_s: float = 120) -> Non
 def test_sigkill_mid_run_loses_at_most_one_flush_interval(tmp_path):
     path = tmp_path / "killed.mcap"
     child = _start(path)
-    flushes = _size_changes(path, child, 4)  # a few chunks on disk, then kill
-    time.sleep(0.5)
+    flushes = _size_changes(path, child, 1000, then_s=0.3)  # two intervals on disk, then kill within one
     killed_at = time.time_ns()
     child.send_signal(signal.SIGKILL)
     child.communicate(timeout=10)
