@@ -32,6 +32,7 @@ COMPILED_MODULES = (
     "model.plant.soil",
     "model.plant.terrain_field",
     "model.plant.truth",
+    "model.record",
     "sensors.k3gn.conditioner",
     "sensors.k3gn.meter",
     "sensors.noise",

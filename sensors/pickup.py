@@ -13,11 +13,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Final
 
 import numpy as np
 
 from model.errors import ParameterError
+from model.record import Record
 from sensors.config import bounded, check_bounds, check_order, load_params
 from sensors.faults import switch_fault
 from sensors.noise import NormalStream
@@ -126,11 +127,10 @@ class WheelPickupParams:
         return self.amplitude_vpp_per_hz * frequency_hz * math.exp(-gap)
 
 
-class WheelPickupReading(NamedTuple):
+class WheelPickupReading(Record):
     """DBC message WheelPickup without Counter: count (wraps 2^16), rate [Hz], edge age [s], A [V p-p].
 
-    Immutable; a named tuple (like ``model.plant.Truth``) rather than a frozen dataclass, several
-    times cheaper to build: one is built at every read.
+    Read-only, built at every read: a :class:`model.record.Record`.
 
     Parameters
     ----------
@@ -146,11 +146,17 @@ class WheelPickupReading(NamedTuple):
         Armed: whether the comparator is armed.
     """
 
-    pulse_count: int
-    pulse_rate: float
-    last_edge_age: float
-    amplitude: float
-    armed: bool
+    _fields = ("pulse_count", "pulse_rate", "last_edge_age", "amplitude", "armed")
+    __slots__ = _fields
+
+    def __init__(
+        self, pulse_count: int, pulse_rate: float, last_edge_age: float, amplitude: float, armed: bool
+    ) -> None:
+        self.pulse_count: Final = pulse_count
+        self.pulse_rate: Final = pulse_rate
+        self.last_edge_age: Final = last_edge_age
+        self.amplitude: Final = amplitude
+        self.armed: Final = armed
 
 
 class WheelPickup:

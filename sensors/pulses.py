@@ -9,10 +9,11 @@ zeros for the radar). The counter/timer input counts the edges, wraps the count 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Final
 
 import numpy as np
 
+from model.record import Record
 from sensors.noise import NormalStream
 
 #: the DBC's PulseCount wraps at 2^16
@@ -84,11 +85,10 @@ class PhaseEdges:
         return edges
 
 
-class PulseSample(NamedTuple):
+class PulseSample(Record):
     """What a counter/timer input reports at one instant (DBC units).
 
-    Immutable; a named tuple rather than a frozen dataclass, several times cheaper to build: one is
-    built at every read of the radar and the pickup.
+    Read-only, built at every read of the radar and the pickup: a :class:`model.record.Record`.
 
     Parameters
     ----------
@@ -100,9 +100,13 @@ class PulseSample(NamedTuple):
         Time since the last edge [s], clipped to 0.65535.
     """
 
-    pulse_count: int
-    pulse_rate: float
-    last_edge_age: float
+    _fields = ("pulse_count", "pulse_rate", "last_edge_age")
+    __slots__ = _fields
+
+    def __init__(self, pulse_count: int, pulse_rate: float, last_edge_age: float) -> None:
+        self.pulse_count: Final = pulse_count
+        self.pulse_rate: Final = pulse_rate
+        self.last_edge_age: Final = last_edge_age
 
 
 class PulseInput:

@@ -13,11 +13,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Final
 
 import numpy as np
 
 from model.errors import ParameterError
+from model.record import Record
 from sensors.config import bounded, check_bounds, check_order, load_params
 from sensors.faults import switch_fault
 from sensors.noise import NormalStream, OrnsteinUhlenbeck
@@ -110,11 +111,10 @@ class RadarParams:
         return (1.0 + self.calibration_error) * math.cos(theta + delta) / math.cos(theta)
 
 
-class RadarSpeedReading(NamedTuple):
+class RadarSpeedReading(Record):
     """DBC message RadarSpeed without Counter: count (wraps 2^16), rate [Hz], edge age [s], quality [%].
 
-    Immutable; a named tuple (like ``model.plant.Truth``) rather than a frozen dataclass, several
-    times cheaper to build: one is built at every read.
+    Read-only, built at every read: a :class:`model.record.Record`.
 
     Parameters
     ----------
@@ -130,11 +130,17 @@ class RadarSpeedReading(NamedTuple):
         SignalValid: whether the radar has lock.
     """
 
-    pulse_count: int
-    pulse_rate: float
-    last_edge_age: float
-    quality: int
-    signal_valid: bool
+    _fields = ("pulse_count", "pulse_rate", "last_edge_age", "quality", "signal_valid")
+    __slots__ = _fields
+
+    def __init__(
+        self, pulse_count: int, pulse_rate: float, last_edge_age: float, quality: int, signal_valid: bool
+    ) -> None:
+        self.pulse_count: Final = pulse_count
+        self.pulse_rate: Final = pulse_rate
+        self.last_edge_age: Final = last_edge_age
+        self.quality: Final = quality
+        self.signal_valid: Final = signal_valid
 
 
 class DopplerRadar:

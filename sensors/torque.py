@@ -21,11 +21,12 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Final
 
 import numpy as np
 
 from model.errors import ParameterError
+from model.record import Record
 from sensors.config import bounded, check_bounds, check_order, load_params
 from sensors.faults import switch_fault
 from sensors.noise import NormalStream, OrnsteinUhlenbeck
@@ -144,11 +145,10 @@ class TorqueTransducerParams:
         return load_params(cls, SECTION, path)
 
 
-class TorqueBridgeReading(NamedTuple):
+class TorqueBridgeReading(Record):
     """DBC message TorqueBridge without Counter: counts, flags, excitation sense [V] and current [mA].
 
-    Immutable; a named tuple (like ``model.plant.Truth``) rather than a frozen dataclass, several
-    times cheaper to build: one is built at every physics step.
+    Read-only, built at every physics step: a :class:`model.record.Record`.
 
     Parameters
     ----------
@@ -166,19 +166,37 @@ class TorqueBridgeReading(NamedTuple):
         ExcitationCurrent: Vex / R_bridge [mA].
     """
 
-    bridge_counts: int
-    overrange: bool
-    shunt_cal_active: bool
-    excitation_fault: bool
-    excitation_sense: float
-    excitation_current: float
+    _fields = (
+        "bridge_counts",
+        "overrange",
+        "shunt_cal_active",
+        "excitation_fault",
+        "excitation_sense",
+        "excitation_current",
+    )
+    __slots__ = _fields
+
+    def __init__(
+        self,
+        bridge_counts: int,
+        overrange: bool,
+        shunt_cal_active: bool,
+        excitation_fault: bool,
+        excitation_sense: float,
+        excitation_current: float,
+    ) -> None:
+        self.bridge_counts: Final = bridge_counts
+        self.overrange: Final = overrange
+        self.shunt_cal_active: Final = shunt_cal_active
+        self.excitation_fault: Final = excitation_fault
+        self.excitation_sense: Final = excitation_sense
+        self.excitation_current: Final = excitation_current
 
 
-class TorqueAmpConfigReading(NamedTuple):
+class TorqueAmpConfigReading(Record):
     """DBC message TorqueAmpConfig without Counter: gain, cut-off [Hz], hub temperature [degC], ADC FS [V].
 
-    Immutable; a named tuple (like ``model.plant.Truth``) rather than a frozen dataclass, several
-    times cheaper to build: one is built at every read.
+    Read-only, built at every read: a :class:`model.record.Record`.
 
     Parameters
     ----------
@@ -192,10 +210,16 @@ class TorqueAmpConfigReading(NamedTuple):
         AdcFullScale: ADC full scale [V].
     """
 
-    amplifier_gain: int
-    filter_cutoff: float
-    amplifier_temp: float
-    adc_full_scale: float
+    _fields = ("amplifier_gain", "filter_cutoff", "amplifier_temp", "adc_full_scale")
+    __slots__ = _fields
+
+    def __init__(
+        self, amplifier_gain: int, filter_cutoff: float, amplifier_temp: float, adc_full_scale: float
+    ) -> None:
+        self.amplifier_gain: Final = amplifier_gain
+        self.filter_cutoff: Final = filter_cutoff
+        self.amplifier_temp: Final = amplifier_temp
+        self.adc_full_scale: Final = adc_full_scale
 
 
 def shear_stress_pa(torque_nm: np.ndarray | float, params: TorqueTransducerParams) -> np.ndarray | float:

@@ -35,7 +35,7 @@ scenario = dataclasses.replace(scenario, faults=faults)
 bus = HandOverBus("fingerprint")
 truths = hashlib.sha256()
 rig = bridge.rig.Rig(scenario, Publisher(bus, realtime=False, epoch_ns=0),
-                     on_truth=lambda t: truths.update(repr(tuple(t)).encode()))
+                     on_truth=lambda t: truths.update(repr(t.values()).encode()))
 rig.run_to_end()
 frames = bus.take()
 digest = hashlib.sha256()

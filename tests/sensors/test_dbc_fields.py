@@ -8,6 +8,7 @@ import cantools
 import numpy as np
 import pytest
 
+from model.record import Record
 from sensors.pickup import WheelPickup, WheelPickupParams
 from sensors.radar import DopplerRadar, RadarParams
 from sensors.torque import TorqueTransducer, TorqueTransducerParams
@@ -15,8 +16,8 @@ from sensors.torque import TorqueTransducer, TorqueTransducerParams
 DBC = cantools.database.load_file(Path(__file__).parents[2] / "bridge" / "lgp30.dbc")
 
 
-def signal_names(reading: object) -> dict[str, object]:
-    values = reading._asdict()  # type: ignore[attr-defined]
+def signal_names(reading: Record) -> dict[str, object]:
+    values = reading.as_dict()
     return {"".join(word.capitalize() for word in key.split("_")): value for key, value in values.items()}
 
 
