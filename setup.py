@@ -1,8 +1,9 @@
 """Build of lgp30-daq: the modules of the rig's physics step are compiled with mypyc.
 
 The same source runs compiled or interpreted, with the same frames bit for bit; compiled, the rig
-takes about a third of the CPU. The modules are ``daq.native.COMPILED_MODULES``. Where no C compiler can
-build them the package installs as pure Python (``lgp30 --version`` says which).
+takes about a quarter of the CPU (bench P3). The modules are ``daq.native.COMPILED_MODULES``.
+Where no C compiler can build them the package installs as pure Python (``lgp30 --version`` says
+which).
 ``LGP30_PURE_PYTHON=1`` installs it as pure Python on purpose, for working on those modules without
 rebuilding after each edit.
 """
