@@ -355,9 +355,9 @@ class CompowayFServer:
         result = self._service(mrc_src, data)
         if result is None:
             return EndCode.NORMAL, None
-        code, reply = result
-        end = EndCode.NORMAL if code is ResponseCode.NORMAL else EndCode.COMMAND
-        return end, encode_response(self.node, end, mrc_src, code, reply if end is EndCode.NORMAL else "")
+        response, reply = result
+        end = EndCode.NORMAL if response is ResponseCode.NORMAL else EndCode.COMMAND
+        return end, encode_response(self.node, end, mrc_src, response, reply if end is EndCode.NORMAL else "")
 
     def _service(self, mrc_src: str, data: str) -> tuple[ResponseCode, str] | None:
         services = self.services
@@ -383,8 +383,8 @@ class CompowayFServer:
         if mrc_src == OPERATION_COMMAND:
             if len(data) != 4:
                 return (ResponseCode.TOO_LONG if len(data) > 4 else ResponseCode.TOO_SHORT), ""
-            code = services.operate(int(data[:2], 16), int(data[2:], 16))
-            return None if code is None else (code, "")
+            operated = services.operate(int(data[:2], 16), int(data[2:], 16))
+            return None if operated is None else (operated, "")
         if mrc_src in (MACHINE_ATTRIBUTES, CONTROLLER_STATUS):
             if data:
                 return ResponseCode.TOO_LONG, ""

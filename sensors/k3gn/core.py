@@ -193,6 +193,7 @@ class K3GNServices:
         if bit_position != 0:
             return ResponseCode.PARAMETER, []
         width = element_width(var_type)
+        assert width is not None  # _span found the type mapped, and every mapped type has a width
         values = [0 if var is None else self.meter.read_variable(var.name) for var in span]
         return ResponseCode.NORMAL, [to_unsigned(v, width) for v in values]
 
@@ -227,17 +228,19 @@ class K3GNServices:
         if raw_values is None or len(raw_values) != count:
             return ResponseCode.COUNT_MISMATCH
         width = element_width(var_type)
+        assert width is not None  # _span found the type mapped, and every mapped type has a width
         values = [to_signed(raw, width) for raw in raw_values]
         if bit_position != 0 or any(
             var is not None and var.writable and not self.meter.setting_in_range(var.name, value)
             for var, value in zip(span, values, strict=True)
         ):
             return ResponseCode.PARAMETER
-        if any(var is None or not var.writable for var in span):
+        writable = [var for var in span if var is not None and var.writable]
+        if len(writable) != len(span):
             return ResponseCode.READ_ONLY
-        if not self.comms_writing or any(var.area > self.setting_area for var in span):
+        if not self.comms_writing or any(var.area > self.setting_area for var in writable):
             return ResponseCode.OPERATION
-        for var, value in zip(span, values, strict=True):
+        for var, value in zip(writable, values, strict=True):
             self.meter.write_variable(var.name, value)
         return ResponseCode.NORMAL
 
@@ -257,8 +260,10 @@ class K3GNServices:
             The response code, or None for a software reset (no reply).
         """
         name = self._commands.get(command)
+        if name is None:
+            return ResponseCode.PARAMETER
         allowed = {"communications_writing": (0, 1), "bank_select": tuple(range(8))}.get(name, (0,))
-        if name is None or info not in allowed:
+        if info not in allowed:
             return ResponseCode.PARAMETER
         if name == "communications_writing":
             self.comms_writing = info == 1
