@@ -57,19 +57,7 @@ def _size_changes(
         if ready_at is not None and time.monotonic() - ready_at >= then_s:
             return changes
         time.sleep(0.01)
-    raise AssertionError(f"{path}: not {frames} frames recorded before the run ended or stalled")
-
-
-def _wait_for_frames(path, child: subprocess.Popen, limit_s: float = 120) -> None:
-    """Return once ``path`` holds recorded frames (a readiness check; ``limit_s`` stops a stalled run)."""
-    size, deadline = 0, time.monotonic() + limit_s
-    while time.monotonic() < deadline and child.poll() is None:
-        new = path.stat().st_size if path.exists() else 0
-        if new != size and _frames(path)[0].size:
-            return
-        size = new
-        time.sleep(0.01)
-    raise AssertionError(f"{path}: no frame recorded before the run ended or stalled")
+    raise AssertionError(f"{path}: not more than {frames} frames recorded before the run ended or stalled")
 
 
 @pytest.mark.slow
@@ -94,7 +82,7 @@ def test_sigkill_mid_run_loses_at_most_one_flush_interval(tmp_path):
 def test_sigint_and_sigterm_finish_with_a_summary_and_a_complete_file(tmp_path, signum):
     path = tmp_path / "stopped.mcap"
     child = _start(path)
-    _wait_for_frames(path, child)  # ready: the running logger has written frames
+    _size_changes(path, child, 0, then_s=0)  # ready: the running logger has written frames
     child.send_signal(signum)
     out, err = child.communicate(timeout=30)
     assert child.returncode == 0, err
