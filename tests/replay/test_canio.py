@@ -150,11 +150,12 @@ def _line_starting(stream: BinaryIO, prefix: bytes, timeout_s: float) -> bytes |
 
 def _waits_on_a_lock(pid: int, timeout_s: float) -> bool:
     """Whether process ``pid`` comes to sleep on a futex (a receive with a timeout: python-can's
-    virtual bus waits on a queue) twice in a row 50 ms apart, within ``timeout_s``."""
+    virtual bus waits on a queue) twice in a row 50 ms apart, within ``timeout_s``. The kernel's
+    name of that wait differs by version (``futex_wait_queue``, ``__futex_wait`` ...)."""
     deadline, in_a_row = time.monotonic() + timeout_s, 0
     while time.monotonic() < deadline and in_a_row < 2:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(") ", 1)[1].split()[0]
-        waiting = state == "S" and Path(f"/proc/{pid}/wchan").read_text().startswith("futex")
+        waiting = state == "S" and "futex" in Path(f"/proc/{pid}/wchan").read_text()
         in_a_row = in_a_row + 1 if waiting else 0
         time.sleep(0.05)
     return in_a_row == 2
