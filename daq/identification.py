@@ -31,7 +31,15 @@ import numpy as np
 from daq.calibration import Calibration
 from daq.mobility import MOVING_SPEED_MPS
 from daq.records import WindowBatch
-from model.identify import IDENTIFIED, MIN_WINDOWS, TractionFit, fit_traction, lumped_soil, traction_model
+from model.identify import (
+    IDENTIFIED,
+    MIN_WINDOWS,
+    TractionFit,
+    fit_traction,
+    lumped_soil,
+    reported,
+    traction_model,
+)
 from model.predict import Contact, model_constants, variability_pct
 from model.reading import Reading
 from model.terrain import TerrainProfile
@@ -339,7 +347,7 @@ class LiveIdentification:
                     "station": k,
                     "x_m": round(x_k, 3),
                     **fit.as_dict(),
-                    "survey": {name: float(self.survey[name][k]) for name in IDENTIFIED},
+                    "survey": {name: reported(float(self.survey[name][k])) for name in IDENTIFIED},
                     "variability_pct_fitted": _round(fit.variability_pct),
                 }
             )

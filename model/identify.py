@@ -47,6 +47,11 @@ METHOD = (
     "covariance inflated by the effective sample size n(1-rho1)/(1+rho1), Student t; T's combined in "
     "quadrature with the force calibration's systematic uncertainty"
 )
+#: significant digits of the identified (and surveyed) values and intervals in the JSON: four orders
+#: finer than the narrowest 95 % interval (a few per cent), and coarse enough that a fit's last bits,
+#: which differ between CPUs (numpy's AVX-512 kernels round otherwise than its AVX2 ones: about
+#: 1e-15 relative), do not reach the summary
+REPORTED_DIGITS = 6
 #: bounds of the fit: T [N], i_K [-]
 CAPACITY_BOUNDS_N = (1.0, 1e7)
 SLIP_SCALE_BOUNDS = (1e-4, 10.0)
@@ -276,13 +281,18 @@ class TractionFit:
         Returns
         -------
         dict
-            ``parameters`` (value, unit, ci95 of each identified quantity), ``not_identifiable``,
-            ``windows_used`` and ``method``.
+            ``parameters`` (value, unit, ci95 of each identified quantity, to
+            :data:`REPORTED_DIGITS` significant digits), ``not_identifiable``, ``windows_used`` and
+            ``method``.
         """
         params = {}
         if self.identified:
             params = {
-                name: {"value": self.values[name], "unit": unit, "ci95": list(self.ci95[name])}
+                name: {
+                    "value": reported(self.values[name]),
+                    "unit": unit,
+                    "ci95": [reported(bound) for bound in self.ci95[name]],
+                }
                 for name, unit in IDENTIFIED.items()
             }
         missing = [*NOT_IDENTIFIABLE, *([] if self.identified else IDENTIFIED)]
@@ -292,6 +302,23 @@ class TractionFit:
             "windows_used": self.windows_used,
             "method": METHOD,
         }
+
+
+def reported(x: float) -> float:
+    """``x`` as the JSON reports an identified or surveyed quantity: to :data:`REPORTED_DIGITS`
+    significant digits (a non-finite value as it is).
+
+    Parameters
+    ----------
+    x : float
+        The value.
+
+    Returns
+    -------
+    float
+        The value reported.
+    """
+    return float(f"{x:.{REPORTED_DIGITS - 1}e}") if np.isfinite(x) else float(x)
 
 
 def _not_identified(n: int) -> TractionFit:

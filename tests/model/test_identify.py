@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -93,6 +95,25 @@ def test_too_few_windows_identify_nothing_and_give_no_number():
     assert not fit.identified and out["parameters"] == {}
     assert set(out["not_identifiable"]) == {*NOT_IDENTIFIABLE, *IDENTIFIED}
     assert out["windows_used"] == MIN_WINDOWS - 1 and "least_squares" in out["method"]
+
+
+def test_the_json_reports_six_significant_digits_that_a_fits_last_bits_do_not_change():
+    """A fit's last bits differ between CPUs (AVX-512 or not); the summary's digits do not."""
+    slip = np.linspace(0.05, 0.3, 60)
+    wavy = 1 + 0.01 * np.sin(slip * 40)
+    fit = fit_traction(slip, traction_model(slip, 2.345678901e4, 0.0512345678) * wavy)
+    assert fit.identified
+    nudged = dataclasses.replace(
+        fit,
+        values={k: v * (1 + 4e-15) for k, v in fit.values.items()},
+        ci95={k: (lo * (1 - 4e-15), hi * (1 + 4e-15)) for k, (lo, hi) in fit.ci95.items()},
+    )
+    out = fit.as_dict()["parameters"]
+    assert nudged.as_dict()["parameters"] == out
+    for name, entry in out.items():
+        exact_values = [fit.values[name], *fit.ci95[name]]
+        for value, exact in zip([entry["value"], *entry["ci95"]], exact_values, strict=True):
+            assert value == float(f"{exact:.5e}") and value == pytest.approx(exact, rel=5e-6)
 
 
 def test_non_finite_and_out_of_range_pairs_are_dropped():

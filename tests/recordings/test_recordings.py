@@ -20,6 +20,7 @@ from bridge.frames import FrameBatch
 from daq.cli import main
 from daq.mcapio import RecordingReader
 from daq.mcapio.writer import BUS_STATS_TOPIC, DERIVED_TOPICS, EVENT_TOPIC
+from model.identify import REPORTED_DIGITS
 
 RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
 SHIPPED = sorted(RECORDINGS.glob("*.mcap"))
@@ -39,9 +40,11 @@ def test_analyze_reproduces_the_live_summary(mcap, capsys):
     live = json.loads(mcap.with_suffix(".json").read_text())
     assert main(["analyze", str(mcap), "--json"]) == 0
     offline = json.loads(capsys.readouterr().out)
-    for key, value in live.items():
-        if key not in ("truth", "recording", "stop_reason"):  # why the live run stopped: not in the frames
-            assert offline[key] == value, key
+    skipped = ("truth", "recording", "stop_reason")  # why the live run stopped: not in the frames
+    assert_same_summary(
+        {k: v for k, v in offline.items() if k in live and k not in skipped},
+        {k: v for k, v in live.items() if k not in skipped},
+    )
     assert offline["damage"]["complete"]
     truth = live["truth"]
     # the logger's view against the plant's own: the stated budget (docs/logger.md)
@@ -116,6 +119,37 @@ def _summary_less_recording(summary: dict) -> dict:
     return {k: v for k, v in summary.items() if k != "recording"}
 
 
+#: the summary's entries that hold fits: a fit's last bits differ between CPUs (as :data:`MAX_ULP`
+#: says), so one of its reported digits can round the other way
+FIT_ENTRIES = ("identified", "identified_by_station")
+
+
+def assert_same_summary(made: dict, reference: dict) -> None:
+    """Every entry equal, but the numbers of the fits (:data:`FIT_ENTRIES`): within one unit of
+    their last reported digit (:data:`model.identify.REPORTED_DIGITS`)."""
+    assert made.keys() == reference.keys()
+    for key, value in reference.items():
+        if key in FIT_ENTRIES:
+            _assert_same_shape_and_close(made[key], value, key)
+        else:
+            assert made[key] == value, key
+
+
+def _assert_same_shape_and_close(made: object, reference: object, where: str) -> None:
+    if isinstance(reference, dict):
+        assert isinstance(made, dict) and made.keys() == reference.keys(), where
+        for key, value in reference.items():
+            _assert_same_shape_and_close(made[key], value, f"{where}/{key}")
+    elif isinstance(reference, list):
+        assert isinstance(made, list) and len(made) == len(reference), where
+        for index, (mine, theirs) in enumerate(zip(made, reference, strict=True)):
+            _assert_same_shape_and_close(mine, theirs, f"{where}[{index}]")
+    elif isinstance(reference, float) and not isinstance(made, bool):
+        assert made == pytest.approx(reference, rel=10.0 ** (1 - REPORTED_DIGITS), nan_ok=True), where
+    else:
+        assert made == reference, where
+
+
 @pytest.mark.slow
 def test_regenerating_a_recording_gives_the_same_run(tmp_path):
     """The shipped recording again, on whatever CPU and package version: see :func:`assert_same_run`,
@@ -124,7 +158,7 @@ def test_regenerating_a_recording_gives_the_same_run(tmp_path):
     summary = _record(tmp_path / f"{name}.mcap", "--scenario", name)
     assert_same_run(tmp_path / f"{name}.mcap", RECORDINGS / f"{name}.mcap")
     shipped = json.loads((RECORDINGS / f"{name}.json").read_text())
-    assert _summary_less_recording(summary) == _summary_less_recording(shipped)
+    assert_same_summary(_summary_less_recording(summary), _summary_less_recording(shipped))
 
 
 def _simd_features_found() -> list[str]:
@@ -149,7 +183,7 @@ def test_a_run_is_the_same_with_simd_features_disabled(tmp_path):
     env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": " ".join(found)}
     baseline = _record(tmp_path / "baseline.mcap", *options, env=env)
     assert_same_run(tmp_path / "baseline.mcap", tmp_path / "plain.mcap")
-    assert _summary_less_recording(baseline) == _summary_less_recording(plain)
+    assert_same_summary(_summary_less_recording(baseline), _summary_less_recording(plain))
 
 
 def test_a_recording_carries_its_setup_and_opens_in_rerun():
