@@ -101,7 +101,8 @@ def _write_dashboard(args: argparse.Namespace, rrd: Path, logged: Path) -> None:
     """The recording through ``analyze`` with the dashboard saved to ``logged`` (its summary on
     stdout), then compacted into ``rrd`` by ``rerun rrd optimize``: a few large chunks instead of
     one per batch and entity, which a web viewer loads several times faster."""
-    from daq.dashboard.viewer import DashboardError, rerun_executable
+    from daq.dashboard.errors import DashboardError
+    from daq.dashboard.viewer import rerun_executable
 
     inputs = argparse.Namespace(**vars(args))
     inputs.rerun, inputs.rerun_bind = ["save", str(logged)], "127.0.0.1"

@@ -10,7 +10,7 @@ from daq.dashboard.options import MODES, add_rerun_arguments, dashboard_from_arg
 _LAZY = {
     "Dashboard": "daq.dashboard.dashboard",
     "LEVELS": "daq.dashboard.dashboard",
-    "DashboardError": "daq.dashboard.viewer",
+    "DashboardError": "daq.dashboard.errors",
 }
 
 

@@ -23,7 +23,7 @@ import urllib.request
 from collections.abc import Callable
 from pathlib import Path
 
-from daq.dashboard.viewer import DashboardError
+from daq.dashboard.errors import DashboardError
 
 #: Seconds Chromium has to open its DevTools port.
 START_TIMEOUT_S = 30.0

@@ -16,10 +16,11 @@ import numpy as np
 import rerun as rr
 
 from daq.dashboard import layout
+from daq.dashboard.errors import DashboardError
 from daq.dashboard.options import MODES
 from daq.dashboard.plane import Plane
 from daq.dashboard.readout import readout_markdown
-from daq.dashboard.viewer import DashboardError, WebViewerServer, spawn_viewer
+from daq.dashboard.viewer import WebViewerServer, spawn_viewer
 from daq.records import FAULT_BITS, K3GN_BLIND, VERDICTS, BusStatistics, WindowBatch
 from model import parameters
 from model.errors import ParameterError

@@ -22,16 +22,13 @@ from urllib.parse import quote
 import rerun as rr
 import rerun.blueprint as rrb
 
-from model.errors import Lgp30Error, ParameterError
+from daq.dashboard.errors import DashboardError
+from model.errors import ParameterError
 
 #: Seconds a started server has to accept connections before it counts as failed.
 SERVER_START_TIMEOUT_S = 15.0
 
 _ANSI_ESCAPE = re.compile(r"\x1b\[[0-9;]*m")
-
-
-class DashboardError(Lgp30Error):
-    """The Rerun viewer or server could not be started (no display, no executable, port taken)."""
 
 
 def rerun_executable() -> str:
