@@ -4,8 +4,9 @@ A sender thread puts the frames of a real emulator run (:func:`bench.recordings.
 recorded timestamps kept: ``preserve_timestamps``) onto a python-can virtual bus; the logger is what
 ``lgp30 log --record X.mcap --rerun save X.rrd`` runs: :func:`daq.live.log_bus` feeding a
 :class:`daq.pipeline.Pipeline` whose sinks are the MCAP recorder (live clock) and the Rerun
-dashboard in save mode, all in this process (one GIL, as ``lgp30 run``), the identification's refits
-in the logger's worker process (``offload_refits``, as ``lgp30 log``).
+dashboard in save mode, in this process (one GIL, as ``lgp30 run``) but for the dashboard's own
+process (:class:`daq.dashboard.process.DashboardProcess`) and the identification's refits in the
+logger's worker process (``offload_refits``, as ``lgp30 log``).
 
 - logger alone: every frame is sent before the logger starts (the virtual bus queues them); frames/s
   = frames / (logger start to the last frame processed). This is what the logger sustains.
@@ -14,9 +15,11 @@ in the logger's worker process (``offload_refits``, as ``lgp30 log``).
   counts); frames/s = frames / (first send to the last frame processed).
 - latency: the sender paces the frames at each of :data:`LATENCY_RATES` (bursts each millisecond).
   A window closes when the first frame at or after its end arrives; its latency is from that
-  frame's send to the moment the pipeline has handed the window to the MCAP and Rerun sinks (a
-  probe sink last in the list). p50/p99 over all windows of a run of ``LATENCY_RUN_S``, and of at
-  least ``LATENCY_MIN_FRAMES`` frames.
+  frame's send to the later of two moments: the pipeline has handed the window to its sinks (a
+  probe sink last in the list), and the dashboard's process has handed it to Rerun (its stamps,
+  :meth:`~daq.dashboard.process.DashboardProcess.time_windows`; one clock in both processes).
+  p50/p99 over all windows of a run of ``LATENCY_RUN_S``, and of at least ``LATENCY_MIN_FRAMES``
+  frames.
 
 Every run reports the counts that show nothing was lost: received, decoded, counter gaps, queue
 overflow.
@@ -56,6 +59,7 @@ from daq.live import log_bus
 from daq.mcapio import RecordingReader
 from daq.pipeline import Pipeline, Sink
 from daq.records import FrameBatch, WindowBatch
+from daq.sinks import DashboardSink
 
 #: paced rates of the latency runs [frames/s]: the rig's own (~1.2 k/s), 20 k/s, the P2 target
 LATENCY_RATES = (1_221, 20_000, 50_000)
@@ -93,7 +97,13 @@ def paced_count(rate: float, available: int, quick: bool) -> int:
 
 
 class HandOffProbe(Sink):
-    """A sink, last in the list: when each window batch was handed on [perf_counter ns], and its ends."""
+    """A sink, last in the list: when each window batch was handed on [perf_counter ns], and its ends.
+
+    It takes each batch in one call, as the dashboard does: its i-th entry and the dashboard's i-th
+    stamp are the same windows.
+    """
+
+    interleaved = False
 
     def __init__(self) -> None:
         self.handed: list[tuple[int, np.ndarray]] = []
@@ -167,6 +177,8 @@ def logger_run(
     record = CACHE_DIR / f"live-{tag}.mcap"
     probe = HandOffProbe()
     pipeline = _logger(source_path, record, probe, offload_refits=offload_refits)
+    (dashboard,) = [sink.dashboard for sink in pipeline.sinks if isinstance(sink, DashboardSink)]
+    dashboard.time_windows()
     sent_ns: list[int] = []
     done: dict[str, int] = {}
 
@@ -196,18 +208,26 @@ def logger_run(
         "decoded": pipeline.stats.decoded,
         "lost": pipeline.stats.lost_total,
         "queue_overflow": result.overflow,
-        "latency_ns": _latencies(messages, sent_ns, probe.handed),
+        "latency_ns": _latencies(messages, sent_ns, probe.handed, dashboard.windows_shown_ns or []),
     }
 
 
 def _latencies(
-    messages: list[can.Message], sent_ns: list[int], handed: list[tuple[int, np.ndarray]]
+    messages: list[can.Message],
+    sent_ns: list[int],
+    handed: list[tuple[int, np.ndarray]],
+    shown_ns: list[int],
 ) -> np.ndarray:
-    """Per window: hand-off instant minus the send instant of the frame that closed it [ns]."""
+    """Per window: the later of its hand-off to the sinks and its hand-off to Rerun in the
+    dashboard's process, minus the send instant of the frame that closed it [ns]."""
+    if len(shown_ns) != len(handed):
+        counts = f"the dashboard stamped {len(shown_ns)} window batches, the probe saw {len(handed)}"
+        raise RuntimeError(counts)
     frame_t = np.array([round(m.timestamp * 1e9) for m in messages], np.int64)
     sends = np.asarray(sent_ns, np.int64)
     out = []
-    for at_ns, ends in handed:
+    for (handed_ns, ends), shown in zip(handed, shown_ns, strict=True):
+        at_ns = max(handed_ns, shown)
         closing = np.searchsorted(frame_t, ends, side="left")
         closed = closing < sends.size  # the last windows are closed by finish(), not by a frame
         out.append(at_ns - sends[closing[closed]])

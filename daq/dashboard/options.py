@@ -13,7 +13,7 @@ from model.errors import ParameterError
 DEFAULT_WINDOW_S = 60.0
 
 if TYPE_CHECKING:
-    from daq.dashboard.dashboard import Dashboard
+    from daq.dashboard.process import DashboardProcess
 
 #: the ``--rerun`` modes
 MODES = ("spawn", "save", "serve", "off")
@@ -122,8 +122,8 @@ def dashboard_from_args(
     *,
     recording_name: str = "lgp30 run",
     path_length_m: float | None = None,
-) -> Dashboard:
-    """The :class:`Dashboard` the options of :func:`add_rerun_arguments` ask for.
+) -> DashboardProcess:
+    """The dashboard the options of :func:`add_rerun_arguments` ask for, in a process of its own.
 
     ``run --rerun save`` without a PATH writes ``default_save_path`` and says so on stderr.
 
@@ -140,15 +140,15 @@ def dashboard_from_args(
 
     Returns
     -------
-    daq.dashboard.dashboard.Dashboard
-        The dashboard.
+    daq.dashboard.process.DashboardProcess
+        The dashboard (a :class:`~daq.dashboard.dashboard.Dashboard` in a child process).
     """
-    from daq.dashboard.dashboard import Dashboard  # rerun is imported only when a dashboard is built
+    from daq.dashboard.process import DashboardProcess
 
     mode, path = parse_rerun_option(args.rerun, default_save_path)
     if mode == "save" and len(args.rerun) == 1:
         print(f"rerun: dashboard saved to {path}", file=sys.stderr)
-    return Dashboard(
+    return DashboardProcess(
         mode,
         path,
         recording_name=recording_name,
