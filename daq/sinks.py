@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -13,6 +14,7 @@ from bridge.busload import frame_bits
 from bridge.dbc import bitrate
 from bridge.frames import BusStatistics, FrameBatch
 from daq.curves import CURVE_SLIPS
+from daq.dashboard.errors import DashboardError
 from daq.identification import fitted_curve
 from daq.mcapio.errors import RecordingError
 from daq.pipeline import Sink
@@ -21,7 +23,7 @@ from model.identify import TractionFit
 
 if TYPE_CHECKING:
     from daq.dashboard import Dashboard
-    from daq.dashboard.viewer import DashboardError
+    from daq.dashboard.process import DashboardProcess
     from daq.mcapio import Recorder
 
 _BITS_PER_DLC = np.array([frame_bits(d) for d in range(9)], np.int64)
@@ -30,7 +32,8 @@ BRIDGE_SIGNAL = "/signals/bridge_counts"
 
 
 class DashboardSink(Sink):
-    """Feeds a :class:`Dashboard`: windows, the 1 kHz bridge signal, bus statistics and bus load.
+    """Feeds a dashboard (in this process or its own): windows, the 1 kHz bridge signal, bus
+    statistics and bus load.
 
     Times on the dashboard's ``sim_time`` timeline start at the run's first frame. The bridge signal
     is sent in pieces of at least ``signal_batch_ns`` of frame time (and whatever is left when the
@@ -38,7 +41,7 @@ class DashboardSink(Sink):
 
     Parameters
     ----------
-    dashboard : daq.dashboard.Dashboard
+    dashboard : daq.dashboard.Dashboard or daq.dashboard.process.DashboardProcess
         The dashboard.
     signal_batch_ns : int, optional
         Least frame time per piece of the bridge signal [ns].
@@ -53,7 +56,7 @@ class DashboardSink(Sink):
     #: per second of frame time between bus snapshots)
     interleaved = False
 
-    def __init__(self, dashboard: Dashboard, signal_batch_ns: int = 100_000_000) -> None:
+    def __init__(self, dashboard: Dashboard | DashboardProcess, signal_batch_ns: int = 100_000_000) -> None:
         self.dashboard = dashboard
         self.signal_batch_ns = signal_batch_ns
         self._signal: list[tuple[np.ndarray, np.ndarray]] = []
@@ -154,8 +157,6 @@ class DashboardSink(Sink):
     def close(self) -> None:
         """Send the rest of the bridge signal and close the dashboard; a failure to write it goes to
         :attr:`failure` (the run still gets its summary)."""
-        from daq.dashboard.viewer import DashboardError  # rerun is loaded: there is a dashboard
-
         self._send_signal()
         try:
             self.dashboard.close()
@@ -169,8 +170,11 @@ class RecorderSink(Sink):
     ``aligned`` (offline and fast runs): frames, windows and bus statistics are handed to the recorder
     in groups of whole periods (0.5 s) of frame time, always in the same order, each group written
     out as chunks of its own, so that the file's bytes depend only on the frames, not on how they
-    were batched, and a killed run loses at most about one period. Live recording passes everything
-    straight through (its chunks close by wall clock anyway).
+    were batched, and a killed run loses at most about one period. Live recording (its chunks close
+    by wall clock anyway) hands them over as they come, or with ``gather_s`` gathered for that long
+    by wall clock (and whenever the bus goes quiet) and then in one call per kind: a call's cost is
+    mostly fixed, so the live logger's thread then spends a few times less on the recording at a
+    high frame rate, and a killed run loses at most ``gather_s`` more.
 
     A failed write (disk full) stops the recording, not the logger: the error is kept in
     :attr:`failure` (what was written stays readable) and the run goes on to its summary.
@@ -183,12 +187,28 @@ class RecorderSink(Sink):
         Hand the output over in groups of whole periods (offline and fast runs).
     period_ns : int, optional
         The period of the groups [ns of frame time].
+    gather_s : float, optional
+        Live (not ``aligned``): how long to gather the output before handing it over [s of
+        ``clock``]; 0 hands each call straight over.
+    clock : callable, optional
+        The wall clock of ``gather_s`` [ns].
     """
 
-    def __init__(self, recorder: Recorder, *, aligned: bool = False, period_ns: int = 500_000_000) -> None:
+    def __init__(
+        self,
+        recorder: Recorder,
+        *,
+        aligned: bool = False,
+        period_ns: int = 500_000_000,
+        gather_s: float = 0.0,
+        clock: Callable[[], int] = time.monotonic_ns,
+    ) -> None:
         self.recorder = recorder
         self.aligned = aligned
         self.period_ns = period_ns
+        self._gather_ns = 0 if aligned else round(gather_s * 1e9)
+        self._clock = clock
+        self._gathered_at: int | None = None
         self._frames: list[_DecodedFrames] = []
         self._windows: list[WindowBatch] = []
         self._stats: list[tuple[int, BusStatistics]] = []
@@ -216,7 +236,11 @@ class RecorderSink(Sink):
         decoded : bridge.batch_decode.DecodedBatch
             The pipeline's decode of them.
         """
-        if not self.aligned:
+        if self._gather_ns:
+            if len(frames) and self.failure is None:
+                self._frames.append(_DecodedFrames(frames, decoded.messages))
+                self._hand_over_if_due()
+        elif not self.aligned:
             self._record(self.recorder.write_frames, frames, decoded.messages)
         elif len(frames) and self.failure is None:
             self._frames.append(_DecodedFrames(frames, decoded.messages))
@@ -231,6 +255,10 @@ class RecorderSink(Sink):
         windows : daq.records.WindowBatch
             The windows.
         """
+        if self._gather_ns:
+            self._windows.append(windows)
+            self._hand_over_if_due()
+            return
         if not self.aligned:
             self._record(self.recorder.write_windows, windows)
             return
@@ -249,7 +277,7 @@ class RecorderSink(Sink):
         stats : bridge.frames.BusStatistics
             The totals.
         """
-        if self.aligned:
+        if self.aligned or self._gather_ns:
             self._stats.append((t_ns, stats))
         else:
             self._record(self.recorder.write_bus_statistics, t_ns, stats)
@@ -278,13 +306,27 @@ class RecorderSink(Sink):
         fit : model.identify.TractionFit
             The refit.
         """
-        if self.aligned:
+        if self.aligned or self._gather_ns:
             self._fits.append((t_ns, fit))
         else:
             self._record(self.recorder.write_identification, t_ns, fit)
 
-    def _write_group(self, boundary: int | None) -> None:
-        """Frames before ``boundary``, windows ending at or before it, then the statistics (None: all)."""
+    def _hand_over_if_due(self) -> None:
+        """Gathering: start the clock at the first item, hand all over once ``gather_s`` has passed."""
+        now = self._clock()
+        if self._gathered_at is None:
+            self._gathered_at = now
+        elif now - self._gathered_at >= self._gather_ns:
+            self._hand_over()
+
+    def _hand_over(self) -> None:
+        """Gathering: hand everything gathered to the recorder (its chunks close by its own clock)."""
+        self._write_group(None, close_chunks=False)
+        self._gathered_at = None
+
+    def _write_group(self, boundary: int | None, close_chunks: bool = True) -> None:
+        """Frames before ``boundary``, windows ending at or before it, then the statistics (None: all);
+        then the recorder writes its open chunks out, unless not ``close_chunks``."""
         frames, self._frames = _split(self._frames, boundary, "left")
         if frames:  # one call per group: the decoded records' order then depends on the frames only
             group = _DecodedFrames.concat(frames)
@@ -300,16 +342,23 @@ class RecorderSink(Sink):
         self._fits = self._fits[len(fits) :]
         for t_ns, fit in fits:
             self._record(self.recorder.write_identification, t_ns, fit)
-        self._record(self.recorder.write_chunks)
+        if close_chunks:
+            self._record(self.recorder.write_chunks)
 
     def poll(self) -> None:
-        """Let the recorder write its current chunk if it is due."""
+        """The bus is quiet: hand over what was gathered; let the recorder write its current chunk if
+        it is due."""
+        if self._gather_ns:
+            self._hand_over()
         self._record(self.recorder.poll)
 
     def close(self) -> None:
-        """Write what is left (aligned) and close the recording (after a failure: only the file)."""
+        """Write what is left (aligned, gathered) and close the recording (after a failure: only the
+        file)."""
         if self.aligned:
             self._write_group(None)
+        elif self._gather_ns:
+            self._hand_over()
         if self.failure is None:
             self._record(self.recorder.close)
         else:

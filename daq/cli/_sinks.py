@@ -19,6 +19,10 @@ from daq.sinks import DashboardSink, RecorderSink
 from daq.status import StatusSink
 
 DBC_FILE = Path(bridge.dbc.__file__).with_name(bridge.dbc.DBC_RESOURCE)
+#: how long the live recorder gathers its input before writing it [s of wall clock]: at bench P2's
+#: 20 k frames/s a few times less of the logger's thread goes to the recording than with one write
+#: per batch, at the cost of that much more a killed run can lose (its chunks close every 0.5 s)
+LIVE_GATHER_S = 0.1
 
 
 def add_record_arguments(parser: argparse.ArgumentParser) -> None:
@@ -72,7 +76,7 @@ def open_sinks(
             decoded=getattr(args, "record_decoded", True),
             overwrite=force,
         )
-        sinks.append(RecorderSink(recorder, aligned=not live))
+        sinks.append(RecorderSink(recorder, aligned=not live, gather_s=LIVE_GATHER_S if live else 0.0))
     if mode != "off":  # no dashboard, no rerun import
         path_length = None if site is None else site.path_length_m
         dashboard = dashboard_from_args(args, default_rrd, path_length_m=path_length)

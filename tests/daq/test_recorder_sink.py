@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import errno
 import io
+import itertools
 from pathlib import Path
 
 import cantools
@@ -45,10 +46,14 @@ def source() -> tuple[FrameBatch, object, object]:
     return damaged, calibration, site
 
 
-def _record(path: Path, source, batch: int, aligned: bool = True) -> bytes:
+def _record(path: Path, source, batch: int, aligned: bool = True, gather_s: float = 0.0) -> bytes:
+    """``source`` through the pipeline into ``path`` in batches of ``batch`` frames; gathering, a
+    clock that advances 40 ms a call."""
     frames, calibration, site = source
     recorder = Recorder(path, dbc_path=DBC_FILE, clock=lambda: 0)
-    pipeline = Pipeline(calibration, ModelComparison(site), [RecorderSink(recorder, aligned=aligned)])
+    ticks = itertools.count(0, 40_000_000)
+    sink = RecorderSink(recorder, aligned=aligned, gather_s=gather_s, clock=lambda: next(ticks))
+    pipeline = Pipeline(calibration, ModelComparison(site), [sink])
     for start in range(0, len(frames), batch):
         pipeline.process(frames.slice(start, min(start + batch, len(frames))))
     pipeline.finish(str(path))
@@ -59,11 +64,13 @@ def test_batching_does_not_change_the_file(tmp_path, source):
     assert _record(tmp_path / "a.mcap", source, 333) == _record(tmp_path / "b.mcap", source, 4096)
 
 
-@pytest.mark.parametrize("aligned", [True, False], ids=["aligned", "live"])
-def test_decoded_channels_equal_one_decode_of_all_frames(tmp_path, source, aligned):
+@pytest.mark.parametrize(
+    ("aligned", "gather_s"), [(True, 0.0), (False, 0.0), (False, 0.1)], ids=["aligned", "live", "gathered"]
+)
+def test_decoded_channels_equal_one_decode_of_all_frames(tmp_path, source, aligned, gather_s):
     frames = source[0]
     path = tmp_path / "rec.mcap"
-    _record(path, source, 777, aligned)
+    _record(path, source, 777, aligned, gather_s)
     whole = BatchDecoder().decode(frames)
     assert whole.rejected["wrong_dlc"] > 0 and whole.rejected["unknown_id"] > 0
     with RecordingReader(path) as reader:
@@ -152,3 +159,83 @@ def test_a_sink_that_indexes_by_time_takes_a_batch_of_windows_in_one_call(source
     assert len(parts) == len(snapshots) + 1 and [t for part in parts for t in part] == batch.t_ns.tolist()
     for k, (_, t_ns, _) in enumerate(snapshots):  # each snapshot right after the window ending on it
         assert ordered.calls[2 * k + 1] == snapshots[k] and parts[k][-1] == t_ns
+
+
+def _messages_by_topic(path: Path) -> dict[str, list[tuple[int, bytes]]]:
+    """Per topic, its messages as (log time, data), in time order (a topic's verdict strings each
+    have a channel of their own: their file order depends on the batches)."""
+    with path.open("rb") as f:
+        found: dict[str, list[tuple[int, bytes]]] = {}
+        for _, channel, message in make_reader(f).iter_messages(log_time_order=False):
+            found.setdefault(channel.topic, []).append((message.log_time, message.data))
+    return {topic: sorted(messages) for topic, messages in found.items()}
+
+
+def test_a_gathered_live_recording_holds_the_messages_of_a_straight_one(tmp_path, source):
+    """Gathering changes when the recorder is called, not what it records: every topic's messages."""
+    straight = _messages_by_topic(_written(tmp_path / "straight.mcap", source, 0.0))
+    gathered = _messages_by_topic(_written(tmp_path / "gathered.mcap", source, 0.1))
+    assert {"/derived/TractiveState", "/derived/BusStats", "/derived/Identification"} <= set(straight)
+    assert gathered == straight
+
+
+def _written(path: Path, source, gather_s: float) -> Path:
+    _record(path, source, 250, aligned=False, gather_s=gather_s)
+    return path
+
+
+class CallingRecorder:
+    """A stand-in for the Recorder: the calls it gets, as (method, rows or instant)."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, object]] = []
+
+    def write_frames(self, frames: FrameBatch, messages: object) -> None:
+        self.calls.append(("frames", len(frames)))
+
+    def write_windows(self, windows: WindowBatch) -> None:
+        self.calls.append(("windows", len(windows)))
+
+    def write_bus_statistics(self, t_ns: int, stats: BusStatistics) -> None:
+        self.calls.append(("stats", t_ns))
+
+    def write_identification(self, t_ns: int, fit: TractionFit) -> None:
+        self.calls.append(("fit", t_ns))
+
+    def poll(self) -> None:
+        self.calls.append(("poll", None))
+
+    def close(self) -> None:
+        self.calls.append(("close", None))
+
+
+def test_gathering_hands_over_once_its_time_has_passed_when_quiet_and_at_close(source):
+    frames, calibration, site = source
+    windows = Pipeline(calibration, ModelComparison(site)).process(frames.slice(0, 20_000))
+    assert windows is not None and len(windows) >= 5
+    decoder = BatchDecoder()
+
+    def frames_in(start: int, stop: int) -> tuple[FrameBatch, object]:
+        part = frames.slice(start, stop)
+        return part, decoder.decode(part)
+
+    now = [0]
+    recorder = CallingRecorder()
+    sink = RecorderSink(recorder, gather_s=0.1, clock=lambda: now[0])  # type: ignore[arg-type]
+    sink.write_frames(*frames_in(0, 100))
+    sink.write_windows(windows.slice(0, 2))
+    now[0] = 99_999_999
+    sink.write_frames(*frames_in(100, 200))
+    sink.write_bus_stats(5, BusStatistics())
+    assert recorder.calls == []  # less than 0.1 s since the first
+    now[0] = 100_000_000
+    sink.write_windows(windows.slice(2, 5))
+    assert recorder.calls == [("frames", 200), ("windows", 5), ("stats", 5)]
+    recorder.calls.clear()
+    sink.write_frames(*frames_in(200, 300))
+    sink.poll()  # the bus is quiet: all of it now
+    assert recorder.calls == [("frames", 100), ("poll", None)]
+    recorder.calls.clear()
+    sink.write_frames(*frames_in(300, 400))
+    sink.close()
+    assert recorder.calls == [("frames", 100), ("close", None)]
