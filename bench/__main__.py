@@ -89,14 +89,17 @@ def _p2(r: dict) -> list[Row]:
     ]
     for rate in bench_live.LATENCY_RATES:
         p = r[f"paced_{rate}"]
+        runs = len(p["windows"])
+        each = f" (median of {runs} runs; p99 {', '.join(f'{v:.1f}' for v in p['latency_p99_ms'])})"
         rows.append(
             (
                 "P2",
                 f"frame-to-window latency, sender paced at {rate / 1e3:.1f} k frames/s",
-                f"p50 {p['latency_p50_ms']:.1f} ms, p99 {p['latency_p99_ms']:.1f} ms over {p['windows']} "
-                f"windows ({p['achieved_per_s'] / 1e3:.1f} k/s achieved)",
+                f"p50 {p['median_latency_p50_ms']:.1f} ms, p99 {p['median_latency_p99_ms']:.1f} ms"
+                f"{each if runs > 1 else ''} over {p['windows'][0]} windows a run "
+                f"({min(p['achieved_per_s']) / 1e3:.1f} k/s achieved)",
                 "p99 < 20 ms",
-                p["latency_p99_ms"] < 20,
+                p["median_latency_p99_ms"] < 20,
             )
         )
     stages = r["stages"]

@@ -19,7 +19,7 @@ logger's worker process (``offload_refits``, as ``lgp30 log``).
   probe sink last in the list), and the dashboard's process has handed it to Rerun (its stamps,
   :meth:`~daq.dashboard.process.DashboardProcess.time_windows`; one clock in both processes).
   p50/p99 over all windows of a run of ``LATENCY_RUN_S``, and of at least ``LATENCY_MIN_FRAMES``
-  frames.
+  frames; the medians of :data:`LATENCY_REPEATS` such runs.
 
 Every run reports the counts that show nothing was lost: received, decoded, counter gaps, queue
 overflow.
@@ -63,6 +63,9 @@ from daq.sinks import DashboardSink
 
 #: paced rates of the latency runs [frames/s]: the rig's own (~1.2 k/s), 20 k/s, the P2 target
 LATENCY_RATES = (1_221, 20_000, 50_000)
+#: runs per paced rate in the whole bench (medians of their p50/p99): one p99 moves by half between
+#: runs on this shared machine; the run at the rig's rate takes 50 s, the others 4 s
+LATENCY_REPEATS = {1_221: 1, 20_000: 5, 50_000: 3}
 #: length of each paced run [s], and its least number of frames (about 700 windows, for a p99 that
 #: is not just the slowest few)
 LATENCY_RUN_S = 10.0
@@ -288,7 +291,8 @@ def _rate(runs: list[dict]) -> float:
 
 
 def run(quick: bool = False) -> dict:
-    """Throughput alone and concurrent (medians of runs) and latency at each paced rate."""
+    """Throughput alone and concurrent (medians of runs) and latency at each paced rate (medians of
+    :data:`LATENCY_REPEATS` runs, :func:`latency_only`)."""
     path = source_recording()
     source = load_source(path)
     if not np.all(np.diff(source.frames.t_ns) >= 0):
@@ -299,40 +303,40 @@ def run(quick: bool = False) -> dict:
     repeats = 2 if quick else 3
     alone = [logger_run(path, messages, None, "alone", prefill=True) for _ in range(repeats)]
     concurrent = [logger_run(path, messages, None, "concurrent") for _ in range(repeats)]
-    paced = {}
+    paced: dict[str, dict] = {}
     for rate in LATENCY_RATES:
-        count = paced_count(rate, len(messages), quick)
-        paced[rate] = logger_run(path, messages[:count], rate, f"paced-{rate}")
-    runs = [*alone, *concurrent, *paced.values()]
+        paced |= latency_only([rate], 1 if quick else LATENCY_REPEATS[rate], quick, messages=messages)
     stages = stage_costs(path, messages[: paced_count(20_000, len(messages), quick)])
-    out = {
+    runs = [*alone, *concurrent]
+    return {
         "frames": len(messages),
         "alone_frames_per_s": _rate(alone),
         "concurrent_frames_per_s": _rate(concurrent),
         "runs": repeats,
-        "lost": max(r["lost"] for r in runs),
-        "queue_overflow": max(r["queue_overflow"] for r in runs),
-        "all_received": all(r["received"] == r["sent"] == r["decoded"] for r in runs),
+        "lost": max([r["lost"] for r in runs] + [p["lost"] for p in paced.values()]),
+        "queue_overflow": max(
+            [r["queue_overflow"] for r in runs] + [p["queue_overflow"] for p in paced.values()]
+        ),
+        "all_received": all(r["received"] == r["sent"] == r["decoded"] for r in runs)
+        and all(p["all_received"] for p in paced.values()),
         "stages": stages,
+        **paced,
     }
-    for rate, result in paced.items():
-        latency = percentiles_ms(result["latency_ns"])
-        out[f"paced_{rate}"] = {
-            "frames": result["sent"],
-            "achieved_per_s": result["received"] / result["elapsed_s"],
-            "windows": int(result["latency_ns"].size),
-            **{f"latency_{k}": v for k, v in latency.items()},
-        }
-    return out
 
 
 def latency_only(
-    rates: list[float], repeat: int, quick: bool = False, refits: tuple[str, ...] = ("worker",)
+    rates: list[float],
+    repeat: int,
+    quick: bool = False,
+    refits: tuple[str, ...] = ("worker",),
+    messages: list[can.Message] | None = None,
 ) -> dict:
     """Only the paced runs: per rate and way of making the refits (``"worker"``, ``"inline"``, taken
-    in turns), the p50/p99/max of each of ``repeat`` runs and the medians of p50/p99 [ms]."""
+    in turns), the p50/p99/max of each of ``repeat`` runs and the medians of p50/p99 [ms]
+    (``messages``: those of the source recording, read again if None)."""
     path = source_recording()
-    messages = _messages(load_source(path).frames)
+    if messages is None:
+        messages = _messages(load_source(path).frames)
     out = {}
     for rate in rates:
         count = paced_count(rate, len(messages), quick)
@@ -348,7 +352,10 @@ def latency_only(
             key = f"paced_{rate:g}" if refits == ("worker",) else f"paced_{rate:g}_{way}"
             out[key] = {
                 "frames": count,
+                "windows": [int(r["latency_ns"].size) for r in done],
                 "achieved_per_s": [round(r["received"] / r["elapsed_s"]) for r in done],
+                "lost": max(r["lost"] for r in done),
+                "queue_overflow": max(r["queue_overflow"] for r in done),
                 "all_received": all(r["received"] == r["sent"] == r["decoded"] for r in done),
                 **{f"latency_{k}": [round(lat[k], 2) for lat in latency] for k in ("p50_ms", "p99_ms")},
                 "latency_max_ms": [round(float(r["latency_ns"].max()) / 1e6, 2) for r in done],
