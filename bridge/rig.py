@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -36,12 +35,11 @@ _CAN_FAULTS = ("error_frames", "bus_off")
 GATEWAY_MESSAGES = ("K3GNDisplay", "K3GNGatewayStats")
 
 
-_FORCE, _SLIP, _STEPS = range(3)  # columns of a TruthWindows row
-
-
-@dataclass
 class TruthWindows:
     """Truth averaged per logger window (for the run summary's ``truth``; never sent on the bus).
+
+    The steps come in time order: the window being summed is kept in plain attributes, and goes into
+    :attr:`sums` when a step falls into the next one (no look-up per step).
 
     Parameters
     ----------
@@ -49,14 +47,20 @@ class TruthWindows:
         The logger window [ns].
     epoch_ns : int
         Wall-clock time [ns since 1970] of simulated t = 0.
-    sums : dict of int to list of float
+
+    Attributes
+    ----------
+    sums : dict of int to tuple of float
         Per window end [ns since 1970]: sums of tractive force [N] and slip, and the step count
-        (a float, exact to 2**53).
+        (a float, exact to 2**53); the window being summed is not in it yet (:meth:`all_sums`).
     """
 
-    period_ns: int
-    epoch_ns: int
-    sums: dict[int, list[float]]
+    def __init__(self, period_ns: int, epoch_ns: int) -> None:
+        self.period_ns = period_ns
+        self.epoch_ns = epoch_ns
+        self.sums: dict[int, tuple[float, float, float]] = {}
+        self._end = -1  # end of the window being summed [ns since 1970]; -1 before the first step
+        self._force = self._slip = self._steps = 0.0
 
     def add(self, truth: Truth) -> None:
         """Fold one physics step into the window it ends in (a Rig ``on_truth`` callback).
@@ -64,13 +68,34 @@ class TruthWindows:
         Parameters
         ----------
         truth : model.plant.truth.Truth
-            The plant's state after the step (a non-finite slip counts as 0).
+            The plant's state after the step, later than the one before (a non-finite slip counts as 0).
         """
         end = ((self.epoch_ns + truth.t_ns) // self.period_ns + 1) * self.period_ns
-        row = self.sums.setdefault(end, [0.0, 0.0, 0.0])
-        row[_FORCE] += truth.tractive_force_n
-        row[_SLIP] += truth.slip if math.isfinite(truth.slip) else 0.0
-        row[_STEPS] += 1.0
+        if end != self._end:
+            self._close_window()
+            self._end = end
+        self._force += truth.tractive_force_n
+        slip = truth.slip
+        self._slip += slip if math.isfinite(slip) else 0.0
+        self._steps += 1.0
+
+    def _close_window(self) -> None:
+        """The window being summed into :attr:`sums` (none before the first step)."""
+        if self._end >= 0:
+            self.sums[self._end] = (self._force, self._slip, self._steps)
+        self._force = self._slip = self._steps = 0.0
+
+    def all_sums(self) -> dict[int, tuple[float, float, float]]:
+        """:attr:`sums` and the window being summed.
+
+        Returns
+        -------
+        dict of int to tuple of float
+            Per window end, as :attr:`sums`.
+        """
+        if self._end < 0:
+            return dict(self.sums)
+        return {**self.sums, self._end: (self._force, self._slip, self._steps)}
 
     def mean_force_n(self, window_ends: Sequence[int], gate: int) -> float:
         """Mean truth tractive force [N] over the gates ending at ``window_ends``.
@@ -87,7 +112,7 @@ class TruthWindows:
         float
             The mean of the gates' means [N]; NaN without gates.
         """
-        return self._mean(window_ends, gate, _FORCE)
+        return self._mean(window_ends, gate, 0)
 
     def mean_slip(self, window_ends: Sequence[int], gate: int) -> float:
         """Mean truth slip [-] over the gates ending at ``window_ends``.
@@ -104,15 +129,16 @@ class TruthWindows:
         float
             The mean of the gates' means [-]; NaN without gates.
         """
-        return self._mean(window_ends, gate, _SLIP)
+        return self._mean(window_ends, gate, 1)
 
     def _mean(self, window_ends: Sequence[int], gate: int, column: int) -> float:
         if not window_ends:
             return float("nan")
+        sums = self.all_sums()
         means = []
         for end in window_ends:
-            rows = [row for j in range(gate) if (row := self.sums.get(end - j * self.period_ns))]
-            means.append(sum((r[column] for r in rows), 0.0) / sum((r[_STEPS] for r in rows), 0.0))
+            rows = [row for j in range(gate) if (row := sums.get(end - j * self.period_ns))]
+            means.append(sum((r[column] for r in rows), 0.0) / sum((r[2] for r in rows), 0.0))
         return float(np.mean(means))
 
 

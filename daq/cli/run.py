@@ -184,7 +184,7 @@ def run_chain(args: argparse.Namespace, stop: threading.Event | None = None) -> 
     else:
         sender, receiver_bus = open_bus("virtual", channel), open_bus("virtual", channel)
     buses = [b for b in (sender, receiver_bus) if b is not None]
-    truth = TruthWindows(calibration.period_ns, epoch_ns, {})
+    truth = TruthWindows(calibration.period_ns, epoch_ns)
     try:  # the rig checks the scenario's faults before a recording is opened
         publisher = Publisher(sender, realtime=args.realtime, epoch_ns=epoch_ns)
         rig = Rig(setup.scenario, publisher, protocol=args.protocol, on_truth=truth.add)

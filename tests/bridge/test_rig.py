@@ -13,8 +13,9 @@ from bridge.dbc import cycle_time_ns, load_database
 from bridge.frames import frames_from_messages
 from bridge.handover import HandOverBus
 from bridge.publisher import Publisher
-from bridge.rig import Rig
+from bridge.rig import Rig, TruthWindows
 from model.errors import ParameterError
+from model.plant.truth import Truth
 from model.scenario import FaultSpec, load_scenario
 
 EPOCH_NS = 1_230_768_000 * 10**9
@@ -117,3 +118,30 @@ def test_step_until_sent_stops_once_the_frames_are_sent_error_frames_included() 
     assert rig.done
     for b in (bus, again):
         b.shutdown()
+
+
+def _truth(t_ns: int, force_n: float, slip: float) -> Truth:
+    return Truth(t_ns, 0.0, 1.0, 1.0, 0.0, 0.0, force_n, 0.0, slip, 0.0, False, False)
+
+
+def test_truth_windows_mean_the_steps_of_each_gate_as_a_direct_sum_does() -> None:
+    period, epoch, gate = 100_000_000, 5 * 10**18, 3
+    rng = np.random.default_rng(7)
+    t = np.arange(1, 2_001) * 1_000_000  # 2 s of 1 ms steps: 20 windows
+    force = rng.normal(9_000.0, 500.0, t.size)
+    slip = rng.uniform(0.0, 0.3, t.size)
+    slip[[5, 950]] = np.nan  # a non-finite slip counts as 0
+    windows = TruthWindows(period, epoch)
+    for k in range(t.size):
+        windows.add(_truth(int(t[k]), float(force[k]), float(slip[k])))
+    ends = [epoch + 1_000_000_000, epoch + 2_100_000_000]  # the last is the window still being summed
+    window_of = (epoch + t) // period + 1
+    expected_force, expected_slip = [], []
+    for end in ends:
+        in_gate = (window_of * period > end - gate * period) & (window_of * period <= end)
+        expected_force.append(force[in_gate].sum() / in_gate.sum())
+        expected_slip.append(np.nan_to_num(slip[in_gate]).sum() / in_gate.sum())
+    assert windows.mean_force_n(ends, gate) == pytest.approx(np.mean(expected_force), rel=1e-12)
+    assert windows.mean_slip(ends, gate) == pytest.approx(np.mean(expected_slip), rel=1e-12)
+    assert len(windows.all_sums()) == 21 and len(windows.sums) == 20  # 0.001-2.000 s: 21 windows
+    assert np.isnan(windows.mean_force_n([], gate))
