@@ -26,6 +26,7 @@ COMPILED_MODULES = (
     "bridge.frame_store",
     "bridge.publisher",
     "bridge.rig",
+    "model.plant.config",
     "model.plant.driver",
     "model.plant.drivetrain",
     "model.plant.field_run",

@@ -281,7 +281,8 @@ def _section(cls: type[T], raw: dict[str, Any], name: str) -> T:
     table = raw.get(name)
     if isinstance(table, dict):  # TOML arrays are the dataclasses' tuples
         table = {k: tuple(v) if isinstance(v, list) else v for k, v in table.items()}
-    return cls(**dict(validate(model_of(cls), table, f"plant.toml [{name}]")))
+    spec_class: type = cls  # model_of caches by class: a plain type to the type checker (Hashable)
+    return cls(**dict(validate(model_of(spec_class), table, f"plant.toml [{name}]")))
 
 
 @cache
