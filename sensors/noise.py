@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+from typing import Final
 
 import numpy as np
 
 #: normals drawn per refill of a :class:`NormalStream` (a speed trade-off only; not a model parameter)
-_BLOCK = 4096
+_BLOCK: Final = 4096
 
 
 class NormalStream:

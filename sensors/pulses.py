@@ -17,15 +17,15 @@ from model.record import Record
 from sensors.noise import NormalStream
 
 #: the DBC's PulseCount wraps at 2^16
-COUNT_MODULUS = 1 << 16
+COUNT_MODULUS: Final = 1 << 16
 #: the DBC's largest LastEdgeAge [s] (16 bits of 10 us)
-MAX_EDGE_AGE_S = 0.65535
+MAX_EDGE_AGE_S: Final = 0.65535
 #: the DBC's largest PulseRate [Hz] (16 bits of 0.1 Hz)
-MAX_PULSE_RATE_HZ = 6553.5
+MAX_PULSE_RATE_HZ: Final = 6553.5
 
 
 #: the smallest positive float: an edge's fraction of its step is never 0
-_LEAST_FRACTION = math.nextafter(0.0, 1.0)
+_LEAST_FRACTION: Final = math.nextafter(0.0, 1.0)
 
 
 class PhaseEdges:

@@ -38,9 +38,9 @@ SECTION = "torque"
 #: faults of :meth:`TorqueTransducer.inject`: an open or a shorted bridge arm, a saturated amplifier
 FAULTS = ("open_arm", "short_arm", "saturation")
 #: ADC counts per full scale (signed 24 bits: -2^23 .. 2^23 - 1)
-ADC_HALF_RANGE = 1 << 23
+ADC_HALF_RANGE: Final = 1 << 23
 #: an open bridge arm, as a resistance [Ohm]
-_OPEN_OHM = 1e15
+_OPEN_OHM: Final = 1e15
 
 
 @dataclass(frozen=True, slots=True)

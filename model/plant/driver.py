@@ -11,12 +11,16 @@ gear. A missing reading (``None``) leaves throttle and gear as they were.
 from __future__ import annotations
 
 from collections import deque
+from typing import Final
 
 from model.constants import NS_PER_S
 from model.plant.config import DriverSpec
 from model.plant.drivetrain import REVERSE
 
-DRIVE, BACK_OFF, REVERSING = "drive", "back_off", "reversing"
+#: the driver's routines
+DRIVE: Final = "drive"
+BACK_OFF: Final = "back_off"
+REVERSING: Final = "reversing"
 
 
 class Driver:

@@ -14,13 +14,14 @@ it at ``upshift_engine_fraction`` (near peak torque), down below ``downshift_eng
 from __future__ import annotations
 
 import math
+from typing import Final
 
 from model.errors import ParameterError
 from model.parameters import Vehicle
 from model.plant.config import DrivetrainSpec
 
-RPM = 2.0 * math.pi / 60.0
-REVERSE = -1
+RPM: Final = 2.0 * math.pi / 60.0
+REVERSE: Final = -1
 
 
 class Drivetrain:

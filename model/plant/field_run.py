@@ -18,6 +18,7 @@ obstacles act on the front axle at ``x`` and on the rear axle a wheel base behin
 from __future__ import annotations
 
 import math
+from typing import Final
 
 from model.constants import NS_PER_S
 from model.parameters import G_N_PER_KG, Vehicle, tyre, vehicle
@@ -31,10 +32,10 @@ from model.scenario import Scenario
 from model.terrain import TerrainProfile
 from model.tyre import TyreContact, tyre_contact, tyre_pressure
 
-SLIP_SPEED_FLOOR_MPS = 0.2  # v_eps of the regularised slip (keeps the explicit step stable)
-REST_SPEED_MPS = 2e-3  # below this a vehicle whose traction cannot beat the resistance is at rest
-ROLLING_SPEED_MPS = 1e-3  # Truth.slip is NaN when omega r is below this
-DIGGING_SLIP = 0.5  # a wheel at rest with more slip than this digs its rut (see _dig)
+SLIP_SPEED_FLOOR_MPS: Final = 0.2  # v_eps of the regularised slip (keeps the explicit step stable)
+REST_SPEED_MPS: Final = 2e-3  # below this a vehicle whose traction cannot beat the resistance is at rest
+ROLLING_SPEED_MPS: Final = 1e-3  # Truth.slip is NaN when omega r is below this
+DIGGING_SLIP: Final = 0.5  # a wheel at rest with more slip than this digs its rut (see _dig)
 
 
 class FieldRun:
@@ -107,6 +108,9 @@ class FieldRun:
         self._width_m = float(self.contact.width_m)
         self._contact_length_m = float(self.contact.contact_length_m)
         self._half_contact_m = 0.5 * self._contact_length_m
+        self._load_n = scenario.load_n
+        self._tyre_diameter_m = self.tyre.diameter_m
+        self._wheel_base_m = self.vehicle.wheel_base_m
         self._hysteresis_rho = (
             spec.soil.tyre_hysteresis * float(self.contact.deflection_m) / self.tyre.section_height_m
         )
@@ -147,10 +151,10 @@ class FieldRun:
         new_sinkage = self.sinkage_m - terrain.rut[ahead]
         if not new_sinkage > 0.0:
             new_sinkage = 0.0
-        rho = self._hysteresis_rho + soil.rut_resistance_coefficient(new_sinkage, self.tyre.diameter_m)
+        rho = self._hysteresis_rho + soil.rut_resistance_coefficient(new_sinkage, self._tyre_diameter_m)
         obstacle_id = terrain.obstacle_id
         front = obstacle_id[cell]
-        rear = obstacle_id[terrain.index(position - self.vehicle.wheel_base_m)]
+        rear = obstacle_id[terrain.index(position - self._wheel_base_m)]
         for ob in (front, rear):
             if ob >= 0:
                 rho += 0.5 * terrain.obstacles[ob].resistance
@@ -176,7 +180,7 @@ class FieldRun:
             throttle = 1.0 if throttle >= 1.0 else 0.0
         gear = self.driver.gear
         radius = self._radius_m
-        weight = self.scenario.load_n
+        weight = self._load_n
         n = self._n_driven_wheels
         v, omega = self.speed_mps, self.omega_radps
         abs_v = abs(v)
@@ -192,7 +196,7 @@ class FieldRun:
         rut_depth = rut[cell]
         depth = rut_depth if rut_depth > sinkage else sinkage
 
-        contact_length = self._contact_length_m + math.sqrt(self.tyre.diameter_m * depth)
+        contact_length = self._contact_length_m + math.sqrt(self._tyre_diameter_m * depth)
         capacity = weight * terrain.mu[cell] + (n * terrain.cohesion[cell] * self._width_m * contact_length)
         slip_constant = soil_spec.slip_modulus_factor * terrain.k_w[cell] / contact_length
         rim = omega * radius

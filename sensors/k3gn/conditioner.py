@@ -37,6 +37,11 @@ class FrequencyConditioner:
 
     def __init__(self, config: ConditionerConfig) -> None:
         self.config = config
+        # the constants of the step, read once (the config's class is not compiled)
+        self._output_low = config.output_low
+        self._full_scale_hz = config.full_scale_hz
+        self._saturation = config.saturation
+        self._time_constant_s = config.time_constant_s
         self._span = config.output_high - config.output_low  # y_1 - y_0
         # the step dt [s] of the latest update and the lag's share of the step, -expm1(-dt / tau)
         self._dt_s = math.nan
@@ -65,9 +70,8 @@ class FrequencyConditioner:
         """
         if not frequency_hz >= 0.0:
             raise ParameterError(f"conditioner: frequency_hz = {frequency_hz!r} (expected >= 0)")
-        cfg = self.config
-        fraction = min(frequency_hz / cfg.full_scale_hz, cfg.saturation)
-        return cfg.output_low + self._span * fraction
+        fraction = min(frequency_hz / self._full_scale_hz, self._saturation)
+        return self._output_low + self._span * fraction
 
     def update(self, t_ns: int, frequency_hz: float) -> None:
         """Advance to ``t_ns`` with the frequency held since the previous call, then hold ``frequency_hz``.
@@ -93,7 +97,7 @@ class FrequencyConditioner:
             if dt_s < 0:
                 raise ParameterError(f"conditioner: t_ns = {t_ns} is before the previous {last_t_ns}")
         target = self.static_output(frequency_hz)
-        tau = self.config.time_constant_s
+        tau = self._time_constant_s
         if last_t_ns is None or tau == 0.0:  # settled at once
             self._output = target
         else:  # first-order lag towards the frequency held since the previous call
