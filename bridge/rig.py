@@ -18,6 +18,7 @@ from bridge.errors import BusError
 from bridge.k3gn_gateway import K3GNGateway
 from bridge.publisher import Publisher, Schedule
 from model.errors import ParameterError
+from model.native_math import is_finite
 from model.plant import FieldRun
 from model.plant.truth import Truth
 from model.scenario import Scenario
@@ -76,7 +77,7 @@ class TruthWindows:
             self._end = end
         self._force += truth.tractive_force_n
         slip = truth.slip
-        self._slip += slip if math.isfinite(slip) else 0.0
+        self._slip += slip if is_finite(slip) else 0.0
         self._steps += 1.0
 
     def _close_window(self) -> None:
@@ -283,7 +284,7 @@ class Rig:
         """
         meter, t = self.meter, self.t_ns
         display = meter.display
-        throttle = self.run.driver.command(t, display if meter.online and math.isfinite(display) else None)
+        throttle = self.run.driver.command(t, display if meter.online and is_finite(display) else None)
         truth = self.run.step(throttle)
         t = self.t_ns = truth.t_ns
         if t >= self._next_fault_ns:

@@ -26,6 +26,7 @@ COMPILED_MODULES = (
     "bridge.frame_store",
     "bridge.publisher",
     "bridge.rig",
+    "model.native_math",
     "model.plant.config",
     "model.plant.driver",
     "model.plant.drivetrain",

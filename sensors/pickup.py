@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Final
 import numpy as np
 
 from model.errors import ParameterError
+from model.native_math import round_half_even
 from model.record import Record
 from sensors.config import bounded, check_bounds, check_order, load_params
 from sensors.faults import switch_fault
@@ -241,7 +242,7 @@ class WheelPickup:
                 missing_pulse = "missing_pulse" in self._faults
                 for tooth, fraction in edges:
                     if not (missing_pulse and tooth % p.teeth == 0):
-                        t_edge = last_ns + round(fraction * (t_ns - last_ns))
+                        t_edge = last_ns + round_half_even(fraction * (t_ns - last_ns))
                         self._input.edge(t_edge, last_ns, t_ns)
         self._last_ns = t_ns
         self._last_angle_rad = angle

@@ -13,6 +13,7 @@ from typing import Final
 
 import numpy as np
 
+from model.native_math import round_half_even
 from model.record import Record
 from sensors.noise import NormalStream
 
@@ -144,7 +145,7 @@ class PulseInput:
         step_end_ns : int
             End of that step [ns].
         """
-        jittered = t_ns + round(self._jitter_ns * self._normals.draw())
+        jittered = t_ns + round_half_even(self._jitter_ns * self._normals.draw())
         last_ns = self._last_ns
         earliest = step_start_ns if last_ns is None else max(step_start_ns, last_ns)
         jittered = min(max(jittered, earliest), step_end_ns)

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Final
 import numpy as np
 
 from model.errors import ParameterError
+from model.native_math import round_half_even
 from model.record import Record
 from sensors.config import bounded, check_bounds, check_order, load_params
 from sensors.faults import switch_fault
@@ -237,7 +238,7 @@ class DopplerRadar:
         if locked:
             for _, fraction in edges:
                 self._input.edge(
-                    step_start_ns + round(fraction * (t_ns - step_start_ns)), step_start_ns, t_ns
+                    step_start_ns + round_half_even(fraction * (t_ns - step_start_ns)), step_start_ns, t_ns
                 )
         self._last_ns = t_ns
         self._last_position_m = truth.position_m
@@ -271,7 +272,7 @@ class DopplerRadar:
         p = self.params
         lock, full = self._lock_speed_mps, self._full_quality_speed_mps
         share = min(max((speed_mps - lock) / (full - lock), 0.0), 1.0)
-        return round(p.quality_at_lock_pct + (100.0 - p.quality_at_lock_pct) * share)
+        return round_half_even(p.quality_at_lock_pct + (100.0 - p.quality_at_lock_pct) * share)
 
     def _in_dropout(self, t_ns: int) -> bool:
         """Whether a random dropout covers ``t_ns`` (next one drawn when the last has ended)."""

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Final
 import numpy as np
 
 from model.errors import ParameterError
+from model.native_math import round_half_even
 from model.record import Record
 from sensors.config import bounded, check_bounds, check_order, load_params
 from sensors.faults import switch_fault
@@ -450,7 +451,7 @@ class TorqueTransducer:
         if "saturation" in self._faults:
             y = p.amplifier_rail_v
         y = min(max(y, -p.amplifier_rail_v), p.amplifier_rail_v)
-        raw = round(y / p.adc_full_scale_v * ADC_HALF_RANGE)
+        raw = round_half_even(y / p.adc_full_scale_v * ADC_HALF_RANGE)
         counts = min(max(raw, -ADC_HALF_RANGE), ADC_HALF_RANGE - 1)
         current_a = p.excitation_v / r_bridge
         current_ratio = current_a * p.gauge_resistance_ohm / p.excitation_v

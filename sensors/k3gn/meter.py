@@ -21,6 +21,7 @@ import math
 from typing import NamedTuple
 
 from model.errors import ParameterError
+from model.native_math import is_finite
 from sensors.faults import switch_fault
 from sensors.k3gn.config import K3GNConfig
 
@@ -121,7 +122,7 @@ class K3GNMeter:
         model.errors.ParameterError
             For a non-finite ``input_value`` or a ``t_ns`` that goes back in time.
         """
-        if not math.isfinite(input_value):
+        if not is_finite(input_value):
             raise ParameterError(f"k3gn meter: input_value = {input_value!r} (expected a finite number)")
         if "input_open" in self._faults:
             input_value = 0.0
