@@ -158,7 +158,8 @@ def creep_factor(speed_mps: float, spec: SoilSpec) -> float:
         Creep factor [-].
     """
     n, v_c = spec.creep_exponent, spec.creep_saturation_speed_mps
-    return (1.0 + (spec.reference_speed_mps / v_c) ** n) / (1.0 + (abs(speed_mps) / v_c) ** n)
+    # math.pow: what ** gives for these non-negative bases, and native code under mypyc
+    return (1.0 + math.pow(spec.reference_speed_mps / v_c, n)) / (1.0 + math.pow(abs(speed_mps) / v_c, n))
 
 
 def sinkage_target(z_static_m: float, speed_mps: float, slip: float, spec: SoilSpec) -> float:
