@@ -89,6 +89,7 @@ class Publisher:
         #: worst lateness of a real-time send after its deadline [ns]
         self.max_late_ns = 0
         self._counters = dict.fromkeys(self.codec.messages, 0)
+        self._counter_modulus = COUNTER_MODULUS  # read once: a module global costs a look-up a frame
         #: per message with a Counter: its packer, the getter of a reading's other signals, Counter's place
         self._reading_layouts = {
             name: _reading_layout(codec)
@@ -206,7 +207,7 @@ class Publisher:
     def _advance_counter(self, message_name: str) -> int:
         """The Counter of ``message_name``'s next frame; the one after it is kept for the frame after."""
         counter = self._counters[message_name]
-        self._counters[message_name] = (counter + 1) % COUNTER_MODULUS
+        self._counters[message_name] = (counter + 1) % self._counter_modulus
         return counter
 
     def _timestamp(self, t_ns: int) -> float:
@@ -336,10 +337,10 @@ class Schedule:
         model.errors.ParameterError
             If ``t_ns`` is not a multiple of ``step_ns``.
         """
-        steps, rest = divmod(t_ns, self.step_ns)
-        if rest:
-            raise ParameterError(f"t_ns={t_ns} is not a multiple of step_ns={self.step_ns}")
-        phase = steps % self._period_steps
+        step_ns = self.step_ns
+        if t_ns % step_ns:  # % and // rather than divmod, which mypyc calls through Python
+            raise ParameterError(f"t_ns={t_ns} is not a multiple of step_ns={step_ns}")
+        phase = t_ns // step_ns % self._period_steps
         names = self._due_by_phase.get(phase)
         if names is None:
             names = tuple(name for name, cycle in self.cycle_ns.items() if t_ns % cycle == 0)
