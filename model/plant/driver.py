@@ -57,7 +57,8 @@ class Driver:
         self.state = DRIVE
         self.throttle = 0.0
         self.events: list[tuple[int, str, str]] = []
-        self._seen: deque[tuple[int, float | None]] = deque()
+        self._seen: deque[tuple[int, float | None]] = deque()  # (since when, what it shows)
+        self._last_shown: float | None = None  # the latest entry's display
         self._delay_ns = round(spec.reaction_time_s * NS_PER_S)
         self._stuck_detect_ns = spec.stuck_detect_s * NS_PER_S
         self._integral = 0.0
@@ -66,8 +67,15 @@ class Driver:
         self._slow_ns = 0
 
     def _perceived(self, t_ns: int, display_kmh: float | None) -> float | None:
+        """What the display showed ``delay`` ago (None before then, or for a missing reading).
+
+        Only the changes of the display are kept: the value at a time is that of the last change
+        before it (equal values, -0.0 and 0.0 among them, give the driver equal throttles).
+        """
         seen = self._seen
-        seen.append((t_ns, display_kmh))
+        if not seen or display_kmh != self._last_shown:
+            seen.append((t_ns, display_kmh))
+            self._last_shown = display_kmh
         reacted_ns = t_ns - self._delay_ns
         while len(seen) > 1 and seen[1][0] <= reacted_ns:
             seen.popleft()

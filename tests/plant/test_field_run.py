@@ -158,6 +158,23 @@ def test_driver_reacts_after_his_delay_and_holds_on_missing_reading() -> None:
     assert all(driver.command(t0 + (3000 + k) * step, None) == held for k in range(2000))
 
 
+def test_driver_perceives_what_the_display_showed_his_delay_ago() -> None:
+    spec = plant_spec().driver
+    driver = Driver(spec, 12.0, 3, (5.0, 7.0, 9.0, 11.0, 13.0), (0.0, 3.0, 5.0, 7.0, 9.0, 11.0))
+    step, delay = 1_000_000, round(spec.reaction_time_s * 1e9)
+    rng = np.random.default_rng(3)
+    # held for 1 to 20 steps at a time, with missing readings and a signed zero among the values
+    shown: list[float | None] = []
+    while len(shown) < 5_000:
+        value = rng.choice([None, -0.0, 0.0, float(rng.uniform(0.0, 14.0))])
+        shown += [value] * int(rng.integers(1, 21))
+    for k, value in enumerate(shown):
+        seen = driver._perceived(k * step, value)
+        back = k - delay // step
+        expected = shown[back] if back >= 0 else None
+        assert seen == expected and (seen is None) == (expected is None), k
+
+
 def test_driver_shifts_up_to_cruise_gear_and_reverses_when_stuck() -> None:
     spec = plant_spec().driver
     driver = Driver(spec, 12.0, 3, (5.0, 7.0, 9.0, 11.0, 13.0), (0.0, 3.0, 5.0, 7.0, 9.0, 11.0))
