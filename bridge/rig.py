@@ -34,6 +34,7 @@ _STREAMS = ("torque", "radar", "pickup", "k3gn", "can")
 _CAN_FAULTS = ("error_frames", "bus_off")
 #: messages of the K3GN gateway (left to ``lgp30 gateway`` when the meter is served on a serial port)
 GATEWAY_MESSAGES = ("K3GNDisplay", "K3GNGatewayStats")
+_FORCE, _SLIP, _STEPS = range(3)  # columns of a TruthWindows sum
 
 
 class TruthWindows:
@@ -113,7 +114,7 @@ class TruthWindows:
         float
             The mean of the gates' means [N]; NaN without gates.
         """
-        return self._mean(window_ends, gate, 0)
+        return self._mean(window_ends, gate, _FORCE)
 
     def mean_slip(self, window_ends: Sequence[int], gate: int) -> float:
         """Mean truth slip [-] over the gates ending at ``window_ends``.
@@ -130,7 +131,7 @@ class TruthWindows:
         float
             The mean of the gates' means [-]; NaN without gates.
         """
-        return self._mean(window_ends, gate, 1)
+        return self._mean(window_ends, gate, _SLIP)
 
     def _mean(self, window_ends: Sequence[int], gate: int, column: int) -> float:
         if not window_ends:
@@ -139,7 +140,7 @@ class TruthWindows:
         means = []
         for end in window_ends:
             rows = [row for j in range(gate) if (row := sums.get(end - j * self.period_ns))]
-            means.append(sum((r[column] for r in rows), 0.0) / sum((r[2] for r in rows), 0.0))
+            means.append(sum((r[column] for r in rows), 0.0) / sum((r[_STEPS] for r in rows), 0.0))
         return float(np.mean(means))
 
 

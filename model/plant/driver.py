@@ -58,7 +58,6 @@ class Driver:
         self.throttle = 0.0
         self.events: list[tuple[int, str, str]] = []
         self._seen: deque[tuple[int, float | None]] = deque()  # (since when, what it shows)
-        self._last_shown: float | None = None  # the latest entry's display
         self._delay_ns = round(spec.reaction_time_s * NS_PER_S)
         self._stuck_detect_ns = spec.stuck_detect_s * NS_PER_S
         self._integral = 0.0
@@ -73,9 +72,8 @@ class Driver:
         before it (equal values, -0.0 and 0.0 among them, give the driver equal throttles).
         """
         seen = self._seen
-        if not seen or display_kmh != self._last_shown:
+        if not seen or display_kmh != seen[-1][1]:
             seen.append((t_ns, display_kmh))
-            self._last_shown = display_kmh
         reacted_ns = t_ns - self._delay_ns
         while len(seen) > 1 and seen[1][0] <= reacted_ns:
             seen.popleft()
